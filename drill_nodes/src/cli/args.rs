@@ -1,0 +1,124 @@
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// Headless drill-string simulator: the thesis's two-inertia model with a DC top drive.
+#[derive(Debug, Parser)]
+#[command(name = "drill_sim", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Simulate one run from rest and write its time series as CSV.
+    Run(RunArgs),
+    /// List every declared parameter with type, default, unit, range and description.
+    Params(ParamsArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ModelArgs {
+    /// ROS 2 params file (`drill_plant: ros__parameters: ...`); built-in defaults are the field set.
+    #[arg(long, value_name = "FILE")]
+    pub params: Option<PathBuf>,
+    /// Override one parameter, as `--ros-args -p` does (repeatable), e.g. `-p bit.radius=0.2`.
+    #[arg(short = 'p', long = "param", value_name = "NAME=VALUE")]
+    pub param: Vec<String>,
+}
+
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Controller driving the top drive.
+    #[arg(long, default_value = "open_loop", value_name = "NAME")]
+    pub controller: String,
+    /// Speed setpoint [rad/s].
+    #[arg(long, default_value_t = 6.0, value_name = "RAD_PER_S", value_parser = finite)]
+    pub setpoint: f64,
+    /// Bit-rock friction coefficient μ [-] (default: bit_rock.friction_coefficient).
+    #[arg(long, value_name = "MU", value_parser = finite)]
+    pub mu: Option<f64>,
+    /// Weight on bit once loaded [N] (default: bit_rock.weight_on_bit).
+    #[arg(long, value_name = "NEWTON", value_parser = finite)]
+    pub wob: Option<f64>,
+    /// Time at which the weight on bit (the load) is applied [s]; no load if absent.
+    #[arg(long, value_name = "SECONDS", value_parser = non_negative)]
+    pub load_at: Option<f64>,
+    /// Simulated time [s].
+    #[arg(long, default_value_t = 60.0, value_name = "SECONDS", value_parser = positive)]
+    pub duration: f64,
+    /// Control and output period [s] (default: sim.dt).
+    #[arg(long, value_name = "SECONDS", value_parser = positive)]
+    pub dt: Option<f64>,
+    /// Integrator (default: sim.integrator).
+    #[arg(long, value_enum, value_name = "NAME")]
+    pub integrator: Option<IntegratorArg>,
+    /// Brake command `TIME:MODE:FORCE[:RAMP_TIME]` with MODE sudden, ramp or release
+    /// (repeatable), e.g. `--brake 10:sudden:1` or `--brake 10:ramp:1:3`.
+    #[arg(long, value_name = "SPEC")]
+    pub brake: Vec<String>,
+    /// Write the time series here (`-` for standard output).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Record one row per this many control periods.
+    #[arg(long, default_value_t = 1, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub record_every: u32,
+    /// Start of the window the summary metrics are computed over [s] (default: load time + 10 s,
+    /// or 20 s without load).
+    #[arg(long, value_name = "SECONDS", value_parser = non_negative)]
+    pub metrics_from: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum IntegratorArg {
+    Rk4,
+    Dopri5,
+}
+
+#[derive(Debug, Args)]
+pub struct ParamsArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "table")]
+    pub format: ParamsFormat,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ParamsFormat {
+    /// Aligned text.
+    Table,
+    /// A Markdown table (the README's).
+    Markdown,
+    /// A complete params file with the current values.
+    Yaml,
+}
+
+fn finite(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("'{s}' is not a finite number"))
+    }
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    let v = finite(s)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("'{s}' must be greater than zero"))
+    }
+}
+
+fn non_negative(s: &str) -> Result<f64, String> {
+    let v = finite(s)?;
+    if v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("'{s}' must not be negative"))
+    }
+}

@@ -1,0 +1,143 @@
+//! Friction laws for the bit-rock contact and for the rig's brake, behind one trait.
+
+use std::fmt::Debug;
+
+/// A friction law: the torque a contact exerts against the rotation of the bit.
+///
+/// `scale` is the contact's torque level in N m (μ·WOB·Rb for bit-rock contact, the pad
+/// friction times force times radius for the brake); a law shapes it by speed. `applied` is the
+/// torque the rest of the string exerts on the bit at this instant, which laws with a real stick
+/// phase need to hold the bit still with exactly the torque required, no more.
+pub trait FrictionLaw: Send + Sync + Debug {
+    /// Friction torque [N m], positive when it opposes positive rotation.
+    fn torque(&self, omega: f64, scale: f64, applied: f64) -> f64;
+    /// The name used in parameter files (`bit_rock.friction_law`).
+    fn name(&self) -> &'static str;
+}
+
+/// The thesis's velocity-weakening torque on bit (eqs. 3.6-3.7):
+/// `Tf = Fb · 2 k̄ ω / (ω² + k̄²)`, peaking at `Fb` when `ω = k̄`.
+///
+/// It is smooth and odd, zero at rest: near ω = 0 it acts as a very stiff viscous damper
+/// (slope 2·Fb/k̄), which is what lets the bit turn briefly backwards as in Fig. 3.13.
+#[derive(Debug, Clone, Copy)]
+pub struct ThesisTob {
+    /// k̄ [rad/s], the velocity at which the torque peaks.
+    pub velocity_threshold: f64,
+}
+
+impl FrictionLaw for ThesisTob {
+    fn torque(&self, omega: f64, scale: f64, _applied: f64) -> f64 {
+        let k = self.velocity_threshold;
+        scale * 2.0 * k * omega / (omega * omega + k * k)
+    }
+    fn name(&self) -> &'static str {
+        "thesis_tob"
+    }
+}
+
+/// Karnopp stick/slip with an exponential Stribeck curve and a viscous term.
+///
+/// Slipping: `sign(ω)·Tc·(1 + (r−1)·exp(−|ω|/vs)) + b·ω` with `Tc = scale`, static ratio `r`.
+/// Sticking (|ω| below the stick band): the friction balances the applied torque up to the
+/// static level `r·Tc`, so a stuck bit stays stuck until the string winds up enough to break it
+/// free. The band makes the law usable by ODE solvers without event detection (Karnopp 1985).
+#[derive(Debug, Clone, Copy)]
+pub struct Karnopp {
+    /// Static over Coulomb friction, ≥ 1 (μs/μc; 0.8/0.5 = 1.6 in Navarro-López & Cortés 2007).
+    pub static_ratio: f64,
+    /// vs [rad/s], decay speed of the Stribeck drop from static to Coulomb level.
+    pub stribeck_velocity: f64,
+    /// Half-width [rad/s] of the band around zero speed treated as sticking.
+    pub stick_velocity: f64,
+    /// b [N m s/rad], viscous part of the contact.
+    pub viscous: f64,
+}
+
+impl FrictionLaw for Karnopp {
+    fn torque(&self, omega: f64, scale: f64, applied: f64) -> f64 {
+        let stat = self.static_ratio * scale;
+        if omega.abs() < self.stick_velocity {
+            applied.clamp(-stat, stat)
+        } else {
+            let level = scale
+                * (1.0 + (self.static_ratio - 1.0) * (-omega.abs() / self.stribeck_velocity).exp());
+            omega.signum() * level + self.viscous * omega
+        }
+    }
+    fn name(&self) -> &'static str {
+        "karnopp"
+    }
+}
+
+/// Coulomb plus viscous friction, with the same stick band as [`Karnopp`] but no Stribeck drop:
+/// the static level equals the Coulomb level.
+#[derive(Debug, Clone, Copy)]
+pub struct CoulombViscous {
+    pub stick_velocity: f64,
+    pub viscous: f64,
+}
+
+impl FrictionLaw for CoulombViscous {
+    fn torque(&self, omega: f64, scale: f64, applied: f64) -> f64 {
+        Karnopp {
+            static_ratio: 1.0,
+            stribeck_velocity: 1.0,
+            stick_velocity: self.stick_velocity,
+            viscous: self.viscous,
+        }
+        .torque(omega, scale, applied)
+    }
+    fn name(&self) -> &'static str {
+        "coulomb_viscous"
+    }
+}
+
+/// The names accepted for `*.friction_law` parameters.
+pub const FRICTION_LAW_NAMES: &[&str] = &["thesis_tob", "karnopp", "coulomb_viscous"];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn thesis_law_peaks_at_threshold_with_full_scale() {
+        let law = ThesisTob { velocity_threshold: 0.3 };
+        assert_relative_eq!(law.torque(0.3, 100.0, 0.0), 100.0, epsilon = 1e-12);
+        assert!(law.torque(0.2, 100.0, 0.0) < 100.0);
+        assert!(law.torque(0.4, 100.0, 0.0) < 100.0);
+        assert_relative_eq!(law.torque(-2.0, 100.0, 0.0), -law.torque(2.0, 100.0, 0.0));
+        assert_eq!(law.torque(0.0, 100.0, 0.0), 0.0);
+    }
+
+    #[test]
+    fn karnopp_sticks_until_static_level_then_slips_lower() {
+        let law = Karnopp {
+            static_ratio: 1.6,
+            stribeck_velocity: 1.0,
+            stick_velocity: 0.01,
+            viscous: 0.0,
+        };
+        // Stuck: friction cancels the applied torque exactly.
+        assert_eq!(law.torque(0.0, 10.0, 12.0), 12.0);
+        // Beyond the static level the friction saturates, so the bit breaks free.
+        assert_eq!(law.torque(0.0, 10.0, 20.0), 16.0);
+        // Slipping fast: Coulomb level; the Stribeck drop lies in between.
+        assert_relative_eq!(law.torque(50.0, 10.0, 0.0), 10.0, epsilon = 1e-12);
+        let mid = law.torque(1.0, 10.0, 0.0);
+        assert!(mid > 10.0 && mid < 16.0);
+        assert_eq!(law.torque(-50.0, 10.0, 0.0), -law.torque(50.0, 10.0, 0.0));
+    }
+
+    #[test]
+    fn coulomb_viscous_adds_viscous_and_has_no_stribeck_drop() {
+        let law = CoulombViscous {
+            stick_velocity: 0.01,
+            viscous: 2.0,
+        };
+        assert_relative_eq!(law.torque(1.0, 10.0, 0.0), 12.0);
+        assert_relative_eq!(law.torque(0.02, 10.0, 0.0), 10.04);
+        assert_eq!(law.torque(0.0, 10.0, 25.0), 10.0);
+    }
+}

@@ -1,0 +1,11 @@
+//! The physics: plant, friction laws, damping, brake and their parameters. No DDS here.
+
+pub mod brake;
+pub mod damping;
+pub mod friction;
+pub mod params;
+pub mod plant;
+
+pub use brake::{BrakeActuator, BrakeCommand, BrakeError, ForceProfile};
+pub use params::PlantParams;
+pub use plant::{idx, DrillString, HeldInputs, Inputs, Outputs, State, N_STATES};

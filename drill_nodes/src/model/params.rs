@@ -1,0 +1,88 @@
+//! The plant's parameters, each declared once. Defaults are the field set (thesis Table 3.1);
+//! `params/field.yaml` and `params/lab_rig.yaml` state every value with its source.
+
+use crate::declare_params;
+use crate::model::friction::FRICTION_LAW_NAMES;
+use crate::params::Range;
+
+const POSITIVE: Range = Range::Float {
+    min: 1e-12,
+    max: 1e9,
+};
+const NON_NEGATIVE: Range = Range::Float { min: 0.0, max: 1e9 };
+
+declare_params! {
+    /// Physical parameters of the two-inertia drill string, its DC top drive and its contacts.
+    pub struct PlantParams {
+        /// Upper inertia J1 = Jm + Ju: motor, rotary table or top drive (eq. 3.1).
+        top_drive_inertia: f64 = "top_drive.inertia", default 79.0, unit "kg m^2", range POSITIVE;
+        /// Viscous damping C1 = Cm + Cu of the top drive below the switch speed.
+        top_drive_damping_low: f64 = "top_drive.damping_low", default 425.0, unit "N m s/rad", range NON_NEGATIVE;
+        /// Viscous damping of the top drive at and above the switch speed.
+        top_drive_damping_high: f64 = "top_drive.damping_high", default 425.0, unit "N m s/rad", range NON_NEGATIVE;
+        /// Lower inertia J2 = Js + Jl: string and bottom-hole assembly (eq. 3.2).
+        bit_inertia: f64 = "bit.inertia", default 89.0, unit "kg m^2", range POSITIVE;
+        /// Viscous damping C2 = Cs + Cl of the bit below the switch speed.
+        bit_damping_low: f64 = "bit.damping_low", default 50.0, unit "N m s/rad", range NON_NEGATIVE;
+        /// Viscous damping of the bit at and above the switch speed.
+        bit_damping_high: f64 = "bit.damping_high", default 50.0, unit "N m s/rad", range NON_NEGATIVE;
+        /// Speed magnitude at which both dampings switch from low to high (70 rpm on the rig).
+        damping_switch_speed: f64 = "damping.switch_speed", default 0.0, unit "rad/s", range NON_NEGATIVE;
+        /// Torsional stiffness k of the string.
+        string_stiffness: f64 = "string.stiffness", default 473.0, unit "N m/rad", range POSITIVE;
+        /// Motor torque constant kt (Tm = kt i).
+        motor_torque_constant: f64 = "motor.torque_constant", default 0.33, unit "N m/A", range POSITIVE;
+        /// Motor back-emf constant ke (Vb = ke ω1); equal to kt in SI for an ideal machine.
+        motor_back_emf_constant: f64 = "motor.back_emf_constant", default 0.33, unit "V s/rad", range POSITIVE;
+        /// Armature resistance R (not in the thesis; see the params files).
+        motor_resistance: f64 = "motor.resistance", default 1.089e-5, unit "ohm", range POSITIVE;
+        /// Armature inductance L (not in the thesis; see the params files).
+        motor_inductance: f64 = "motor.inductance", default 1.089e-7, unit "H", range POSITIVE;
+        /// Largest torque the motor may deliver; controllers saturate to it.
+        motor_max_torque: f64 = "motor.max_torque", default 12474.0, unit "N m", range POSITIVE;
+        /// Bit radius Rb (Navarro-López & Cortés 2007 for this WOB).
+        bit_radius: f64 = "bit.radius", default 0.155575, unit "m", range POSITIVE;
+        /// Friction law of the bit-rock contact: thesis_tob, karnopp or coulomb_viscous.
+        bit_rock_friction_law: String = "bit_rock.friction_law", default "thesis_tob", unit "-", range Range::OneOf(FRICTION_LAW_NAMES);
+        /// Dry friction coefficient μ of bit on rock (0.09-0.4 in Table 3.1).
+        bit_rock_friction_coefficient: f64 = "bit_rock.friction_coefficient", default 0.4, unit "-", range Range::Float { min: 0.0, max: 2.0 };
+        /// Weight on bit once the load is applied.
+        bit_rock_weight_on_bit: f64 = "bit_rock.weight_on_bit", default 97347.0, unit "N", range NON_NEGATIVE;
+        /// Velocity threshold k̄ of the thesis's law: the speed of peak torque on bit.
+        bit_rock_velocity_threshold: f64 = "bit_rock.velocity_threshold", default 0.3, unit "rad/s", range POSITIVE;
+        /// Static over Coulomb friction for karnopp (μs/μc).
+        bit_rock_static_ratio: f64 = "bit_rock.static_ratio", default 1.6, unit "-", range Range::Float { min: 1.0, max: 10.0 };
+        /// Stribeck decay speed for karnopp.
+        bit_rock_stribeck_velocity: f64 = "bit_rock.stribeck_velocity", default 1.111, unit "rad/s", range POSITIVE;
+        /// Stick band half-width for karnopp and coulomb_viscous.
+        bit_rock_stick_velocity: f64 = "bit_rock.stick_velocity", default 0.01, unit "rad/s", range POSITIVE;
+        /// Viscous part of the contact for karnopp and coulomb_viscous.
+        bit_rock_viscous: f64 = "bit_rock.viscous", default 0.0, unit "N m s/rad", range NON_NEGATIVE;
+        /// Friction law of the brake pads on the lower disc.
+        brake_friction_law: String = "brake.friction_law", default "karnopp", unit "-", range Range::OneOf(FRICTION_LAW_NAMES);
+        /// Friction coefficient of the brake pads on the disc.
+        brake_pad_friction: f64 = "brake.pad_friction", default 0.7, unit "-", range Range::Float { min: 0.0, max: 2.0 };
+        /// Radius at which the pads act on the disc.
+        brake_effective_radius: f64 = "brake.effective_radius", default 0.04, unit "m", range POSITIVE;
+        /// Number of pad contact points on the disc (two on the rig, Fig. 4.6).
+        brake_contact_points: i64 = "brake.contact_points", default 2, unit "-", range Range::Integer { min: 1, max: 8 };
+        /// Largest normal force the brake actuator can apply.
+        brake_max_force: f64 = "brake.max_force", default 100.0, unit "N", range NON_NEGATIVE;
+        /// Static over Coulomb friction of the pads.
+        brake_static_ratio: f64 = "brake.static_ratio", default 1.3, unit "-", range Range::Float { min: 1.0, max: 10.0 };
+        /// Stribeck decay speed of the pads.
+        brake_stribeck_velocity: f64 = "brake.stribeck_velocity", default 1.0, unit "rad/s", range POSITIVE;
+        /// Stick band half-width of the pads.
+        brake_stick_velocity: f64 = "brake.stick_velocity", default 0.01, unit "rad/s", range POSITIVE;
+        /// Viscous part of the pad contact.
+        brake_viscous: f64 = "brake.viscous", default 0.0, unit "N m s/rad", range NON_NEGATIVE;
+        /// Integrator: rk4 (fixed step, real time) or dopri5 (adaptive, batch accuracy).
+        sim_integrator: String = "sim.integrator", default "rk4", unit "-", range Range::OneOf(&["rk4", "dopri5"]);
+        /// Control and output period; also the RK4 step.
+        sim_dt: f64 = "sim.dt", default 0.001, unit "s", range Range::Float { min: 1e-7, max: 1.0 };
+        /// Relative tolerance of dopri5.
+        sim_rel_tol: f64 = "sim.rel_tol", default 1e-8, unit "-", range Range::Float { min: 1e-14, max: 1e-1 };
+        /// Absolute tolerance of dopri5.
+        sim_abs_tol: f64 = "sim.abs_tol", default 1e-10, unit "-", range Range::Float { min: 1e-16, max: 1e-1 };
+    }
+}

@@ -1,0 +1,250 @@
+//! The two-inertia torsional drill string driven by a DC motor (thesis §3.2, model.md §1).
+//!
+//! State (eq. 3.9, plus the top-drive angle): `x = [ω1, φ, ω2, i, θ1]` with φ = θ2 − θ1.
+//!
+//! ```text
+//! J1 ω1' = kt i + k φ − c1(ω1) ω1
+//! φ'     = ω2 − ω1
+//! J2 ω2' = −k φ − c2(ω2) ω2 − Tf(ω2) − Tb(ω2)
+//! L i'   = va − R i − ke ω1
+//! θ1'    = ω1
+//! ```
+//!
+//! Sign choice: with φ = θ2 − θ1 a top drive that leads the bit gives φ < 0, and the spring must
+//! then pull the top back (−) and the bit forward (+): +kφ on J1, −kφ on J2. That is the A-matrix
+//! of eq. 3.14; eqs. 3.3/3.10/3.12 print the opposite signs, and eq. 3.5 doubles R and L, both
+//! slips of the text. The last row of eq. 3.14 carries −c2/J2 where −ke/L belongs; we follow the
+//! circuit equation. θ1 does not feed back into the dynamics; it is carried so that joint
+//! positions can be reported.
+
+use super::brake::ForceProfile;
+use super::damping::TwoLevelDamping;
+use super::friction::{CoulombViscous, FrictionLaw, Karnopp, ThesisTob};
+use super::params::PlantParams;
+use crate::integrate::OdeSystem;
+use nalgebra::SVector;
+use std::sync::Arc;
+
+pub const N_STATES: usize = 5;
+pub type State = SVector<f64, N_STATES>;
+
+/// Indices into [`State`].
+pub mod idx {
+    pub const OMEGA_TOP: usize = 0;
+    pub const TWIST: usize = 1;
+    pub const OMEGA_BIT: usize = 2;
+    pub const CURRENT: usize = 3;
+    pub const THETA_TOP: usize = 4;
+}
+
+/// Inputs held by the plant between control updates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inputs {
+    /// va [V].
+    pub armature_voltage: f64,
+    /// [N] effective weight on bit (0 while off bottom).
+    pub weight_on_bit: f64,
+    /// μ [-], which changes with the rock.
+    pub friction_coefficient: f64,
+    /// Brake normal force over time.
+    pub brake: ForceProfile,
+}
+
+/// Everything the plant can report at one instant besides its state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outputs {
+    /// kt i [N m].
+    pub motor_torque: f64,
+    /// Torque on bit from the rock [N m].
+    pub torque_on_bit: f64,
+    /// Torque from the brake pads [N m].
+    pub brake_torque: f64,
+    /// Brake normal force [N].
+    pub brake_force: f64,
+    /// k φ [N m].
+    pub string_torque: f64,
+}
+
+/// The drill-string model: parameters plus the chosen friction laws.
+#[derive(Debug, Clone)]
+pub struct DrillString {
+    pub j_top: f64,
+    pub j_bit: f64,
+    pub c_top: TwoLevelDamping,
+    pub c_bit: TwoLevelDamping,
+    pub k: f64,
+    pub kt: f64,
+    pub ke: f64,
+    pub r: f64,
+    pub l: f64,
+    pub max_torque: f64,
+    pub bit_radius: f64,
+    pub bit_rock: Arc<dyn FrictionLaw>,
+    pub brake: Arc<dyn FrictionLaw>,
+    /// Brake torque per newton of normal force [N m/N]: contact points × pad μ × radius.
+    pub brake_torque_per_newton: f64,
+}
+
+fn friction_law(name: &str, karnopp: Karnopp, threshold: f64) -> Arc<dyn FrictionLaw> {
+    match name {
+        "thesis_tob" => Arc::new(ThesisTob {
+            velocity_threshold: threshold,
+        }),
+        "karnopp" => Arc::new(karnopp),
+        "coulomb_viscous" => Arc::new(CoulombViscous {
+            stick_velocity: karnopp.stick_velocity,
+            viscous: karnopp.viscous,
+        }),
+        // Names are validated against FRICTION_LAW_NAMES when parameters are set.
+        other => unreachable!("unvalidated friction law '{other}'"),
+    }
+}
+
+impl DrillString {
+    pub fn new(p: &PlantParams) -> Self {
+        let bit_karnopp = Karnopp {
+            static_ratio: p.bit_rock_static_ratio,
+            stribeck_velocity: p.bit_rock_stribeck_velocity,
+            stick_velocity: p.bit_rock_stick_velocity,
+            viscous: p.bit_rock_viscous,
+        };
+        let brake_karnopp = Karnopp {
+            static_ratio: p.brake_static_ratio,
+            stribeck_velocity: p.brake_stribeck_velocity,
+            stick_velocity: p.brake_stick_velocity,
+            viscous: p.brake_viscous,
+        };
+        Self {
+            j_top: p.top_drive_inertia,
+            j_bit: p.bit_inertia,
+            c_top: TwoLevelDamping {
+                low: p.top_drive_damping_low,
+                high: p.top_drive_damping_high,
+                switch_speed: p.damping_switch_speed,
+            },
+            c_bit: TwoLevelDamping {
+                low: p.bit_damping_low,
+                high: p.bit_damping_high,
+                switch_speed: p.damping_switch_speed,
+            },
+            k: p.string_stiffness,
+            kt: p.motor_torque_constant,
+            ke: p.motor_back_emf_constant,
+            r: p.motor_resistance,
+            l: p.motor_inductance,
+            max_torque: p.motor_max_torque,
+            bit_radius: p.bit_radius,
+            bit_rock: friction_law(
+                &p.bit_rock_friction_law,
+                bit_karnopp,
+                p.bit_rock_velocity_threshold,
+            ),
+            brake: friction_law(
+                &p.brake_friction_law,
+                brake_karnopp,
+                p.bit_rock_velocity_threshold,
+            ),
+            brake_torque_per_newton: p.brake_contact_points as f64
+                * p.brake_pad_friction
+                * p.brake_effective_radius,
+        }
+    }
+
+    /// The linear natural frequency of the free string [Hz]: √(k(J1+J2)/(J1 J2)) / 2π.
+    pub fn natural_frequency_hz(&self) -> f64 {
+        (self.k * (self.j_top + self.j_bit) / (self.j_top * self.j_bit)).sqrt()
+            / (2.0 * std::f64::consts::PI)
+    }
+
+    /// The armature voltage that holds the unloaded string at `omega` [rad/s] in steady state:
+    /// i = (c1 + c2) ω / kt, va = R i + ke ω.
+    pub fn steady_voltage_unloaded(&self, omega: f64) -> f64 {
+        let damping = self.c_top.coefficient(omega) + self.c_bit.coefficient(omega);
+        self.r * damping * omega / self.kt + self.ke * omega
+    }
+
+    /// The string torque k|φ| that steady drilling at `omega` needs: c2 ω + Tf(ω).
+    pub fn steady_string_torque(&self, omega: f64, weight_on_bit: f64, mu: f64) -> f64 {
+        let scale = mu * weight_on_bit * self.bit_radius;
+        self.c_bit.torque(omega) + self.bit_rock.torque(omega, scale, 0.0)
+    }
+
+    /// Both contact torques at bit speed `omega`, given the string torque on the bit.
+    #[inline]
+    fn contact_torques(&self, t: f64, omega: f64, twist: f64, u: &Inputs) -> (f64, f64, f64) {
+        // The torque the string applies to the bit; laws with a stick phase hold against it.
+        let applied = -self.k * twist - self.c_bit.torque(omega);
+        let tob_scale = u.friction_coefficient * u.weight_on_bit * self.bit_radius;
+        let tob = self.bit_rock.torque(omega, tob_scale, applied);
+        let force = u.brake.force_at(t);
+        let tb = self
+            .brake
+            .torque(omega, force * self.brake_torque_per_newton, applied - tob);
+        (tob, tb, force)
+    }
+
+    /// Right-hand side of the state equations.
+    #[inline]
+    pub fn derivatives(&self, t: f64, x: &State, u: &Inputs) -> State {
+        let (w1, phi, w2, i) = (
+            x[idx::OMEGA_TOP],
+            x[idx::TWIST],
+            x[idx::OMEGA_BIT],
+            x[idx::CURRENT],
+        );
+        let (tob, tb, _) = self.contact_torques(t, w2, phi, u);
+        State::from([
+            (self.kt * i + self.k * phi - self.c_top.torque(w1)) / self.j_top,
+            w2 - w1,
+            (-self.k * phi - self.c_bit.torque(w2) - tob - tb) / self.j_bit,
+            (u.armature_voltage - self.r * i - self.ke * w1) / self.l,
+            w1,
+        ])
+    }
+
+    pub fn outputs(&self, t: f64, x: &State, u: &Inputs) -> Outputs {
+        let (tob, tb, force) = self.contact_torques(t, x[idx::OMEGA_BIT], x[idx::TWIST], u);
+        Outputs {
+            motor_torque: self.kt * x[idx::CURRENT],
+            torque_on_bit: tob,
+            brake_torque: tb,
+            brake_force: force,
+            string_torque: self.k * x[idx::TWIST],
+        }
+    }
+
+    /// Power flows [W] at one instant: (electrical input va·i, total dissipation in the
+    /// armature resistance, the viscous dampers and both contacts). With ke = kt their
+    /// difference is the rate of change of [`Self::stored_energy`].
+    pub fn power_balance(&self, t: f64, x: &State, u: &Inputs) -> (f64, f64) {
+        let (w1, w2, i) = (x[idx::OMEGA_TOP], x[idx::OMEGA_BIT], x[idx::CURRENT]);
+        let (tob, tb, _) = self.contact_torques(t, w2, x[idx::TWIST], u);
+        let input = u.armature_voltage * i;
+        let dissipated = self.r * i * i
+            + self.c_top.torque(w1) * w1
+            + self.c_bit.torque(w2) * w2
+            + (tob + tb) * w2;
+        (input, dissipated)
+    }
+
+    /// Stored energy [J]: kinetic, elastic and magnetic.
+    pub fn stored_energy(&self, x: &State) -> f64 {
+        0.5 * self.j_top * x[idx::OMEGA_TOP].powi(2)
+            + 0.5 * self.j_bit * x[idx::OMEGA_BIT].powi(2)
+            + 0.5 * self.k * x[idx::TWIST].powi(2)
+            + 0.5 * self.l * x[idx::CURRENT].powi(2)
+    }
+}
+
+/// The plant with its inputs held, as an ODE for the integrators.
+pub struct HeldInputs<'a> {
+    pub plant: &'a DrillString,
+    pub inputs: Inputs,
+}
+
+impl OdeSystem<N_STATES> for HeldInputs<'_> {
+    #[inline]
+    fn rhs(&self, t: f64, x: &State) -> State {
+        self.plant.derivatives(t, x, &self.inputs)
+    }
+}

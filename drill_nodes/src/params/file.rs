@@ -1,0 +1,251 @@
+//! Loader for ROS 2 params files (`--ros-args --params-file FILE`).
+//!
+//! The layout is the one rcl reads:
+//!
+//! ```yaml
+//! drill_plant:            # node name, or /** for every node, or /ns/node
+//!   ros__parameters:
+//!     top_drive.inertia: 79.0
+//!     bit:                # nested maps flatten to dotted names (bit.radius)
+//!       radius: 0.155575
+//! ```
+//!
+//! Hand-rolled on top of `marked-yaml` rather than serde because every error must name the line
+//! it comes from, including range errors found after parsing.
+
+use super::set::{ParamError, ParamSet};
+use super::spec::Value;
+use marked_yaml::{Node, Span};
+use std::borrow::Cow;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum ParamsFileError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}:{line}: {message}")]
+    At {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
+    #[error("{path}: {message}")]
+    Whole { path: PathBuf, message: String },
+}
+
+/// One `name: value` entry of a params file with the line it was written on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Entry {
+    pub node: String,
+    pub name: String,
+    pub value: Value,
+    pub line: usize,
+}
+
+/// Reads every parameter entry of every node section in the file.
+pub fn read_entries(path: &Path) -> Result<Vec<Entry>, ParamsFileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ParamsFileError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_entries(&text).map_err(|(line, message)| match line {
+        Some(line) => ParamsFileError::At {
+            path: path.to_path_buf(),
+            line,
+            message,
+        },
+        None => ParamsFileError::Whole {
+            path: path.to_path_buf(),
+            message,
+        },
+    })
+}
+
+fn line_of(span: &Span) -> Option<usize> {
+    span.start().map(|m| m.line())
+}
+
+/// Parses params-file text; errors carry the 1-based line where known.
+pub fn parse_entries(text: &str) -> Result<Vec<Entry>, (Option<usize>, String)> {
+    let options = marked_yaml::LoaderOptions::default().error_on_duplicate_keys(true);
+    let root = marked_yaml::parse_yaml_with_options(0, text, options).map_err(|e| {
+        let msg = e.to_string();
+        (yaml_error_line(&e), msg)
+    })?;
+    let root = root
+        .as_mapping()
+        .ok_or((None, "top level must be a mapping of node names".to_string()))?;
+    let mut out = Vec::new();
+    for (node_name, section) in root.iter() {
+        let line = line_of(node_name.span());
+        let section = section.as_mapping().ok_or((
+            line,
+            format!("node '{}' must map to 'ros__parameters:'", node_name.as_str()),
+        ))?;
+        let params = section.get_node("ros__parameters").ok_or((
+            line,
+            format!("node '{}' has no 'ros__parameters:' key", node_name.as_str()),
+        ))?;
+        for (key, _) in section.iter() {
+            if key.as_str() != "ros__parameters" {
+                return Err((
+                    line_of(key.span()),
+                    format!("unexpected key '{}' beside ros__parameters", key.as_str()),
+                ));
+            }
+        }
+        flatten(node_name.as_str(), "", params, &mut out)?;
+    }
+    Ok(out)
+}
+
+fn yaml_error_line(e: &marked_yaml::LoadError) -> Option<usize> {
+    use marked_yaml::LoadError as E;
+    match e {
+        E::TopLevelMustBeMapping(m)
+        | E::TopLevelMustBeSequence(m)
+        | E::UnexpectedAnchor(m)
+        | E::MappingKeyMustBeScalar(m)
+        | E::UnexpectedTag(m)
+        | E::ScanError(m, _) => Some(m.line()),
+        E::DuplicateKey(inner) => line_of(inner.key.span()),
+    }
+}
+
+fn flatten(
+    node: &str,
+    prefix: &str,
+    value: &Node,
+    out: &mut Vec<Entry>,
+) -> Result<(), (Option<usize>, String)> {
+    match value {
+        Node::Mapping(map) => {
+            for (k, v) in map.iter() {
+                let name = if prefix.is_empty() {
+                    k.as_str().to_string()
+                } else {
+                    format!("{prefix}.{}", k.as_str())
+                };
+                flatten(node, &name, v, out)?;
+            }
+            Ok(())
+        }
+        Node::Scalar(s) => {
+            out.push(Entry {
+                node: node.to_string(),
+                name: prefix.to_string(),
+                value: parse_scalar(s.as_str()),
+                line: line_of(value.span()).unwrap_or(0),
+            });
+            Ok(())
+        }
+        Node::Sequence(_) => Err((
+            line_of(value.span()),
+            format!("'{prefix}': array parameters are not used by these nodes"),
+        )),
+    }
+}
+
+/// Types a YAML scalar the way rcl's params parser does: bool, integer, double, else string.
+pub fn parse_scalar(s: &str) -> Value {
+    match s {
+        "true" | "True" | "TRUE" => return Value::Bool(true),
+        "false" | "False" | "FALSE" => return Value::Bool(false),
+        _ => {}
+    }
+    if let Ok(i) = s.parse::<i64>() {
+        return Value::Integer(i);
+    }
+    if let Ok(x) = s.parse::<f64>() {
+        return Value::Double(x);
+    }
+    Value::Str(Cow::Owned(s.to_string()))
+}
+
+/// Whether a section named `section` applies to the node `node_name` (with namespace `ns`).
+pub fn section_matches(section: &str, node_name: &str, ns: &str) -> bool {
+    if section == "/**" || section == node_name {
+        return true;
+    }
+    let fq = if ns.is_empty() || ns == "/" {
+        format!("/{node_name}")
+    } else {
+        format!("{}/{node_name}", ns.trim_end_matches('/'))
+    };
+    section == fq || section == format!("/**/{node_name}")
+}
+
+/// Applies the file's sections for `node_name` to `set`. Unknown names and bad values are
+/// errors naming the line; `set` is left unchanged if any entry fails.
+pub fn apply_file(
+    set: &mut ParamSet,
+    path: &Path,
+    node_name: &str,
+    ns: &str,
+) -> Result<(), ParamsFileError> {
+    let entries = read_entries(path)?;
+    let mut staged = set.clone();
+    for e in entries
+        .iter()
+        .filter(|e| section_matches(&e.node, node_name, ns))
+    {
+        staged
+            .set(&e.name, e.value.clone())
+            .map_err(|err| ParamsFileError::At {
+                path: path.to_path_buf(),
+                line: e.line,
+                message: match err {
+                    ParamError::Unknown(n) => format!(
+                        "unknown parameter '{n}' for node '{node_name}' (see `drill_sim params` for the list)"
+                    ),
+                    ParamError::Invalid(m) => m,
+                },
+            })?;
+    }
+    *set = staged;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nested_and_dotted_names_flatten_alike() {
+        let text = "drill_plant:\n  ros__parameters:\n    bit:\n      radius: 0.1\n    top_drive.inertia: 79\n    sim.integrator: rk4\n";
+        let e = parse_entries(text).unwrap();
+        assert_eq!(e[0].name, "bit.radius");
+        assert_eq!(e[0].value, Value::Double(0.1));
+        assert_eq!(e[0].line, 4);
+        assert_eq!(e[1].name, "top_drive.inertia");
+        assert_eq!(e[1].value, Value::Integer(79));
+        assert_eq!(e[2].value, Value::Str("rk4".into()));
+    }
+
+    #[test]
+    fn missing_ros_parameters_is_reported_with_line() {
+        let text = "\ndrill_plant:\n  params:\n    a: 1\n";
+        let (line, msg) = parse_entries(text).unwrap_err();
+        assert_eq!(line, Some(2));
+        assert!(msg.contains("ros__parameters"), "{msg}");
+    }
+
+    #[test]
+    fn duplicate_keys_are_refused_at_the_second_line() {
+        let text = "drill_plant:\n  ros__parameters:\n    bit.radius: 0.1\n    bit.radius: 0.2\n";
+        let (line, msg) = parse_entries(text).unwrap_err();
+        assert_eq!(line, Some(4), "{msg}");
+    }
+
+    #[test]
+    fn section_matching_follows_rcl() {
+        assert!(section_matches("/**", "drill_plant", ""));
+        assert!(section_matches("drill_plant", "drill_plant", "/drill"));
+        assert!(section_matches("/drill/drill_plant", "drill_plant", "/drill"));
+        assert!(!section_matches("drill_controller", "drill_plant", ""));
+    }
+}

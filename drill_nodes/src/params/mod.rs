@@ -1,0 +1,9 @@
+//! Parameter declarations, validated sets and the params-file loader.
+
+mod file;
+mod set;
+mod spec;
+
+pub use file::{apply_file, parse_entries, parse_scalar, read_entries, section_matches, Entry, ParamsFileError};
+pub use set::{ParamError, ParamSet};
+pub use spec::{FromValue, IntoValue, Kind, ParamSpec, Range, Value};

@@ -1,0 +1,82 @@
+//! A validated collection of parameter values, keyed by their declarations.
+
+use super::spec::{FromValue, ParamSpec, Value};
+use std::collections::BTreeMap;
+use thiserror::Error;
+
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ParamError {
+    #[error("unknown parameter '{0}'")]
+    Unknown(String),
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// Parameter values that all satisfy their declarations.
+///
+/// A set that is refused leaves the old value in place: validation happens before the write.
+#[derive(Debug, Clone)]
+pub struct ParamSet {
+    specs: BTreeMap<&'static str, &'static ParamSpec>,
+    values: BTreeMap<&'static str, Value>,
+}
+
+impl ParamSet {
+    /// A set holding every default of `specs`.
+    pub fn new(specs: &'static [ParamSpec]) -> Self {
+        let mut set = Self {
+            specs: BTreeMap::new(),
+            values: BTreeMap::new(),
+        };
+        set.extend(specs);
+        set
+    }
+
+    /// Adds more declarations (e.g. the controller's beside the plant's), at their defaults.
+    pub fn extend(&mut self, specs: &'static [ParamSpec]) {
+        for s in specs {
+            self.specs.insert(s.name, s);
+            self.values.insert(s.name, s.default.clone());
+        }
+    }
+
+    pub fn spec(&self, name: &str) -> Option<&'static ParamSpec> {
+        self.specs.get(name).copied()
+    }
+
+    pub fn specs(&self) -> impl Iterator<Item = &'static ParamSpec> + '_ {
+        self.specs.values().copied()
+    }
+
+    pub fn get(&self, name: &str) -> Option<&Value> {
+        self.values.get(name)
+    }
+
+    /// Typed read of a declared parameter.
+    ///
+    /// # Panics
+    /// If `name` is not declared or has another type: both are programming errors, caught by the
+    /// tests that build every parameter struct from its defaults.
+    pub fn get_as<T: FromValue>(&self, name: &str) -> T {
+        self.values
+            .get(name)
+            .and_then(T::from_value)
+            .unwrap_or_else(|| panic!("parameter '{name}' is not declared with this type"))
+    }
+
+    /// Validates and stores one value. Integers are accepted for double parameters, since YAML
+    /// and command lines write `79` as readily as `79.0`.
+    pub fn set(&mut self, name: &str, value: Value) -> Result<(), ParamError> {
+        let spec = self
+            .specs
+            .get(name)
+            .ok_or_else(|| ParamError::Unknown(name.to_string()))?;
+        let value = match (&spec.default, value) {
+            (Value::Double(_), Value::Integer(i)) => Value::Double(i as f64),
+            (_, v) => v,
+        };
+        spec.check(&value).map_err(ParamError::Invalid)?;
+        self.values.insert(spec.name, value);
+        Ok(())
+    }
+}

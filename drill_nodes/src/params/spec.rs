@@ -1,0 +1,270 @@
+//! What a parameter is: name, type, default, unit, range and description.
+//!
+//! Every parameter of the product is declared exactly once, with [`declare_params!`]. The ROS nodes
+//! turn these declarations into parameter descriptors, the CLI into flags and help text, and the
+//! params-file loader validates YAML against them, so the three can never disagree.
+
+use std::borrow::Cow;
+use std::fmt;
+
+/// A parameter value, typed as ROS 2 types parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    Double(f64),
+    Integer(i64),
+    Bool(bool),
+    Str(Cow<'static, str>),
+}
+
+impl Value {
+    pub fn kind(&self) -> Kind {
+        match self {
+            Value::Double(_) => Kind::Double,
+            Value::Integer(_) => Kind::Integer,
+            Value::Bool(_) => Kind::Bool,
+            Value::Str(_) => Kind::String,
+        }
+    }
+}
+
+impl fmt::Display for Value {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Value::Double(v) => write!(f, "{v}"),
+            Value::Integer(v) => write!(f, "{v}"),
+            Value::Bool(v) => write!(f, "{v}"),
+            Value::Str(v) => write!(f, "'{v}'"),
+        }
+    }
+}
+
+/// The ROS 2 parameter type of a declaration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    Double,
+    Integer,
+    Bool,
+    String,
+}
+
+impl fmt::Display for Kind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Kind::Double => "double",
+            Kind::Integer => "integer",
+            Kind::Bool => "bool",
+            Kind::String => "string",
+        })
+    }
+}
+
+/// The admissible values of a parameter; maps onto ROS 2 descriptor ranges.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Range {
+    Any,
+    /// Inclusive bounds, like `rcl_interfaces/FloatingPointRange`.
+    Float { min: f64, max: f64 },
+    /// Inclusive bounds, like `rcl_interfaces/IntegerRange`.
+    Integer { min: i64, max: i64 },
+    /// One of a fixed set of names.
+    OneOf(&'static [&'static str]),
+}
+
+/// One parameter declaration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamSpec {
+    /// Dotted ROS parameter name, e.g. `top_drive.inertia`.
+    pub name: &'static str,
+    pub default: Value,
+    /// SI unit per REP-103 (`-` for dimensionless).
+    pub unit: &'static str,
+    pub range: Range,
+    pub description: &'static str,
+}
+
+impl ParamSpec {
+    pub fn kind(&self) -> Kind {
+        self.default.kind()
+    }
+
+    /// Checks a candidate value against type and range, saying why it is refused.
+    pub fn check(&self, value: &Value) -> Result<(), String> {
+        if value.kind() != self.kind() {
+            return Err(format!(
+                "'{}' is a {} parameter, got {} {}",
+                self.name,
+                self.kind(),
+                value.kind(),
+                value
+            ));
+        }
+        match (self.range, value) {
+            (Range::Any, _) => Ok(()),
+            (Range::Float { min, max }, Value::Double(v)) => {
+                if v.is_finite() && *v >= min && *v <= max {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "'{}' = {v} {} is outside [{min}, {max}]",
+                        self.name, self.unit
+                    ))
+                }
+            }
+            (Range::Integer { min, max }, Value::Integer(v)) => {
+                if *v >= min && *v <= max {
+                    Ok(())
+                } else {
+                    Err(format!("'{}' = {v} is outside [{min}, {max}]", self.name))
+                }
+            }
+            (Range::OneOf(names), Value::Str(s)) => {
+                if names.contains(&s.as_ref()) {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "'{}' = '{s}' is not one of: {}",
+                        self.name,
+                        names.join(", ")
+                    ))
+                }
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+/// Conversion from a validated [`Value`] to a field type of a parameter struct.
+pub trait FromValue: Sized {
+    fn from_value(v: &Value) -> Option<Self>;
+}
+
+impl FromValue for f64 {
+    fn from_value(v: &Value) -> Option<Self> {
+        match v {
+            Value::Double(x) => Some(*x),
+            _ => None,
+        }
+    }
+}
+
+impl FromValue for i64 {
+    fn from_value(v: &Value) -> Option<Self> {
+        match v {
+            Value::Integer(x) => Some(*x),
+            _ => None,
+        }
+    }
+}
+
+impl FromValue for bool {
+    fn from_value(v: &Value) -> Option<Self> {
+        match v {
+            Value::Bool(x) => Some(*x),
+            _ => None,
+        }
+    }
+}
+
+impl FromValue for String {
+    fn from_value(v: &Value) -> Option<Self> {
+        match v {
+            Value::Str(x) => Some(x.to_string()),
+            _ => None,
+        }
+    }
+}
+
+/// Conversion of a struct field back to a [`Value`].
+pub trait IntoValue {
+    fn into_value(self) -> Value;
+}
+
+impl IntoValue for f64 {
+    fn into_value(self) -> Value {
+        Value::Double(self)
+    }
+}
+impl IntoValue for i64 {
+    fn into_value(self) -> Value {
+        Value::Integer(self)
+    }
+}
+impl IntoValue for bool {
+    fn into_value(self) -> Value {
+        Value::Bool(self)
+    }
+}
+impl IntoValue for String {
+    fn into_value(self) -> Value {
+        Value::Str(Cow::Owned(self))
+    }
+}
+
+/// Declares a parameter struct and its [`ParamSpec`] table in one place.
+///
+/// ```ignore
+/// declare_params! {
+///     pub struct Example {
+///         /// Upper inertia.
+///         inertia: f64 = "top_drive.inertia", default 79.0, unit "kg m^2",
+///             range Range::Float { min: 1e-6, max: 1e6 };
+///     }
+/// }
+/// ```
+/// The doc comment of each field becomes its description.
+#[macro_export]
+macro_rules! declare_params {
+    (
+        $(#[$meta:meta])*
+        pub struct $name:ident {
+            $(
+                #[doc = $desc:literal]
+                $field:ident : $ty:ident = $key:literal,
+                    default $def:expr, unit $unit:literal, range $range:expr;
+            )*
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, PartialEq)]
+        pub struct $name {
+            $( #[doc = $desc] pub $field: $ty, )*
+        }
+
+        impl $name {
+            /// The declarations of every parameter of this struct.
+            pub const SPECS: &'static [$crate::params::ParamSpec] = &[
+                $( $crate::params::ParamSpec {
+                    name: $key,
+                    default: $crate::declare_params!(@value $ty $def),
+                    unit: $unit,
+                    range: $range,
+                    description: $desc.trim_ascii(),
+                }, )*
+            ];
+
+            /// Reads the struct out of a validated parameter set.
+            pub fn from_set(set: &$crate::params::ParamSet) -> Self {
+                Self {
+                    $( $field: set.get_as::<$ty>($key), )*
+                }
+            }
+
+            /// Writes every field back into a parameter set (validated).
+            pub fn to_set(&self, set: &mut $crate::params::ParamSet)
+                -> Result<(), $crate::params::ParamError> {
+                $( set.set($key, $crate::params::IntoValue::into_value(self.$field.clone()))?; )*
+                Ok(())
+            }
+        }
+
+        impl Default for $name {
+            fn default() -> Self {
+                Self::from_set(&$crate::params::ParamSet::new(Self::SPECS))
+            }
+        }
+    };
+    (@value f64 $e:expr) => { $crate::params::Value::Double($e) };
+    (@value i64 $e:expr) => { $crate::params::Value::Integer($e) };
+    (@value bool $e:expr) => { $crate::params::Value::Bool($e) };
+    (@value String $e:expr) => { $crate::params::Value::Str(std::borrow::Cow::Borrowed($e)) };
+}

@@ -1,0 +1,92 @@
+use std::io::Write;
+
+/// One recorded instant, in SI units.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sample {
+    /// [s]
+    pub t: f64,
+    /// Speed setpoint [rad/s].
+    pub setpoint: f64,
+    /// ω1 [rad/s]
+    pub omega_top: f64,
+    /// ω2 [rad/s]
+    pub omega_bit: f64,
+    /// θ1 [rad]
+    pub theta_top: f64,
+    /// θ2 [rad]
+    pub theta_bit: f64,
+    /// φ = θ2 − θ1 [rad]
+    pub twist: f64,
+    /// Torque on bit [N m].
+    pub tob: f64,
+    /// kt i [N m].
+    pub motor_torque: f64,
+    /// k φ [N m].
+    pub string_torque: f64,
+    /// Effective weight on bit [N].
+    pub wob: f64,
+    /// i [A].
+    pub current: f64,
+    /// va [V].
+    pub voltage: f64,
+    /// Brake normal force [N].
+    pub brake_force: f64,
+    /// Brake torque [N m].
+    pub brake_torque: f64,
+}
+
+/// The CSV columns, in order; the first seven are the fixed interface of `drill_sim run`.
+pub const CSV_HEADER: &[&str] = &[
+    "t",
+    "omega_top",
+    "omega_bit",
+    "twist",
+    "tob",
+    "motor_torque",
+    "wob",
+    "string_torque",
+    "theta_top",
+    "theta_bit",
+    "current",
+    "voltage",
+    "brake_force",
+    "brake_torque",
+    "setpoint",
+];
+
+impl Sample {
+    fn row(&self) -> [f64; 15] {
+        [
+            self.t,
+            self.omega_top,
+            self.omega_bit,
+            self.twist,
+            self.tob,
+            self.motor_torque,
+            self.wob,
+            self.string_torque,
+            self.theta_top,
+            self.theta_bit,
+            self.current,
+            self.voltage,
+            self.brake_force,
+            self.brake_torque,
+            self.setpoint,
+        ]
+    }
+}
+
+/// Writes samples as CSV with [`CSV_HEADER`].
+pub fn write_csv<W: Write>(out: W, samples: &[Sample]) -> csv::Result<()> {
+    let mut w = csv::Writer::from_writer(out);
+    w.write_record(CSV_HEADER)?;
+    let mut cells: Vec<String> = Vec::with_capacity(CSV_HEADER.len());
+    for s in samples {
+        cells.clear();
+        // Shortest round-trip representation: exact and compact.
+        cells.extend(s.row().iter().map(|v| format!("{v}")));
+        w.write_record(&cells)?;
+    }
+    w.flush()?;
+    Ok(())
+}

@@ -1,0 +1,139 @@
+use super::record::Sample;
+use crate::control::{Controller, Measurement};
+use crate::integrate::{rk4_step, Dopri5, Dopri5Error, StepStats};
+use crate::model::{idx, BrakeActuator, BrakeCommand, DrillString, HeldInputs, Inputs, State};
+use thiserror::Error;
+
+/// Which integrator advances the plant between control instants.
+#[derive(Debug, Clone)]
+pub enum Integrator {
+    /// One RK4 step per control period.
+    Rk4,
+    /// Adaptive steps within each control period.
+    Dopri5 { rel_tol: f64, abs_tol: f64 },
+}
+
+/// One simulated experiment.
+#[derive(Debug, Clone)]
+pub struct RunSpec {
+    /// Speed setpoint [rad/s], applied from t = 0.
+    pub setpoint: f64,
+    /// [s]
+    pub duration: f64,
+    /// Control and recording period [s].
+    pub dt: f64,
+    /// Times [s] at which the weight on bit (the load) is applied, and its value [N].
+    pub load_at: Option<f64>,
+    pub weight_on_bit: f64,
+    /// Bit-rock friction coefficient μ.
+    pub friction_coefficient: f64,
+    /// Brake commands, each issued at its time [s].
+    pub brake_events: Vec<(f64, BrakeCommand)>,
+    /// Largest brake force [N] the actuator accepts.
+    pub brake_max_force: f64,
+    pub integrator: Integrator,
+    /// Record one sample in this many control periods (1 = every period).
+    pub record_every: usize,
+}
+
+#[derive(Debug, Error)]
+pub enum SimError {
+    #[error("integration failed: {0}")]
+    Integration(#[from] Dopri5Error),
+    #[error("the simulation diverged (non-finite state) at t = {0} s")]
+    Diverged(f64),
+    #[error("brake command at t = {t} s refused: {reason}")]
+    Brake { t: f64, reason: String },
+}
+
+/// A finished run.
+#[derive(Debug, Clone)]
+pub struct Run {
+    pub samples: Vec<Sample>,
+    /// Work done by the adaptive integrator, if one was used.
+    pub integrator_stats: Option<StepStats>,
+}
+
+/// Runs `ctrl` against `plant` from rest and returns the recorded samples.
+pub fn simulate(
+    plant: &DrillString,
+    ctrl: &mut dyn Controller,
+    spec: &RunSpec,
+) -> Result<Run, SimError> {
+    let steps = (spec.duration / spec.dt).round() as usize;
+    let every = spec.record_every.max(1);
+    let mut out = Vec::with_capacity(steps / every + 1);
+    let mut x = State::zeros();
+    let mut brake = BrakeActuator::new(spec.brake_max_force);
+    let mut events = spec.brake_events.clone();
+    events.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut next_event = 0;
+    let mut dopri = match spec.integrator {
+        Integrator::Dopri5 { rel_tol, abs_tol } => Some(Dopri5::new(rel_tol, abs_tol)),
+        Integrator::Rk4 => None,
+    };
+    ctrl.reset();
+    for n in 0..=steps {
+        let t = n as f64 * spec.dt;
+        while next_event < events.len() && events[next_event].0 <= t + 0.5 * spec.dt {
+            let (te, cmd) = events[next_event];
+            brake.command(cmd, t).map_err(|e| SimError::Brake {
+                t: te,
+                reason: e.0,
+            })?;
+            next_event += 1;
+        }
+        let loaded = spec.load_at.is_some_and(|tl| t >= tl - 0.5 * spec.dt);
+        let wob = if loaded { spec.weight_on_bit } else { 0.0 };
+        let motor_torque = plant.kt * x[idx::CURRENT];
+        let m = Measurement {
+            t,
+            omega_top: x[idx::OMEGA_TOP],
+            omega_bit: x[idx::OMEGA_BIT],
+            motor_current: x[idx::CURRENT],
+            motor_torque,
+        };
+        let va = ctrl.update(&m, spec.setpoint, spec.dt);
+        let inputs = Inputs {
+            armature_voltage: va,
+            weight_on_bit: wob,
+            friction_coefficient: spec.friction_coefficient,
+            brake: brake.profile(),
+        };
+        if n % every == 0 {
+            let o = plant.outputs(t, &x, &inputs);
+            out.push(Sample {
+                t,
+                setpoint: spec.setpoint,
+                omega_top: x[idx::OMEGA_TOP],
+                omega_bit: x[idx::OMEGA_BIT],
+                theta_top: x[idx::THETA_TOP],
+                theta_bit: x[idx::THETA_TOP] + x[idx::TWIST],
+                twist: x[idx::TWIST],
+                tob: o.torque_on_bit,
+                motor_torque: o.motor_torque,
+                string_torque: o.string_torque,
+                wob,
+                current: x[idx::CURRENT],
+                voltage: va,
+                brake_force: o.brake_force,
+                brake_torque: o.brake_torque,
+            });
+        }
+        if n == steps {
+            break;
+        }
+        let sys = HeldInputs { plant, inputs };
+        x = match dopri.as_mut() {
+            None => rk4_step(&sys, t, &x, spec.dt),
+            Some(d) => d.integrate(&sys, t, &x, t + spec.dt)?,
+        };
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(SimError::Diverged(t));
+        }
+    }
+    Ok(Run {
+        samples: out,
+        integrator_stats: dopri.map(|d| d.stats),
+    })
+}

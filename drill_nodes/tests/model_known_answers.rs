@@ -1,0 +1,214 @@
+//! The model against answers known without it: linear natural frequency, steady-state twist,
+//! energy balance, and RK4's order of convergence on the plant itself.
+
+use drill_core::integrate::{rk4_step, Dopri5, OdeSystem};
+use drill_core::model::{idx, DrillString, ForceProfile, HeldInputs, Inputs, PlantParams, State};
+use drill_core::params::{apply_file, ParamSet};
+use nalgebra::SVector;
+use std::path::Path;
+
+fn params(file: &str) -> PlantParams {
+    let mut set = ParamSet::new(PlantParams::SPECS);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../params").join(file);
+    apply_file(&mut set, &path, "drill_plant", "").unwrap();
+    PlantParams::from_set(&set)
+}
+
+fn unloaded(va: f64) -> Inputs {
+    Inputs {
+        armature_voltage: va,
+        weight_on_bit: 0.0,
+        friction_coefficient: 0.0,
+        brake: ForceProfile::ZERO,
+    }
+}
+
+/// Frequency of the free torsional vibration, from the interpolated zero crossings of the
+/// twist after an initial wind-up, with damping removed and the motor open-circuited.
+fn free_vibration_frequency(mut p: PlantParams) -> f64 {
+    p.top_drive_damping_low = 0.0;
+    p.top_drive_damping_high = 0.0;
+    p.bit_damping_low = 0.0;
+    p.bit_damping_high = 0.0;
+    // A vanishing torque constant decouples the motor: it adds neither torque nor damping.
+    p.motor_torque_constant = 1e-12;
+    let plant = DrillString::new(&p);
+    let f_expected = plant.natural_frequency_hz();
+    let sys = HeldInputs {
+        plant: &plant,
+        inputs: unloaded(0.0),
+    };
+    let mut x = State::zeros();
+    x[idx::TWIST] = 0.1;
+    let h = 1.0 / (f_expected * 2000.0);
+    let mut crossings = Vec::new();
+    let mut t = 0.0;
+    while crossings.len() < 21 {
+        assert!(t < 100.0 / f_expected && x[idx::TWIST].is_finite(), "no oscillation: {x}");
+        let next = rk4_step(&sys, t, &x, h);
+        if x[idx::TWIST] > 0.0 && next[idx::TWIST] <= 0.0 {
+            let frac = x[idx::TWIST] / (x[idx::TWIST] - next[idx::TWIST]);
+            crossings.push(t + frac * h);
+        }
+        x = next;
+        t += h;
+    }
+    // 20 full periods between the first and the last downward crossing.
+    20.0 / (crossings[20] - crossings[0])
+}
+
+#[test]
+fn field_free_vibration_is_at_the_linear_natural_frequency() {
+    let f = free_vibration_frequency(params("field.yaml"));
+    assert!((f - 0.5351).abs() < 1e-4, "field: {f} Hz");
+}
+
+#[test]
+fn lab_free_vibration_is_at_the_linear_natural_frequency() {
+    let f = free_vibration_frequency(params("lab_rig.yaml"));
+    assert!((f - 22.17).abs() < 0.01, "lab: {f} Hz");
+}
+
+/// Open loop with a small friction coefficient settles (no stick-slip); the twist must then
+/// carry exactly the bit's damping and friction: φ = −(c2 ω + Tf(ω)) / k.
+#[test]
+fn steady_state_twist_balances_bit_damping_and_friction() {
+    let p = params("field.yaml");
+    let plant = DrillString::new(&p);
+    let inputs = Inputs {
+        armature_voltage: plant.steady_voltage_unloaded(6.0),
+        weight_on_bit: p.bit_rock_weight_on_bit,
+        friction_coefficient: 0.09,
+        brake: ForceProfile::ZERO,
+    };
+    let sys = HeldInputs {
+        plant: &plant,
+        inputs,
+    };
+    // Loaded from rest, the bit would fall into the stick-slip limit cycle that coexists with
+    // the steady state; start instead from unloaded steady rotation at 6 rad/s.
+    let mut x0 = State::zeros();
+    x0[idx::OMEGA_TOP] = 6.0;
+    x0[idx::OMEGA_BIT] = 6.0;
+    x0[idx::TWIST] = -p.bit_damping_low * 6.0 / p.string_stiffness;
+    x0[idx::CURRENT] = (p.top_drive_damping_low + p.bit_damping_low) * 6.0 / p.motor_torque_constant;
+    let mut d = Dopri5::new(1e-11, 1e-11);
+    let x = d.integrate(&sys, 0.0, &x0, 300.0).unwrap();
+    let w = x[idx::OMEGA_BIT];
+    assert!((x[idx::OMEGA_TOP] - w).abs() < 1e-9, "not settled: {x}");
+    let tf = plant.steady_string_torque(w, p.bit_rock_weight_on_bit, 0.09);
+    let expected = -tf / p.string_stiffness;
+    let rel = (x[idx::TWIST] - expected).abs() / expected.abs();
+    assert!(rel < 1e-8, "twist {} vs {expected} (rel {rel})", x[idx::TWIST]);
+    // And the load slowed the open-loop string below its unloaded 6 rad/s.
+    assert!(w < 6.0 && w > 5.0, "w = {w}");
+}
+
+/// The plant augmented with two energy integrals: work put in and work dissipated.
+struct Ledger<'a>(HeldInputs<'a>);
+
+impl OdeSystem<7> for Ledger<'_> {
+    fn rhs(&self, t: f64, y: &SVector<f64, 7>) -> SVector<f64, 7> {
+        let x: State = y.fixed_rows::<5>(0).into();
+        let dx = self.0.rhs(t, &x);
+        let (p_in, p_out) = self.0.plant.power_balance(t, &x, &self.0.inputs);
+        let mut dy = SVector::<f64, 7>::zeros();
+        dy.fixed_rows_mut::<5>(0).copy_from(&dx);
+        dy[5] = p_in;
+        dy[6] = p_out;
+        dy
+    }
+}
+
+fn energy_residual(
+    file: &str,
+    tweak: impl Fn(&mut PlantParams),
+    inputs: impl Fn(&DrillString) -> Inputs,
+    duration: f64,
+) -> f64 {
+    let mut p = params(file);
+    tweak(&mut p);
+    let plant = DrillString::new(&p);
+    let sys = Ledger(HeldInputs {
+        plant: &plant,
+        inputs: inputs(&plant),
+    });
+    let mut d = Dopri5::new(1e-12, 1e-12);
+    let y = d
+        .integrate(&sys, 0.0, &SVector::<f64, 7>::zeros(), duration)
+        .unwrap();
+    let x: State = y.fixed_rows::<5>(0).into();
+    let stored = plant.stored_energy(&x);
+    (y[5] - y[6] - stored).abs() / y[5]
+}
+
+#[test]
+fn energy_balances_through_stick_slip_on_the_field_string() {
+    // Loaded from rest with mu = 0.4: violent stick-slip with backward turns.
+    let rel = energy_residual(
+        "field.yaml",
+        |_| {},
+        |pl| Inputs {
+            armature_voltage: pl.steady_voltage_unloaded(6.0),
+            weight_on_bit: 97347.0,
+            friction_coefficient: 0.4,
+            brake: ForceProfile::ZERO,
+        },
+        40.0,
+    );
+    assert!(rel < 1e-6, "relative energy residual {rel}");
+}
+
+#[test]
+fn energy_balances_with_the_brake_ramping_on_the_lab_rig() {
+    // The adaptive integrator needs a smooth right-hand side to reach 1e-6; the Karnopp stick
+    // band is a discontinuity, so the brake uses the smooth velocity-weakening law here (its
+    // stick phase is tested in contact_laws.rs).
+    let rel = energy_residual(
+        "lab_rig.yaml",
+        |p| p.brake_friction_law = "thesis_tob".into(),
+        |pl| Inputs {
+            armature_voltage: pl.steady_voltage_unloaded(10.472),
+            weight_on_bit: 0.0,
+            friction_coefficient: 0.0,
+            brake: ForceProfile {
+                t0: 1.0,
+                t1: 3.0,
+                from: 0.0,
+                to: 1.5,
+            },
+        },
+        6.0,
+    );
+    assert!(rel < 1e-6, "relative energy residual {rel}");
+}
+
+/// RK4 on the plant (a smooth start-up, no contact) converges at fourth order.
+#[test]
+fn rk4_converges_at_fourth_order_on_the_plant() {
+    let p = params("field.yaml");
+    let plant = DrillString::new(&p);
+    let sys = HeldInputs {
+        plant: &plant,
+        inputs: unloaded(plant.steady_voltage_unloaded(6.0)),
+    };
+    let t_end = 2.0;
+    let reference = Dopri5::new(1e-13, 1e-13)
+        .integrate(&sys, 0.0, &State::zeros(), t_end)
+        .unwrap();
+    let error = |n: usize| {
+        let h = t_end / n as f64;
+        let mut x = State::zeros();
+        for i in 0..n {
+            x = rk4_step(&sys, i as f64 * h, &x, h);
+        }
+        // Scale each state by its size in the reference so the current (kA) does not dominate.
+        (0..4)
+            .map(|k| ((x[k] - reference[k]) / reference[k].abs().max(1e-3)).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let (e1, e2) = (error(200), error(400));
+    let order = (e1 / e2).log2();
+    assert!((order - 4.0).abs() < 0.2, "observed order {order} ({e1:e}, {e2:e})");
+}

@@ -1,0 +1,43 @@
+# Field drill string: thesis Table 3.1 (after Challamel 2000), SI units (REP-103).
+# Load with: drill_sim run --params params/field.yaml   or   --ros-args --params-file params/field.yaml
+#
+# Table 3.1 prints C in "Ns/m" and J in "kg m^2/rad"; for a torsional model they are N m s/rad and
+# kg m^2, which is how they are used here.
+drill_plant:
+  ros__parameters:
+    top_drive.inertia: 79.0          # J1 [kg m^2], Table 3.1
+    top_drive.damping_low: 425.0     # C1 [N m s/rad], Table 3.1
+    top_drive.damping_high: 425.0    # the field set has one damping level
+    bit.inertia: 89.0                # J2 [kg m^2], Table 3.1
+    bit.damping_low: 50.0            # C2 [N m s/rad], Table 3.1
+    bit.damping_high: 50.0
+    damping.switch_speed: 0.0        # no switch in the field set
+    string.stiffness: 473.0          # k [N m/rad], Table 3.1
+    motor.torque_constant: 0.33      # kt [N m/A], Table 3.1
+    motor.back_emf_constant: 0.33    # ke [V s/rad], Table 3.1
+    # R and L are not in the thesis. We keep its equations as printed, with Tm = kt i acting on
+    # the rotary table directly (no gear ratio, eq. 3.3), and choose R for the drive's stiffness:
+    # kt*ke/R = 0.1089/1.089e-5 = 10 000 N m s/rad, so a 1 kN m load change moves the top drive
+    # by 0.1 rad/s (1 rpm) in open loop -- the "tiny variations" of motor speed the thesis
+    # reports under stick-slip (Fig. 3.13). With kt = 0.33 N m/A this means armature currents of
+    # kA and volts of a few V: the thesis's small-motor constants on a field-size string.
+    motor.resistance: 1.089e-5       # R [ohm], chosen as above
+    # L gives an electrical time constant L/R = 10 ms, typical of large DC drives and well
+    # above the 1 ms control period.
+    motor.inductance: 1.089e-7       # L [H], chosen as above
+    motor.max_torque: 12474.0        # [N m], Table 3.1
+    bit.radius: 0.155575             # Rb [m], Navarro-Lopez & Cortes (2007) for this WOB
+    bit_rock.friction_law: thesis_tob   # eqs. 3.6-3.7
+    bit_rock.friction_coefficient: 0.4  # mu [-], top of the 0.09-0.4 range of Table 3.1
+    bit_rock.weight_on_bit: 97347.0  # WOB [N], Table 3.1
+    bit_rock.velocity_threshold: 0.3 # k-bar [rad/s], Table 3.1
+    # Used only when bit_rock.friction_law is karnopp: Navarro-Lopez & Cortes (2007) give
+    # mu_s/mu_c = 0.8/0.5 and an exponential decay exp(-0.9 |w|), i.e. 1/0.9 rad/s.
+    bit_rock.static_ratio: 1.6
+    bit_rock.stribeck_velocity: 1.111
+    bit_rock.stick_velocity: 0.01    # [rad/s] stick band, small beside the 6 rad/s setpoint
+    bit_rock.viscous: 0.0
+    sim.integrator: rk4
+    sim.dt: 0.001                    # [s] 1 kHz; the fastest plant pole is ~1/(7 ms)
+    sim.rel_tol: 1.0e-8
+    sim.abs_tol: 1.0e-10
