@@ -37,6 +37,16 @@ drill_plant:
     bit_rock.stribeck_velocity: 1.111
     bit_rock.stick_velocity: 0.01    # [rad/s] stick band, small beside the 6 rad/s setpoint
     bit_rock.viscous: 0.0
+    # A field string has no brake; these only matter if a brake is commanded in simulation.
+    brake.friction_law: karnopp
+    brake.pad_friction: 0.7
+    brake.effective_radius: 0.04
+    brake.contact_points: 2
+    brake.max_force: 100.0
+    brake.static_ratio: 1.3
+    brake.stribeck_velocity: 1.0
+    brake.stick_velocity: 0.01
+    brake.viscous: 0.0
     sim.integrator: rk4
     sim.dt: 0.001                    # [s] 1 kHz; the fastest plant pole is ~1/(7 ms)
     sim.rel_tol: 1.0e-8

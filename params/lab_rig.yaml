@@ -28,6 +28,10 @@ drill_plant:
     bit_rock.friction_coefficient: 0.0
     bit_rock.weight_on_bit: 0.0
     bit_rock.velocity_threshold: 0.3
+    bit_rock.static_ratio: 1.6
+    bit_rock.stribeck_velocity: 1.111
+    bit_rock.stick_velocity: 0.01
+    bit_rock.viscous: 0.0
     # Brake: rubber pads on an aluminium disc (section 4.1: "rubber-aluminium (R-Al) ... to get a
     # higher friction level"), pressed at two contact points (Fig. 4.6). Dry rubber on metal
     # has mu of about 0.6-0.9; we take 0.7.

@@ -9,7 +9,9 @@ use std::path::Path;
 
 fn params(file: &str) -> PlantParams {
     let mut set = ParamSet::new(PlantParams::SPECS);
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../params").join(file);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../params")
+        .join(file);
     apply_file(&mut set, &path, "drill_plant", "").unwrap();
     PlantParams::from_set(&set)
 }
@@ -70,7 +72,10 @@ fn karnopp_bit_sticks_until_the_string_reaches_the_static_torque() {
     }
     assert!(longest > 1.0, "longest stick phase {longest} s");
     let rel = (torque_at_break - static_torque).abs() / static_torque;
-    assert!(rel < 0.02, "broke free at {torque_at_break} N m, static level {static_torque}");
+    assert!(
+        rel < 0.02,
+        "broke free at {torque_at_break} N m, static level {static_torque}"
+    );
 }
 
 /// A ramped brake on the lab rig raises its torque linearly and slows the open-loop string;
@@ -82,17 +87,31 @@ fn ramped_brake_slows_the_rig_and_release_restores_it() {
     let mut s = spec(10.472, 30.0, 1e-4);
     s.brake_max_force = p.brake_max_force;
     s.brake_events = vec![
-        (5.0, BrakeCommand::Ramp { force: 1.0, ramp_time: 3.0 }),
+        (
+            5.0,
+            BrakeCommand::Ramp {
+                force: 1.0,
+                ramp_time: 3.0,
+            },
+        ),
         (20.0, BrakeCommand::Release),
     ];
     let run = simulate(&plant, &mut OpenLoop::new(&plant), &s).unwrap();
     let at = |t: f64| run.samples[(t / 1e-4).round() as usize];
     assert!((at(6.5).brake_force - 0.5).abs() < 1e-9, "{:?}", at(6.5));
-    assert!((at(4.9).omega_bit - 10.472).abs() < 0.05, "unloaded {:?}", at(4.9));
+    assert!(
+        (at(4.9).omega_bit - 10.472).abs() < 0.05,
+        "unloaded {:?}",
+        at(4.9)
+    );
     let braked = at(19.0).omega_bit;
     assert!(braked < 10.0, "braked speed {braked}");
     // Kinetic level (2 contacts x 0.7 x 1 N x 0.04 m), slipping well above the Stribeck speed.
     let tb = at(19.0).brake_torque;
     assert!((tb - 0.056).abs() < 0.001, "brake torque {tb}");
-    assert!((at(29.9).omega_bit - 10.472).abs() < 0.05, "released {:?}", at(29.9));
+    assert!(
+        (at(29.9).omega_bit - 10.472).abs() < 0.05,
+        "released {:?}",
+        at(29.9)
+    );
 }

@@ -36,14 +36,22 @@ fn open_loop_with_load_sticks_and_slips_like_fig_3_13() {
     let max = omega.iter().cloned().fold(f64::MIN, f64::max);
     assert!(max > 4.0 * 6.0, "bit speed peaks at {max} rad/s");
     let min = omega.iter().cloned().fold(f64::MAX, f64::min);
-    assert!(min < 0.0, "the bit never turned backwards (min {min} rad/s)");
+    assert!(
+        min < 0.0,
+        "the bit never turned backwards (min {min} rad/s)"
+    );
     // Brief: backward speeds are small beside the forward slip (thesis: 0.12 rad/s).
     assert!(min > -1.0, "backward rotation too violent: {min} rad/s");
     let steady = plant.steady_string_torque(6.0, p.bit_rock_weight_on_bit, 0.4);
-    let peak = window.iter().map(|s| s.string_torque.abs()).fold(0.0, f64::max);
+    let peak = window
+        .iter()
+        .map(|s| s.string_torque.abs())
+        .fold(0.0, f64::max);
     assert!(peak > 3.0 * steady, "peak torque {peak} vs steady {steady}");
     // The top drive barely notices (the thesis: "might not be obvious at the surface").
     let top: Vec<f64> = window.iter().map(|s| s.omega_top).collect();
-    let (tmin, tmax) = top.iter().fold((f64::MAX, f64::MIN), |(a, b), &w| (a.min(w), b.max(w)));
+    let (tmin, tmax) = top
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &w| (a.min(w), b.max(w)));
     assert!(tmax - tmin < 0.25 * 6.0, "top drive swings {tmin}..{tmax}");
 }

@@ -9,7 +9,9 @@ use std::path::Path;
 
 fn params(file: &str) -> PlantParams {
     let mut set = ParamSet::new(PlantParams::SPECS);
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../params").join(file);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../params")
+        .join(file);
     apply_file(&mut set, &path, "drill_plant", "").unwrap();
     PlantParams::from_set(&set)
 }
@@ -44,7 +46,10 @@ fn free_vibration_frequency(mut p: PlantParams) -> f64 {
     let mut crossings = Vec::new();
     let mut t = 0.0;
     while crossings.len() < 21 {
-        assert!(t < 100.0 / f_expected && x[idx::TWIST].is_finite(), "no oscillation: {x}");
+        assert!(
+            t < 100.0 / f_expected && x[idx::TWIST].is_finite(),
+            "no oscillation: {x}"
+        );
         let next = rk4_step(&sys, t, &x, h);
         if x[idx::TWIST] > 0.0 && next[idx::TWIST] <= 0.0 {
             let frac = x[idx::TWIST] / (x[idx::TWIST] - next[idx::TWIST]);
@@ -91,7 +96,8 @@ fn steady_state_twist_balances_bit_damping_and_friction() {
     x0[idx::OMEGA_TOP] = 6.0;
     x0[idx::OMEGA_BIT] = 6.0;
     x0[idx::TWIST] = -p.bit_damping_low * 6.0 / p.string_stiffness;
-    x0[idx::CURRENT] = (p.top_drive_damping_low + p.bit_damping_low) * 6.0 / p.motor_torque_constant;
+    x0[idx::CURRENT] =
+        (p.top_drive_damping_low + p.bit_damping_low) * 6.0 / p.motor_torque_constant;
     let mut d = Dopri5::new(1e-11, 1e-11);
     let x = d.integrate(&sys, 0.0, &x0, 300.0).unwrap();
     let w = x[idx::OMEGA_BIT];
@@ -99,7 +105,11 @@ fn steady_state_twist_balances_bit_damping_and_friction() {
     let tf = plant.steady_string_torque(w, p.bit_rock_weight_on_bit, 0.09);
     let expected = -tf / p.string_stiffness;
     let rel = (x[idx::TWIST] - expected).abs() / expected.abs();
-    assert!(rel < 1e-8, "twist {} vs {expected} (rel {rel})", x[idx::TWIST]);
+    assert!(
+        rel < 1e-8,
+        "twist {} vs {expected} (rel {rel})",
+        x[idx::TWIST]
+    );
     // And the load slowed the open-loop string below its unloaded 6 rad/s.
     assert!(w < 6.0 && w > 5.0, "w = {w}");
 }
@@ -210,5 +220,8 @@ fn rk4_converges_at_fourth_order_on_the_plant() {
     };
     let (e1, e2) = (error(200), error(400));
     let order = (e1 / e2).log2();
-    assert!((order - 4.0).abs() < 0.2, "observed order {order} ({e1:e}, {e2:e})");
+    assert!(
+        (order - 4.0).abs() < 0.2,
+        "observed order {order} ({e1:e}, {e2:e})"
+    );
 }

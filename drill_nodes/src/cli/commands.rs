@@ -1,7 +1,9 @@
 use super::args::{Cli, Command, IntegratorArg, ModelArgs, ParamsArgs, ParamsFormat, RunArgs};
 use crate::control;
 use crate::model::{BrakeCommand, DrillString, PlantParams};
-use crate::params::{apply_file, parse_scalar, ParamError, ParamSet, ParamsFileError, Range, Value};
+use crate::params::{
+    apply_file, fmt_bound, parse_scalar, ParamError, ParamSet, ParamsFileError, Range, Value,
+};
 use crate::sim::{simulate, write_csv, Integrator, RunSpec, Sample, SimError};
 use crate::spectra::{amplitude_spectrum, stick_slip_severity, stick_time_fraction, Window};
 use std::fs::File;
@@ -47,9 +49,9 @@ fn load_params(m: &ModelArgs) -> Result<ParamSet, CliError> {
         apply_file(&mut set, path, PLANT_NODE, "")?;
     }
     for kv in &m.param {
-        let (name, value) = kv.split_once('=').ok_or_else(|| {
-            CliError::Usage(format!("--param '{kv}': expected NAME=VALUE"))
-        })?;
+        let (name, value) = kv
+            .split_once('=')
+            .ok_or_else(|| CliError::Usage(format!("--param '{kv}': expected NAME=VALUE")))?;
         set.set(name.trim(), parse_scalar(value.trim()))
             .map_err(|e| CliError::Usage(format!("--param {kv}: {e}")))?;
     }
@@ -97,8 +99,18 @@ fn parse_brake(spec: &str) -> Result<(f64, BrakeCommand), CliError> {
 
 fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     let mut set = load_params(&a.model)?;
-    set_flag(&mut set, "--mu", "bit_rock.friction_coefficient", a.mu.map(Value::Double))?;
-    set_flag(&mut set, "--wob", "bit_rock.weight_on_bit", a.wob.map(Value::Double))?;
+    set_flag(
+        &mut set,
+        "--mu",
+        "bit_rock.friction_coefficient",
+        a.mu.map(Value::Double),
+    )?;
+    set_flag(
+        &mut set,
+        "--wob",
+        "bit_rock.weight_on_bit",
+        a.wob.map(Value::Double),
+    )?;
     set_flag(&mut set, "--dt", "sim.dt", a.dt.map(Value::Double))?;
     let integ = a.integrator.map(|i| {
         Value::Str(match i {
@@ -187,13 +199,17 @@ fn run_cmd(a: RunArgs) -> Result<(), CliError> {
 fn summarize(plant: &DrillString, spec: &RunSpec, samples: &[Sample], from: f64) -> String {
     let window: Vec<&Sample> = samples.iter().filter(|s| s.t >= from).collect();
     if window.len() < 4 {
-        return format!("metrics: window from {from} s is empty (run longer or pass --metrics-from)");
+        return format!(
+            "metrics: window from {from} s is empty (run longer or pass --metrics-from)"
+        );
     }
     let omega: Vec<f64> = window.iter().map(|s| s.omega_bit).collect();
     let dt = window[1].t - window[0].t;
     let (lo, hi) = omega
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &w| (l.min(w), h.max(w)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &w| {
+            (l.min(w), h.max(w))
+        });
     let mean = omega.iter().sum::<f64>() / omega.len() as f64;
     let (f_peak, a_peak) = amplitude_spectrum(&omega, 1.0 / dt, Window::Hann).peak();
     let peak_torque = window
@@ -206,16 +222,24 @@ fn summarize(plant: &DrillString, spec: &RunSpec, samples: &[Sample], from: f64)
         if loaded { spec.weight_on_bit } else { 0.0 },
         spec.friction_coefficient,
     );
+    // The steady drilling torque is defined for bit-rock load alone; a brake changes it.
+    let torque_line = if steady > 1e-9 && spec.brake_events.is_empty() {
+        format!(
+            "peak |string torque| {peak_torque:.4} N m = {:.2}x the steady drilling torque {steady:.4} N m",
+            peak_torque / steady
+        )
+    } else {
+        format!("peak |string torque| {peak_torque:.4} N m")
+    };
     format!(
         "window {from}..{} s: bit speed min {lo:.3} max {hi:.3} mean {mean:.3} rad/s (max {:.2}x setpoint)\n\
          stick-slip severity (max-min)/(2 mean) = {:.3}; stick time (|w_bit| < 0.1 rad/s) = {:.1} %\n\
          dominant frequency of w_bit (Hann, mean removed) = {f_peak:.3} Hz, amplitude {a_peak:.3} rad/s\n\
-         peak |string torque| {peak_torque:.1} N m = {:.2}x the steady drilling torque {steady:.1} N m",
+         {torque_line}",
         spec.duration,
         hi / spec.setpoint,
         stick_slip_severity(&omega),
         100.0 * stick_time_fraction(&omega, 0.1),
-        if steady > 0.0 { peak_torque / steady } else { f64::NAN },
     )
 }
 
@@ -224,7 +248,7 @@ fn params_cmd(a: ParamsArgs) -> Result<(), CliError> {
     let mut out = String::new();
     let range = |r: Range| match r {
         Range::Any => "any".to_string(),
-        Range::Float { min, max } => format!("[{min:e}, {max:e}]"),
+        Range::Float { min, max } => format!("[{}, {}]", fmt_bound(min), fmt_bound(max)),
         Range::Integer { min, max } => format!("[{min}, {max}]"),
         Range::OneOf(v) => v.join(" | "),
     };
@@ -265,7 +289,10 @@ fn params_cmd(a: ParamsArgs) -> Result<(), CliError> {
                     Value::Str(s) => s.to_string(),
                     other => other.to_string(),
                 };
-                out += &format!("    {}: {}  # [{}] {}\n", s.name, text, s.unit, s.description);
+                out += &format!(
+                    "    {}: {}  # [{}] {}\n",
+                    s.name, text, s.unit, s.description
+                );
             }
         }
     }

@@ -33,7 +33,10 @@ pub trait Controller: Send {
 }
 
 /// Builds a controller by name, or says which names exist.
-pub fn by_name(name: &str, plant: &crate::model::DrillString) -> Result<Box<dyn Controller>, String> {
+pub fn by_name(
+    name: &str,
+    plant: &crate::model::DrillString,
+) -> Result<Box<dyn Controller>, String> {
     match name {
         "open_loop" => Ok(Box::new(OpenLoop::new(plant))),
         other => Err(format!(

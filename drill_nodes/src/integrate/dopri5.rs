@@ -103,7 +103,10 @@ impl Dopri5 {
             let step = if landing { remaining } else { h };
             let k2 = sys.rhs(t + C2 * step, &(x + k1 * (A21 * step)));
             let k3 = sys.rhs(t + C3 * step, &(x + (k1 * A31 + k2 * A32) * step));
-            let k4 = sys.rhs(t + C4 * step, &(x + (k1 * A41 + k2 * A42 + k3 * A43) * step));
+            let k4 = sys.rhs(
+                t + C4 * step,
+                &(x + (k1 * A41 + k2 * A42 + k3 * A43) * step),
+            );
             let k5 = sys.rhs(
                 t + C5 * step,
                 &(x + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * step),

@@ -163,9 +163,15 @@ mod tests {
         let mut b = BrakeActuator::new(10.0);
         b.command(BrakeCommand::Sudden { force: 2.0 }, 0.0).unwrap();
         let before = b;
-        assert!(b.command(BrakeCommand::Sudden { force: -1.0 }, 1.0).is_err());
-        assert!(b.command(BrakeCommand::Sudden { force: 11.0 }, 1.0).is_err());
-        assert!(b.command(BrakeCommand::Sudden { force: f64::NAN }, 1.0).is_err());
+        assert!(b
+            .command(BrakeCommand::Sudden { force: -1.0 }, 1.0)
+            .is_err());
+        assert!(b
+            .command(BrakeCommand::Sudden { force: 11.0 }, 1.0)
+            .is_err());
+        assert!(b
+            .command(BrakeCommand::Sudden { force: f64::NAN }, 1.0)
+            .is_err());
         let e = b
             .command(
                 BrakeCommand::Ramp {

@@ -103,7 +103,9 @@ mod tests {
 
     #[test]
     fn thesis_law_peaks_at_threshold_with_full_scale() {
-        let law = ThesisTob { velocity_threshold: 0.3 };
+        let law = ThesisTob {
+            velocity_threshold: 0.3,
+        };
         assert_relative_eq!(law.torque(0.3, 100.0, 0.0), 100.0, epsilon = 1e-12);
         assert!(law.torque(0.2, 100.0, 0.0) < 100.0);
         assert!(law.torque(0.4, 100.0, 0.0) < 100.0);

@@ -76,19 +76,26 @@ pub fn parse_entries(text: &str) -> Result<Vec<Entry>, (Option<usize>, String)> 
         let msg = e.to_string();
         (yaml_error_line(&e), msg)
     })?;
-    let root = root
-        .as_mapping()
-        .ok_or((None, "top level must be a mapping of node names".to_string()))?;
+    let root = root.as_mapping().ok_or((
+        None,
+        "top level must be a mapping of node names".to_string(),
+    ))?;
     let mut out = Vec::new();
     for (node_name, section) in root.iter() {
         let line = line_of(node_name.span());
         let section = section.as_mapping().ok_or((
             line,
-            format!("node '{}' must map to 'ros__parameters:'", node_name.as_str()),
+            format!(
+                "node '{}' must map to 'ros__parameters:'",
+                node_name.as_str()
+            ),
         ))?;
         let params = section.get_node("ros__parameters").ok_or((
             line,
-            format!("node '{}' has no 'ros__parameters:' key", node_name.as_str()),
+            format!(
+                "node '{}' has no 'ros__parameters:' key",
+                node_name.as_str()
+            ),
         ))?;
         for (key, _) in section.iter() {
             if key.as_str() != "ros__parameters" {
@@ -245,7 +252,11 @@ mod tests {
     fn section_matching_follows_rcl() {
         assert!(section_matches("/**", "drill_plant", ""));
         assert!(section_matches("drill_plant", "drill_plant", "/drill"));
-        assert!(section_matches("/drill/drill_plant", "drill_plant", "/drill"));
+        assert!(section_matches(
+            "/drill/drill_plant",
+            "drill_plant",
+            "/drill"
+        ));
         assert!(!section_matches("drill_controller", "drill_plant", ""));
     }
 }

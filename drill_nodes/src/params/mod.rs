@@ -4,6 +4,8 @@ mod file;
 mod set;
 mod spec;
 
-pub use file::{apply_file, parse_entries, parse_scalar, read_entries, section_matches, Entry, ParamsFileError};
+pub use file::{
+    apply_file, parse_entries, parse_scalar, read_entries, section_matches, Entry, ParamsFileError,
+};
 pub use set::{ParamError, ParamSet};
-pub use spec::{FromValue, IntoValue, Kind, ParamSpec, Range, Value};
+pub use spec::{fmt_bound, FromValue, IntoValue, Kind, ParamSpec, Range, Value};

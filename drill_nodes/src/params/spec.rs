@@ -38,6 +38,15 @@ impl fmt::Display for Value {
     }
 }
 
+/// A bound written the way people read it: plain for everyday magnitudes, `1e9` otherwise.
+pub fn fmt_bound(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// The ROS 2 parameter type of a declaration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
@@ -63,9 +72,15 @@ impl fmt::Display for Kind {
 pub enum Range {
     Any,
     /// Inclusive bounds, like `rcl_interfaces/FloatingPointRange`.
-    Float { min: f64, max: f64 },
+    Float {
+        min: f64,
+        max: f64,
+    },
     /// Inclusive bounds, like `rcl_interfaces/IntegerRange`.
-    Integer { min: i64, max: i64 },
+    Integer {
+        min: i64,
+        max: i64,
+    },
     /// One of a fixed set of names.
     OneOf(&'static [&'static str]),
 }
@@ -105,8 +120,11 @@ impl ParamSpec {
                     Ok(())
                 } else {
                     Err(format!(
-                        "'{}' = {v} {} is outside [{min}, {max}]",
-                        self.name, self.unit
+                        "'{}' = {v} {} is outside [{}, {}]",
+                        self.name,
+                        self.unit,
+                        fmt_bound(min),
+                        fmt_bound(max)
                     ))
                 }
             }
@@ -202,7 +220,10 @@ impl IntoValue for String {
 
 /// Declares a parameter struct and its [`ParamSpec`] table in one place.
 ///
-/// ```ignore
+/// ```
+/// use drill_core::declare_params;
+/// use drill_core::params::Range;
+///
 /// declare_params! {
 ///     pub struct Example {
 ///         /// Upper inertia.
@@ -210,6 +231,8 @@ impl IntoValue for String {
 ///             range Range::Float { min: 1e-6, max: 1e6 };
 ///     }
 /// }
+/// assert_eq!(Example::default().inertia, 79.0);
+/// assert_eq!(Example::SPECS[0].description, "Upper inertia.");
 /// ```
 /// The doc comment of each field becomes its description.
 #[macro_export]

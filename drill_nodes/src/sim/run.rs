@@ -77,10 +77,9 @@ pub fn simulate(
         let t = n as f64 * spec.dt;
         while next_event < events.len() && events[next_event].0 <= t + 0.5 * spec.dt {
             let (te, cmd) = events[next_event];
-            brake.command(cmd, t).map_err(|e| SimError::Brake {
-                t: te,
-                reason: e.0,
-            })?;
+            brake
+                .command(cmd, t)
+                .map_err(|e| SimError::Brake { t: te, reason: e.0 })?;
             next_event += 1;
         }
         let loaded = spec.load_at.is_some_and(|tl| t >= tl - 0.5 * spec.dt);

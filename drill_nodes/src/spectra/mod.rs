@@ -22,9 +22,7 @@ impl Window {
         match self {
             Window::Rectangular => vec![1.0; n],
             Window::Hann => (0..n)
-                .map(|i| {
-                    0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / n as f64).cos()
-                })
+                .map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / n as f64).cos())
                 .collect(),
         }
     }
@@ -47,7 +45,10 @@ impl Spectrum {
             .iter()
             .zip(&self.magnitudes)
             .skip(1)
-            .fold((0.0, 0.0), |best, (&f, &m)| if m > best.1 { (f, m) } else { best })
+            .fold(
+                (0.0, 0.0),
+                |best, (&f, &m)| if m > best.1 { (f, m) } else { best },
+            )
     }
 }
 
@@ -74,7 +75,9 @@ pub fn amplitude_spectrum(signal: &[f64], sample_rate: f64, window: Window) -> S
     FftPlanner::new().plan_fft_forward(n).process(&mut buf);
     let bins = n / 2 + 1;
     let scale = 2.0 / (n as f64 * gain);
-    let frequencies = (0..bins).map(|k| k as f64 * sample_rate / n as f64).collect();
+    let frequencies = (0..bins)
+        .map(|k| k as f64 * sample_rate / n as f64)
+        .collect();
     let magnitudes = (0..bins)
         .map(|k| {
             // DC and Nyquist appear once in a real signal's spectrum, not twice.
@@ -102,7 +105,9 @@ pub fn stick_slip_severity(omega: &[f64]) -> f64 {
     }
     let (lo, hi) = omega
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &w| (lo.min(w), hi.max(w)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &w| {
+            (lo.min(w), hi.max(w))
+        });
     let mean = omega.iter().sum::<f64>() / omega.len() as f64;
     if hi == lo {
         0.0

@@ -1,0 +1,145 @@
+//! `drill_sim` as a user runs it: the fixed interface of `run`, and errors that name the flag
+//! or the line and exit with status 2.
+
+use assert_cmd::Command;
+use std::path::PathBuf;
+
+fn repo(path: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join(path)
+}
+
+fn drill_sim() -> Command {
+    Command::cargo_bin("drill_sim").unwrap()
+}
+
+#[test]
+fn run_writes_the_documented_csv_columns_in_si_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("run.csv");
+    drill_sim()
+        .args(["run", "--params"])
+        .arg(repo("params/field.yaml"))
+        .args([
+            "--controller",
+            "open_loop",
+            "--setpoint",
+            "6",
+            "--mu",
+            "0.4",
+        ])
+        .args(["--load-at", "2", "--duration", "5", "--dt", "0.01", "--csv"])
+        .arg(&csv)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        &header[..7],
+        &[
+            "t",
+            "omega_top",
+            "omega_bit",
+            "twist",
+            "tob",
+            "motor_torque",
+            "wob"
+        ]
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 501, "0..5 s at 0.01 s inclusive");
+    let last = rows.last().unwrap();
+    assert!((last[0] - 5.0).abs() < 1e-9);
+    // WOB switches from 0 to Table 3.1's value at the load time.
+    assert_eq!(rows[199][6], 0.0);
+    assert_eq!(rows[200][6], 97347.0);
+    // twist = theta_bit - theta_top
+    let (twist, th_top, th_bit) = (last[3], last[8], last[9]);
+    assert!((twist - (th_bit - th_top)).abs() < 1e-9);
+}
+
+#[test]
+fn csv_to_stdout_and_summary_to_stderr() {
+    let out = drill_sim()
+        .args(["run", "--duration", "1", "--dt", "0.1", "--csv", "-"])
+        .assert()
+        .success();
+    let o = out.get_output();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.starts_with("t,omega_top,omega_bit,twist,tob,motor_torque,wob"));
+    assert_eq!(stdout.lines().count(), 12);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("0.5351 Hz"), "{stderr}");
+}
+
+fn fails_with(args: &[&str], needle: &str) {
+    let out = drill_sim().args(args).assert().code(2);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(
+        err.contains(needle),
+        "stderr for {args:?} lacks '{needle}':\n{err}"
+    );
+}
+
+#[test]
+fn bad_flags_and_values_exit_2_naming_the_flag() {
+    fails_with(&["run", "--bogus"], "--bogus");
+    fails_with(&["run", "--mu", "abc"], "--mu");
+    fails_with(&["run", "--mu", "-0.1"], "--mu");
+    fails_with(&["run", "--duration", "0"], "--duration");
+    fails_with(&["run", "--dt", "nan"], "--dt");
+    fails_with(&["run", "--controller", "magic"], "--controller");
+    fails_with(&["run", "--controller", "magic"], "open_loop");
+    fails_with(&["run", "--brake", "1:slam:2"], "--brake");
+    fails_with(&["run", "-p", "bit.radius=-1"], "bit.radius");
+    fails_with(&["run", "-p", "no.such=1"], "no.such");
+    fails_with(&["run", "--integrator", "euler"], "--integrator");
+}
+
+#[test]
+fn a_malformed_params_file_names_its_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("bad.yaml");
+    std::fs::write(
+        &f,
+        "drill_plant:\n  ros__parameters:\n    bit.inertia: 89.0\n    string.stiffness: -3.0\n",
+    )
+    .unwrap();
+    fails_with(
+        &["run", "--params", f.to_str().unwrap()],
+        &format!("{}:4:", f.display()),
+    );
+    std::fs::write(
+        &f,
+        "drill_plant:\n  ros__parameters:\n    bit.inertai: 89.0\n",
+    )
+    .unwrap();
+    fails_with(
+        &["run", "--params", f.to_str().unwrap()],
+        "bad.yaml:3: unknown parameter 'bit.inertai'",
+    );
+}
+
+#[test]
+fn params_yaml_output_loads_back_unchanged() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = drill_sim()
+        .args(["params", "--format", "yaml", "--params"])
+        .arg(repo("params/lab_rig.yaml"))
+        .assert()
+        .success();
+    let yaml = dir.path().join("dump.yaml");
+    std::fs::write(&yaml, &out.get_output().stdout).unwrap();
+    let again = drill_sim()
+        .args(["params", "--format", "yaml", "--params"])
+        .arg(&yaml)
+        .assert()
+        .success();
+    assert_eq!(out.get_output().stdout, again.get_output().stdout);
+    let text = String::from_utf8_lossy(&out.get_output().stdout);
+    assert!(text.contains("top_drive.inertia: 0.004615"), "{text}");
+}

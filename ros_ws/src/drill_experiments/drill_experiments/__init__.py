@@ -1,0 +1,1 @@
+"""Experiments, plots and analysis for the drill-string product (the Python side)."""

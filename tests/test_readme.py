@@ -1,0 +1,92 @@
+"""The README's commands, run as a newcomer would, and its figures checked against real output."""
+
+from __future__ import annotations
+
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from conftest import ROOT
+
+README = (ROOT / "README.md").read_text()
+
+
+def shell_blocks() -> list[str]:
+    return re.findall(r"```bash\n(.*?)```", README, flags=re.S)
+
+
+def user_commands() -> list[str]:
+    cmds = []
+    for block in shell_blocks():
+        for line in block.splitlines():
+            line = line.split("  #")[0].strip()
+            if line.startswith(("drill_sim ", "python -m ")):
+                cmds.append(line)
+    return cmds
+
+
+def test_readme_lists_the_commands_we_test():
+    cmds = user_commands()
+    assert any(c.startswith("drill_sim run") for c in cmds)
+    assert any(c.startswith("drill_sim params") for c in cmds)
+    assert any("plot_run" in c for c in cmds)
+    assert "make test" in README and "make demo" in README
+
+
+@pytest.mark.parametrize("cmd", user_commands())
+def test_readme_command_runs(cmd: str, scratch: Path):
+    argv = shlex.split(cmd)
+    if argv[0] == "python":
+        argv[0] = sys.executable
+    # Commands run in order within one scratch dir, so plot_run finds the CSV run made;
+    # re-create what it needs when run alone.
+    if "plot_run" in cmd:
+        subprocess.run(
+            ["drill_sim", "run", "--params", "params/field.yaml", "--mu", "0.4", "--load-at", "2",
+             "--duration", "100", "--csv", "bags/fig_3_13.csv"],
+            cwd=scratch, check=True, capture_output=True,
+        )
+    r = subprocess.run(argv, cwd=scratch, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, f"{cmd}\n{r.stderr}"
+    for out in re.findall(r"(?:--csv|-o) (\S+)", cmd):
+        p = scratch / out
+        assert p.exists() and p.stat().st_size > 1000, f"{cmd} did not write {out}"
+
+
+def test_env_sh_puts_the_tools_on_path():
+    r = subprocess.run(
+        ["bash", "-c", "source env.sh && command -v drill_sim && python -c 'import drill_experiments'"],
+        cwd=ROOT, capture_output=True, text=True,
+    )
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().endswith("target/release/drill_sim")
+
+
+def test_params_table_is_the_one_the_code_declares():
+    table = subprocess.run(
+        ["drill_sim", "params", "--format", "markdown"], capture_output=True, text=True, check=True
+    ).stdout.strip()
+    m = re.search(r"<!-- params-table:start -->\n(.*?)\n<!-- params-table:end -->", README, re.S)
+    assert m, "README lost its params table markers"
+    assert m.group(1).strip() == table, "README's table differs from `drill_sim params --format markdown`"
+
+
+def test_make_demo_writes_what_the_readme_shows(tmp_path: Path):
+    out = tmp_path / "demo"
+    r = subprocess.run(
+        ["make", "-s", "demo", f"DEMO_DIR={out}"], cwd=ROOT, capture_output=True, text=True,
+        timeout=600,
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+    png = out / "fig_3_13.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert f"plot:        {png}" in r.stdout
+    summary = (out / "fig_3_13.summary.txt").read_text()
+    # The README quotes the summary; every quoted line must be what the demo really prints.
+    quoted = re.search(r"```text\n(linear natural frequency.*?)```", README, re.S).group(1)
+    for line in quoted.strip().splitlines():
+        assert line in summary, f"README quotes a line the demo does not print:\n{line}\n---\n{summary}"
