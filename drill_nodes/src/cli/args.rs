@@ -27,14 +27,46 @@ pub struct ModelArgs {
     pub param: Vec<String>,
 }
 
+/// Which controller runs, shared by every subcommand that simulates.
+#[derive(Debug, Args)]
+pub struct ControllerArgs {
+    /// Controller: open_loop, pid_motor, pid_bit, gain_scheduled, stiff_pi, soft_torque or
+    /// ztorque (default: controller.mode).
+    #[arg(long, value_name = "NAME")]
+    pub controller: Option<String>,
+    /// WOB regulation on filtered motor torque (default: wob_regulation.mode; auto = on for
+    /// gain_scheduled only).
+    #[arg(long, value_enum, value_name = "MODE")]
+    pub wob_regulation: Option<WobRegulationArg>,
+    /// Feed back the observer's bit speed (from surface signals) instead of the measured one.
+    #[arg(long)]
+    pub observer: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum WobRegulationArg {
+    Auto,
+    On,
+    Off,
+}
+
+impl WobRegulationArg {
+    pub fn name(self) -> &'static str {
+        match self {
+            WobRegulationArg::Auto => "auto",
+            WobRegulationArg::On => "on",
+            WobRegulationArg::Off => "off",
+        }
+    }
+}
+
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct RunArgs {
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Controller driving the top drive.
-    #[arg(long, default_value = "open_loop", value_name = "NAME")]
-    pub controller: String,
+    #[command(flatten)]
+    pub controller: ControllerArgs,
     /// Speed setpoint [rad/s].
     #[arg(long, default_value_t = 6.0, value_name = "RAD_PER_S", value_parser = finite)]
     pub setpoint: f64,

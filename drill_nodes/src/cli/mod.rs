@@ -1,7 +1,42 @@
-//! The `drill_sim` command line: argument definitions and what each subcommand does.
+//! The `drill_sim` command line: argument definitions and one module per subcommand.
 
 mod args;
-mod commands;
+mod model;
+mod params_cmd;
+mod run;
 
-pub use args::Cli;
-pub use commands::{run, CliError};
+pub use args::{Cli, Command, ControllerArgs, ModelArgs};
+pub use model::{Model, CONTROLLER_NODE, PLANT_NODE};
+
+use crate::params::ParamsFileError;
+use crate::sim::SimError;
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum CliError {
+    /// A bad flag value: exit status 2, like clap's own usage errors.
+    #[error("{0}")]
+    Usage(String),
+    #[error(transparent)]
+    ParamsFile(#[from] ParamsFileError),
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error("{0}")]
+    Io(String),
+}
+
+impl CliError {
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CliError::Usage(_) | CliError::ParamsFile(_) => 2,
+            CliError::Sim(_) | CliError::Io(_) => 1,
+        }
+    }
+}
+
+pub fn run(cli: Cli) -> Result<(), CliError> {
+    match cli.command {
+        Command::Run(a) => run::run_cmd(a),
+        Command::Params(a) => params_cmd::params_cmd(a),
+    }
+}

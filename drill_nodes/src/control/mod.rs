@@ -1,13 +1,35 @@
 //! Controllers: plain objects stepped with measurements and a period, returning the motor
 //! command. No DDS here, so the same code drives `drill_sim`, the ROS controller node and,
 //! later, the rig.
+//!
+//! [`ControlStack`] is the whole loop a node runs each period: the bit-speed observer, the
+//! chosen speed controller, the drive's current loop and WOB regulation.
 
+mod baselines;
+mod drive;
+pub mod filters;
+mod gain_schedule;
+mod observer;
 mod open_loop;
+mod params;
+mod pid;
+mod speed_pid;
+mod wob;
 
+pub use baselines::{SoftTorque, StiffPi, ZTorque, ZTorqueFilters};
+pub use drive::{Command, Drive};
+pub use gain_schedule::{GainScheduled, Schedule, ScheduleVariable};
+pub use observer::{BitObserver, Estimate};
 pub use open_loop::OpenLoop;
+pub use params::{schedule_is_consistent, ControllerParams, CONTROLLER_NAMES};
+pub use pid::{Pid, PidGains, PidTerms};
+pub use speed_pid::{Feedback, SpeedPid};
+pub use wob::{WobRegulator, WobRegulatorConfig};
 
-/// What a controller may read at one control instant. On a real rig `omega_bit` comes from a
-/// downhole sensor or an observer; in simulation it is the plant's state.
+use crate::model::DrillString;
+
+/// What a controller may read at one control instant. `omega_bit` and `torque_on_bit` come
+/// from a downhole sensor (or the simulation) or from the observer, as configured.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Measurement {
     /// [s]
@@ -20,31 +42,236 @@ pub struct Measurement {
     pub motor_current: f64,
     /// [N m]
     pub motor_torque: f64,
+    /// [N m]
+    pub torque_on_bit: f64,
 }
 
-/// A speed controller that commands the armature voltage.
+/// A speed controller.
 pub trait Controller: Send {
-    /// The name used on the command line and in parameter files.
+    /// The name used on the command line and in `controller.mode`.
     fn name(&self) -> &'static str;
     /// Forgets all internal state (integrators, filters).
     fn reset(&mut self);
-    /// The armature voltage [V] to apply for the next `dt` seconds.
-    fn update(&mut self, m: &Measurement, setpoint: f64, dt: f64) -> f64;
+    /// The command for the next `dt` seconds.
+    fn update(&mut self, m: &Measurement, setpoint: f64, dt: f64) -> Command;
 }
 
-/// Builds a controller by name, or says which names exist.
-pub fn by_name(
-    name: &str,
-    plant: &crate::model::DrillString,
-) -> Result<Box<dyn Controller>, String> {
-    match name {
-        "open_loop" => Ok(Box::new(OpenLoop::new(plant))),
-        other => Err(format!(
-            "unknown controller '{other}'; available: {}",
-            CONTROLLER_NAMES.join(", ")
-        )),
+/// The string's characteristic impedance for the baselines [N m s/rad].
+pub fn impedance(p: &ControllerParams, plant: &DrillString) -> f64 {
+    if p.impedance > 0.0 {
+        p.impedance
+    } else {
+        (plant.k * plant.j_bit).sqrt()
     }
 }
 
-/// The controllers [`by_name`] knows.
-pub const CONTROLLER_NAMES: &[&str] = &["open_loop"];
+/// The gain schedule described by the parameters.
+pub fn schedule(p: &ControllerParams) -> Schedule {
+    Schedule {
+        variable: if p.schedule_variable == "bit_speed" {
+            ScheduleVariable::BitSpeed
+        } else {
+            ScheduleVariable::TorqueOnBit
+        },
+        interpolate: p.schedule_interpolation == "linear",
+        breakpoints: p.schedule_breakpoints.clone(),
+        gains: (0..p.schedule_breakpoints.len())
+            .map(|i| PidGains {
+                kp: p.schedule_kp[i],
+                ki: p.schedule_ki[i],
+                kd: p.schedule_kd[i],
+                n: p.schedule_derivative_filter,
+            })
+            .collect(),
+    }
+}
+
+/// Builds the controller `p.mode` names for `plant`.
+pub fn build(p: &ControllerParams, plant: &DrillString) -> Box<dyn Controller> {
+    let tmax = plant.max_torque;
+    let z = impedance(p, plant);
+    let pid = |kp, ki, kd, n| PidGains { kp, ki, kd, n };
+    match p.mode.as_str() {
+        "open_loop" => Box::new(OpenLoop::new(plant)),
+        "pid_motor" => Box::new(SpeedPid::new(
+            Feedback::TopDrive,
+            pid(
+                p.pid_motor_kp,
+                p.pid_motor_ki,
+                p.pid_motor_kd,
+                p.pid_motor_derivative_filter,
+            ),
+            tmax,
+        )),
+        "pid_bit" => Box::new(SpeedPid::new(
+            Feedback::Bit,
+            pid(
+                p.pid_bit_kp,
+                p.pid_bit_ki,
+                p.pid_bit_kd,
+                p.pid_bit_derivative_filter,
+            ),
+            tmax,
+        )),
+        "gain_scheduled" => Box::new(GainScheduled::new(schedule(p), p.startup_ramp_rate, tmax)),
+        "stiff_pi" => Box::new(StiffPi::new(
+            p.stiff_pi_kp_per_impedance * z,
+            p.stiff_pi_ki_per_inertia * plant.j_top,
+            tmax,
+        )),
+        "soft_torque" => Box::new(SoftTorque::new(
+            p.soft_torque_kp_per_impedance * z,
+            (2.0 * std::f64::consts::PI * p.soft_torque_frequency).powi(2) * plant.j_top,
+            p.soft_torque_inertia_compensation * plant.j_top,
+            tmax,
+        )),
+        "ztorque" => Box::new(ZTorque::new(
+            p.stiff_pi_kp_per_impedance * z,
+            p.stiff_pi_ki_per_inertia * plant.j_top,
+            plant.j_top,
+            z,
+            ZTorqueFilters {
+                speed: p.ztorque_speed_filter,
+                torque: p.ztorque_torque_filter,
+                highpass: p.ztorque_highpass,
+                factor: p.ztorque_impedance_factor,
+            },
+            tmax,
+        )),
+        // `controller.mode` is validated against CONTROLLER_NAMES when set.
+        other => unreachable!("unvalidated controller '{other}'"),
+    }
+}
+
+/// What the loop reads from the plant or the rig each period.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sensors {
+    pub t: f64,
+    pub omega_top: f64,
+    /// Downhole (or simulated) bit speed; ignored when the observer supplies it.
+    pub omega_bit: f64,
+    pub motor_current: f64,
+    /// Downhole (or simulated) torque on bit; ignored when the observer supplies it.
+    pub torque_on_bit: f64,
+}
+
+/// What the loop commands each period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Actuation {
+    /// Armature voltage [V].
+    pub voltage: f64,
+    /// The controller's torque command after the motor limit [N m], if it commands torque.
+    pub torque_command: Option<f64>,
+    /// Weight on bit to apply [N], after WOB regulation.
+    pub weight_on_bit: f64,
+    /// The observer's estimate this period.
+    pub estimate: Estimate,
+}
+
+/// Observer, speed controller, drive and WOB regulation, stepped together.
+pub struct ControlStack {
+    controller: Box<dyn Controller>,
+    drive: Drive,
+    observer: BitObserver,
+    use_observer: bool,
+    wob: Option<WobRegulator>,
+    kt: f64,
+}
+
+impl ControlStack {
+    pub fn new(p: &ControllerParams, plant: &DrillString) -> Self {
+        let wob_on = match p.wob_regulation_mode.as_str() {
+            "on" => true,
+            "off" => false,
+            _ => p.mode == "gain_scheduled",
+        };
+        Self {
+            controller: build(p, plant),
+            drive: Drive::new(plant, p.drive_current_time_constant),
+            observer: BitObserver::new(plant, p.observer_pole_scale),
+            use_observer: p.bit_speed_source == "observer",
+            wob: wob_on.then(|| {
+                WobRegulator::new(WobRegulatorConfig {
+                    cutoff: p.wob_regulation_cutoff,
+                    threshold: p.wob_regulation_threshold,
+                    release: p.wob_regulation_release,
+                    reduce_rate: p.wob_regulation_reduce_rate,
+                    restore_rate: p.wob_regulation_restore_rate,
+                    min_fraction: p.wob_regulation_min_fraction,
+                    max_torque: plant.max_torque,
+                })
+            }),
+            kt: plant.kt,
+        }
+    }
+
+    /// The loop for controller `mode` with every other parameter at its default.
+    ///
+    /// # Panics
+    /// If `mode` is not one of [`CONTROLLER_NAMES`].
+    pub fn named(mode: &str, plant: &DrillString) -> Self {
+        assert!(
+            CONTROLLER_NAMES.contains(&mode),
+            "unknown controller '{mode}'"
+        );
+        let p = ControllerParams {
+            mode: mode.to_string(),
+            ..ControllerParams::default()
+        };
+        Self::new(&p, plant)
+    }
+
+    pub fn controller_name(&self) -> &'static str {
+        self.controller.name()
+    }
+
+    pub fn wob_regulation(&self) -> bool {
+        self.wob.is_some()
+    }
+
+    pub fn uses_observer(&self) -> bool {
+        self.use_observer
+    }
+
+    pub fn reset(&mut self) {
+        self.controller.reset();
+        self.observer.reset();
+        if let Some(w) = self.wob.as_mut() {
+            w.reset();
+        }
+    }
+
+    pub fn step(&mut self, s: &Sensors, setpoint: f64, wob_command: f64, dt: f64) -> Actuation {
+        let motor_torque = self.kt * s.motor_current;
+        let estimate = self.observer.update(motor_torque, s.omega_top, dt);
+        let (omega_bit, tob) = if self.use_observer {
+            (estimate.omega_bit, estimate.torque_on_bit)
+        } else {
+            (s.omega_bit, s.torque_on_bit)
+        };
+        let m = Measurement {
+            t: s.t,
+            omega_top: s.omega_top,
+            omega_bit,
+            motor_current: s.motor_current,
+            motor_torque,
+            torque_on_bit: tob,
+        };
+        let cmd = self.controller.update(&m, setpoint, dt);
+        let torque_command = match cmd {
+            Command::Torque(t) => Some(self.drive.limit(t)),
+            Command::Voltage(_) => None,
+        };
+        let voltage = self.drive.voltage(cmd, s.motor_current, s.omega_top, dt);
+        let weight_on_bit = match self.wob.as_mut() {
+            Some(w) => w.update(wob_command, motor_torque, dt),
+            None => wob_command,
+        };
+        Actuation {
+            voltage,
+            torque_command,
+            weight_on_bit,
+            estimate,
+        }
+    }
+}

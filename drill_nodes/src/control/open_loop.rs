@@ -1,3 +1,4 @@
+use super::drive::Command;
 use super::{Controller, Measurement};
 use crate::model::DrillString;
 
@@ -22,7 +23,7 @@ impl Controller for OpenLoop {
         "open_loop"
     }
     fn reset(&mut self) {}
-    fn update(&mut self, _m: &Measurement, setpoint: f64, _dt: f64) -> f64 {
-        self.plant.steady_voltage_unloaded(setpoint)
+    fn update(&mut self, _m: &Measurement, setpoint: f64, _dt: f64) -> Command {
+        Command::Voltage(self.plant.steady_voltage_unloaded(setpoint))
     }
 }

@@ -150,10 +150,25 @@ fn flatten(
             });
             Ok(())
         }
-        Node::Sequence(_) => Err((
-            line_of(value.span()),
-            format!("'{prefix}': array parameters are not used by these nodes"),
-        )),
+        Node::Sequence(seq) => {
+            let mut items = Vec::with_capacity(seq.len());
+            for item in seq.iter() {
+                let line = line_of(item.span()).or(line_of(value.span()));
+                let x = match item.as_scalar().map(|s| parse_scalar(s.as_str())) {
+                    Some(Value::Double(x)) => x,
+                    Some(Value::Integer(i)) => i as f64,
+                    _ => return Err((line, format!("'{prefix}': array elements must be numbers"))),
+                };
+                items.push(x);
+            }
+            out.push(Entry {
+                node: node.to_string(),
+                name: prefix.to_string(),
+                value: Value::DoubleArray(Cow::Owned(items)),
+                line: line_of(value.span()).unwrap_or(0),
+            });
+            Ok(())
+        }
     }
 }
 
@@ -186,8 +201,11 @@ pub fn section_matches(section: &str, node_name: &str, ns: &str) -> bool {
     section == fq || section == format!("/**/{node_name}")
 }
 
-/// Applies the file's sections for `node_name` to `set`. Unknown names and bad values are
-/// errors naming the line; `set` is left unchanged if any entry fails.
+/// Applies the file's sections for `node_name` to `set`, all or nothing.
+///
+/// Names in the node's own section must be declared (a typo is an error naming its line);
+/// wildcard sections (`/**`) are shared by every node, so each node takes only the names it
+/// declares from them.
 pub fn apply_file(
     set: &mut ParamSet,
     path: &Path,
@@ -195,26 +213,35 @@ pub fn apply_file(
     ns: &str,
 ) -> Result<(), ParamsFileError> {
     let entries = read_entries(path)?;
-    let mut staged = set.clone();
+    let at = |line: usize, message: String| ParamsFileError::At {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let mut changes = Vec::new();
     for e in entries
         .iter()
         .filter(|e| section_matches(&e.node, node_name, ns))
     {
-        staged
-            .set(&e.name, e.value.clone())
-            .map_err(|err| ParamsFileError::At {
-                path: path.to_path_buf(),
-                line: e.line,
-                message: match err {
-                    ParamError::Unknown(n) => format!(
-                        "unknown parameter '{n}' for node '{node_name}' (see `drill_sim params` for the list)"
+        let shared = e.node.starts_with("/**") && e.node != format!("/**/{node_name}");
+        match set.validated(&e.name, e.value.clone()) {
+            Ok((name, value)) => changes.push((name.to_string(), value)),
+            Err(ParamError::Unknown(_)) if shared => {}
+            Err(ParamError::Unknown(n)) => {
+                return Err(at(
+                    e.line,
+                    format!(
+                        "unknown parameter '{n}' for node '{node_name}' (see `drill_sim params`)"
                     ),
-                    ParamError::Invalid(m) => m,
-                },
-            })?;
+                ))
+            }
+            Err(ParamError::Invalid(m)) => return Err(at(e.line, m)),
+        }
     }
-    *set = staged;
-    Ok(())
+    set.set_many(&changes).map_err(|e| ParamsFileError::Whole {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
 }
 
 #[cfg(test)]
@@ -231,6 +258,15 @@ mod tests {
         assert_eq!(e[1].name, "top_drive.inertia");
         assert_eq!(e[1].value, Value::Integer(79));
         assert_eq!(e[2].value, Value::Str("rk4".into()));
+    }
+
+    #[test]
+    fn sequences_are_double_arrays() {
+        let text = "c:\n  ros__parameters:\n    schedule.kp: [1, 2.5, 3e2]\n    bad: [1, x]\n";
+        let (line, msg) = parse_entries(text).unwrap_err();
+        assert_eq!(line, Some(4), "{msg}");
+        let e = parse_entries("c:\n  ros__parameters:\n    kp: [1, 2.5]\n").unwrap();
+        assert_eq!(e[0].value, Value::DoubleArray(vec![1.0, 2.5].into()));
     }
 
     #[test]

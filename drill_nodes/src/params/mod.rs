@@ -7,5 +7,5 @@ mod spec;
 pub use file::{
     apply_file, parse_entries, parse_scalar, read_entries, section_matches, Entry, ParamsFileError,
 };
-pub use set::{ParamError, ParamSet};
-pub use spec::{fmt_bound, FromValue, IntoValue, Kind, ParamSpec, Range, Value};
+pub use set::{CrossCheck, ParamError, ParamSet};
+pub use spec::{fmt_bound, DoubleArray, FromValue, IntoValue, Kind, ParamSpec, Range, Value};

@@ -19,7 +19,12 @@ pub enum ParamError {
 pub struct ParamSet {
     specs: BTreeMap<&'static str, &'static ParamSpec>,
     values: BTreeMap<&'static str, Value>,
+    checks: Vec<CrossCheck>,
 }
+
+/// A rule over several parameters (e.g. schedule arrays of equal length), run after every
+/// change; a change that breaks it is refused whole.
+pub type CrossCheck = fn(&ParamSet) -> Result<(), String>;
 
 impl ParamSet {
     /// A set holding every default of `specs`.
@@ -27,6 +32,7 @@ impl ParamSet {
         let mut set = Self {
             specs: BTreeMap::new(),
             values: BTreeMap::new(),
+            checks: Vec::new(),
         };
         set.extend(specs);
         set
@@ -38,6 +44,12 @@ impl ParamSet {
             self.specs.insert(s.name, s);
             self.values.insert(s.name, s.default.clone());
         }
+    }
+
+    /// Adds a cross-parameter rule; the current values must already satisfy it.
+    pub fn add_check(&mut self, check: CrossCheck) {
+        debug_assert!(check(self).is_ok(), "defaults break a cross-check");
+        self.checks.push(check);
     }
 
     pub fn spec(&self, name: &str) -> Option<&'static ParamSpec> {
@@ -67,6 +79,27 @@ impl ParamSet {
     /// Validates and stores one value. Integers are accepted for double parameters, since YAML
     /// and command lines write `79` as readily as `79.0`.
     pub fn set(&mut self, name: &str, value: Value) -> Result<(), ParamError> {
+        self.set_many(&[(name.to_string(), value)])
+    }
+
+    /// Validates and stores several values at once, all or nothing: each against its own
+    /// declaration, then the whole set against the cross-checks.
+    pub fn set_many(&mut self, changes: &[(String, Value)]) -> Result<(), ParamError> {
+        let mut staged = self.values.clone();
+        for (name, value) in changes {
+            let (key, value) = self.validated(name, value.clone())?;
+            staged.insert(key, value);
+        }
+        let before = std::mem::replace(&mut self.values, staged);
+        if let Some(err) = self.checks.iter().find_map(|c| c(self).err()) {
+            self.values = before;
+            return Err(ParamError::Invalid(err));
+        }
+        Ok(())
+    }
+
+    /// Checks one value against its declaration, converting integers for double parameters.
+    pub fn validated(&self, name: &str, value: Value) -> Result<(&'static str, Value), ParamError> {
         let spec = self
             .specs
             .get(name)
@@ -76,7 +109,6 @@ impl ParamSet {
             (_, v) => v,
         };
         spec.check(&value).map_err(ParamError::Invalid)?;
-        self.values.insert(spec.name, value);
-        Ok(())
+        Ok((spec.name, value))
     }
 }

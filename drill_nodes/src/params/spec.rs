@@ -14,7 +14,12 @@ pub enum Value {
     Integer(i64),
     Bool(bool),
     Str(Cow<'static, str>),
+    /// A ROS 2 `double[]`, e.g. the breakpoints of a gain schedule.
+    DoubleArray(Cow<'static, [f64]>),
 }
+
+/// The field type of `double[]` parameters in [`declare_params!`] structs.
+pub type DoubleArray = Vec<f64>;
 
 impl Value {
     pub fn kind(&self) -> Kind {
@@ -23,6 +28,7 @@ impl Value {
             Value::Integer(_) => Kind::Integer,
             Value::Bool(_) => Kind::Bool,
             Value::Str(_) => Kind::String,
+            Value::DoubleArray(_) => Kind::DoubleArray,
         }
     }
 }
@@ -34,6 +40,10 @@ impl fmt::Display for Value {
             Value::Integer(v) => write!(f, "{v}"),
             Value::Bool(v) => write!(f, "{v}"),
             Value::Str(v) => write!(f, "'{v}'"),
+            Value::DoubleArray(v) => {
+                let items: Vec<String> = v.iter().map(|x| x.to_string()).collect();
+                write!(f, "[{}]", items.join(", "))
+            }
         }
     }
 }
@@ -54,6 +64,7 @@ pub enum Kind {
     Integer,
     Bool,
     String,
+    DoubleArray,
 }
 
 impl fmt::Display for Kind {
@@ -63,6 +74,7 @@ impl fmt::Display for Kind {
             Kind::Integer => "integer",
             Kind::Bool => "bool",
             Kind::String => "string",
+            Kind::DoubleArray => "double[]",
         })
     }
 }
@@ -126,6 +138,21 @@ impl ParamSpec {
                         fmt_bound(min),
                         fmt_bound(max)
                     ))
+                }
+            }
+            (Range::Float { min, max }, Value::DoubleArray(v)) => {
+                match v
+                    .iter()
+                    .find(|x| !(x.is_finite() && **x >= min && **x <= max))
+                {
+                    None => Ok(()),
+                    Some(bad) => Err(format!(
+                        "'{}' element {bad} {} is outside [{}, {}]",
+                        self.name,
+                        self.unit,
+                        fmt_bound(min),
+                        fmt_bound(max)
+                    )),
                 }
             }
             (Range::Integer { min, max }, Value::Integer(v)) => {
@@ -192,6 +219,15 @@ impl FromValue for String {
     }
 }
 
+impl FromValue for DoubleArray {
+    fn from_value(v: &Value) -> Option<Self> {
+        match v {
+            Value::DoubleArray(x) => Some(x.to_vec()),
+            _ => None,
+        }
+    }
+}
+
 /// Conversion of a struct field back to a [`Value`].
 pub trait IntoValue {
     fn into_value(self) -> Value;
@@ -210,6 +246,11 @@ impl IntoValue for i64 {
 impl IntoValue for bool {
     fn into_value(self) -> Value {
         Value::Bool(self)
+    }
+}
+impl IntoValue for DoubleArray {
+    fn into_value(self) -> Value {
+        Value::DoubleArray(Cow::Owned(self))
     }
 }
 impl IntoValue for String {
@@ -290,4 +331,5 @@ macro_rules! declare_params {
     (@value i64 $e:expr) => { $crate::params::Value::Integer($e) };
     (@value bool $e:expr) => { $crate::params::Value::Bool($e) };
     (@value String $e:expr) => { $crate::params::Value::Str(std::borrow::Cow::Borrowed($e)) };
+    (@value DoubleArray $e:expr) => { $crate::params::Value::DoubleArray(std::borrow::Cow::Borrowed(&$e)) };
 }

@@ -33,6 +33,14 @@ pub struct Sample {
     pub brake_force: f64,
     /// Brake torque [N m].
     pub brake_torque: f64,
+    /// WOB the operator commanded [N] (before WOB regulation).
+    pub wob_command: f64,
+    /// Controller torque command after the motor limit [N m]; NaN for voltage commands.
+    pub torque_command: f64,
+    /// Observer's bit speed [rad/s].
+    pub omega_bit_est: f64,
+    /// Observer's torque on bit [N m].
+    pub tob_est: f64,
 }
 
 /// The CSV columns, in order; the first seven are the fixed interface of `drill_sim run`.
@@ -52,10 +60,14 @@ pub const CSV_HEADER: &[&str] = &[
     "brake_force",
     "brake_torque",
     "setpoint",
+    "wob_command",
+    "torque_command",
+    "omega_bit_est",
+    "tob_est",
 ];
 
 impl Sample {
-    fn row(&self) -> [f64; 15] {
+    fn row(&self) -> [f64; 19] {
         [
             self.t,
             self.omega_top,
@@ -72,6 +84,10 @@ impl Sample {
             self.brake_force,
             self.brake_torque,
             self.setpoint,
+            self.wob_command,
+            self.torque_command,
+            self.omega_bit_est,
+            self.tob_est,
         ]
     }
 }

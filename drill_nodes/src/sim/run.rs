@@ -1,7 +1,9 @@
 use super::record::Sample;
-use crate::control::{Controller, Measurement};
+use crate::control::{ControlStack, Sensors};
 use crate::integrate::{rk4_step, Dopri5, Dopri5Error, StepStats};
-use crate::model::{idx, BrakeActuator, BrakeCommand, DrillString, HeldInputs, Inputs, State};
+use crate::model::{
+    idx, BrakeActuator, BrakeCommand, DrillString, HeldInputs, Inputs, PlantParams, State,
+};
 use thiserror::Error;
 
 /// Which integrator advances the plant between control instants.
@@ -36,6 +38,31 @@ pub struct RunSpec {
     pub record_every: usize,
 }
 
+impl RunSpec {
+    /// A run from rest at `setpoint` for `duration`, with the step, load level, friction,
+    /// brake limit and integrator of the parameters; no load, no brake.
+    pub fn new(p: &PlantParams, setpoint: f64, duration: f64) -> Self {
+        Self {
+            setpoint,
+            duration,
+            dt: p.sim_dt,
+            load_at: None,
+            weight_on_bit: p.bit_rock_weight_on_bit,
+            friction_coefficient: p.bit_rock_friction_coefficient,
+            brake_events: Vec::new(),
+            brake_max_force: p.brake_max_force,
+            integrator: match p.sim_integrator.as_str() {
+                "dopri5" => Integrator::Dopri5 {
+                    rel_tol: p.sim_rel_tol,
+                    abs_tol: p.sim_abs_tol,
+                },
+                _ => Integrator::Rk4,
+            },
+            record_every: 1,
+        }
+    }
+}
+
 #[derive(Debug, Error)]
 pub enum SimError {
     #[error("integration failed: {0}")]
@@ -54,10 +81,10 @@ pub struct Run {
     pub integrator_stats: Option<StepStats>,
 }
 
-/// Runs `ctrl` against `plant` from rest and returns the recorded samples.
+/// Runs the control loop against `plant` from rest and returns the recorded samples.
 pub fn simulate(
     plant: &DrillString,
-    ctrl: &mut dyn Controller,
+    ctrl: &mut ControlStack,
     spec: &RunSpec,
 ) -> Result<Run, SimError> {
     let steps = (spec.duration / spec.dt).round() as usize;
@@ -73,6 +100,7 @@ pub fn simulate(
         Integrator::Rk4 => None,
     };
     ctrl.reset();
+    let mut last_wob = 0.0;
     for n in 0..=steps {
         let t = n as f64 * spec.dt;
         while next_event < events.len() && events[next_event].0 <= t + 0.5 * spec.dt {
@@ -83,16 +111,30 @@ pub fn simulate(
             next_event += 1;
         }
         let loaded = spec.load_at.is_some_and(|tl| t >= tl - 0.5 * spec.dt);
-        let wob = if loaded { spec.weight_on_bit } else { 0.0 };
-        let motor_torque = plant.kt * x[idx::CURRENT];
-        let m = Measurement {
+        let wob_command = if loaded { spec.weight_on_bit } else { 0.0 };
+        // The torque on bit the contact exerts right now, for controllers that schedule on it.
+        let tob_now = plant
+            .outputs(
+                t,
+                &x,
+                &Inputs {
+                    armature_voltage: 0.0,
+                    weight_on_bit: last_wob,
+                    friction_coefficient: spec.friction_coefficient,
+                    brake: brake.profile(),
+                },
+            )
+            .torque_on_bit;
+        let sensors = Sensors {
             t,
             omega_top: x[idx::OMEGA_TOP],
             omega_bit: x[idx::OMEGA_BIT],
             motor_current: x[idx::CURRENT],
-            motor_torque,
+            torque_on_bit: tob_now,
         };
-        let va = ctrl.update(&m, spec.setpoint, spec.dt);
+        let act = ctrl.step(&sensors, spec.setpoint, wob_command, spec.dt);
+        let (va, wob) = (act.voltage, act.weight_on_bit);
+        last_wob = wob;
         let inputs = Inputs {
             armature_voltage: va,
             weight_on_bit: wob,
@@ -117,6 +159,10 @@ pub fn simulate(
                 voltage: va,
                 brake_force: o.brake_force,
                 brake_torque: o.brake_torque,
+                wob_command,
+                torque_command: act.torque_command.unwrap_or(f64::NAN),
+                omega_bit_est: act.estimate.omega_bit,
+                tob_est: act.estimate.torque_on_bit,
             });
         }
         if n == steps {

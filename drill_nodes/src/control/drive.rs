@@ -1,0 +1,64 @@
+//! The drive: turns a torque command into armature voltage through a current loop.
+
+use crate::model::DrillString;
+
+/// What a controller asks of the motor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Command {
+    /// Armature voltage [V], applied as is (the thesis's open loop).
+    Voltage(f64),
+    /// Motor torque [N m], limited to the motor's maximum and tracked by the current loop.
+    Torque(f64),
+}
+
+/// A DC drive's current loop: i_ref = T/kt, tracked with time constant τ.
+///
+/// Knowing its own motor, the drive cancels the back-emf and resistive drop and moves the
+/// current first order towards i_ref, without overshoot, so that the actual motor torque never
+/// exceeds a command within the limit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drive {
+    pub kt: f64,
+    pub ke: f64,
+    pub r: f64,
+    pub l: f64,
+    pub max_torque: f64,
+    /// τ [s], at least one control period.
+    pub current_time_constant: f64,
+}
+
+impl Drive {
+    pub fn new(plant: &DrillString, current_time_constant: f64) -> Self {
+        Self {
+            kt: plant.kt,
+            ke: plant.ke,
+            r: plant.r,
+            l: plant.l,
+            max_torque: plant.max_torque,
+            current_time_constant,
+        }
+    }
+
+    /// The torque a command actually asks for, after the motor's limit.
+    pub fn limit(&self, torque: f64) -> f64 {
+        torque.clamp(-self.max_torque, self.max_torque)
+    }
+
+    /// The armature voltage for a command, given the measured current and top-drive speed.
+    pub fn voltage(&self, cmd: Command, current: f64, omega_top: f64, dt: f64) -> f64 {
+        match cmd {
+            Command::Voltage(v) => v,
+            Command::Torque(t) => {
+                let i_ref = self.limit(t) / self.kt;
+                let tau = self.current_time_constant.max(dt);
+                // Where the current should be after this period: first order towards i_ref.
+                let target = current + (i_ref - current) * -(-dt / tau).exp_m1();
+                // The held voltage that lands exactly there through L i' = va − R i − ke ω
+                // (ω frozen over the period); the current moves monotonically, so it never
+                // overshoots i_ref, whatever L/R is beside the period.
+                let g = -(-self.r * dt / self.l).exp_m1();
+                self.ke * omega_top + self.r * current + self.r * (target - current) / g
+            }
+        }
+    }
+}
