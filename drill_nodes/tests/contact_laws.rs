@@ -28,6 +28,7 @@ fn spec(setpoint: f64, duration: f64, dt: f64) -> RunSpec {
         brake_max_force: 100.0,
         integrator: Integrator::Rk4,
         record_every: 1,
+        wob_steps: vec![],
     }
 }
 

@@ -14,6 +14,7 @@ mod open_loop;
 mod params;
 mod pid;
 mod speed_pid;
+pub mod tuning;
 mod wob;
 
 pub use baselines::{SoftTorque, StiffPi, ZTorque, ZTorqueFilters};

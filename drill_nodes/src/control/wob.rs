@@ -26,7 +26,10 @@ pub struct WobRegulatorConfig {
 pub struct WobRegulator {
     pub config: WobRegulatorConfig,
     filter: Butterworth2,
-    wob: Option<f64>,
+    /// How far below the command the WOB is held [N]. Tracking the deficit rather than the
+    /// WOB itself lets an operator's new command act at once, while a reduction is only ever
+    /// undone at the restore rate.
+    deficit: f64,
 }
 
 impl WobRegulator {
@@ -34,13 +37,13 @@ impl WobRegulator {
         Self {
             config,
             filter: Butterworth2::new(config.cutoff),
-            wob: None,
+            deficit: 0.0,
         }
     }
 
     pub fn reset(&mut self) {
         self.filter.reset();
-        self.wob = None;
+        self.deficit = 0.0;
     }
 
     /// The filtered |motor torque| [N m] the regulator acts on.
@@ -52,16 +55,14 @@ impl WobRegulator {
     pub fn update(&mut self, wob_command: f64, motor_torque: f64, dt: f64) -> f64 {
         let c = self.config;
         let filtered = self.filter.update(motor_torque.abs(), dt);
-        let floor = c.min_fraction * wob_command;
-        let mut wob = self.wob.unwrap_or(wob_command);
         if filtered >= c.threshold * c.max_torque {
-            wob -= c.reduce_rate * dt;
+            self.deficit += c.reduce_rate * dt;
         } else if filtered < c.release * c.max_torque {
-            wob += c.restore_rate * dt;
+            self.deficit -= c.restore_rate * dt;
         }
-        // Never above what the operator asked for, so a lowered command takes effect at once.
-        wob = wob.min(wob_command).max(floor.min(wob_command));
-        self.wob = Some(wob);
+        let max_deficit = (1.0 - c.min_fraction) * wob_command.max(0.0);
+        self.deficit = self.deficit.clamp(0.0, max_deficit);
+        let wob = wob_command - self.deficit;
         wob
     }
 }

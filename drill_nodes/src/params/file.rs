@@ -172,6 +172,25 @@ fn flatten(
     }
 }
 
+/// Types a command-line value like a YAML one: `[1, 2.5]` is a double array, else as
+/// [`parse_scalar`]; a malformed array is an error.
+pub fn parse_value(s: &str) -> Result<Value, String> {
+    let t = s.trim();
+    if let Some(inner) = t.strip_prefix('[').and_then(|r| r.strip_suffix(']')) {
+        let items = inner
+            .split(',')
+            .map(str::trim)
+            .filter(|x| !x.is_empty())
+            .map(|x| {
+                x.parse::<f64>()
+                    .map_err(|_| format!("array element '{x}' is not a number"))
+            })
+            .collect::<Result<Vec<f64>, String>>()?;
+        return Ok(Value::DoubleArray(Cow::Owned(items)));
+    }
+    Ok(parse_scalar(t))
+}
+
 /// Types a YAML scalar the way rcl's params parser does: bool, integer, double, else string.
 pub fn parse_scalar(s: &str) -> Value {
     match s {

@@ -5,7 +5,8 @@ mod set;
 mod spec;
 
 pub use file::{
-    apply_file, parse_entries, parse_scalar, read_entries, section_matches, Entry, ParamsFileError,
+    apply_file, parse_entries, parse_scalar, parse_value, read_entries, section_matches, Entry,
+    ParamsFileError,
 };
 pub use set::{CrossCheck, ParamError, ParamSet};
 pub use spec::{fmt_bound, DoubleArray, FromValue, IntoValue, Kind, ParamSpec, Range, Value};

@@ -1,8 +1,16 @@
 //! Batch simulation: a digital controller in closed loop with the plant, recorded at every
 //! control period. No DDS here.
 
+pub mod map;
 mod record;
 mod run;
+pub mod scenarios;
 
+pub use map::{
+    compute_map, window_metrics, Cell, MapConfig, MapGrid, Metrics, Start, StickSlipRule,
+};
 pub use record::{write_csv, Sample, CSV_HEADER};
 pub use run::{simulate, Integrator, Run, RunSpec, SimError};
+pub use scenarios::{
+    run_scenario, Scenario, ScenarioConfig, ScenarioRun, Settled, Settling, SCENARIOS,
+};

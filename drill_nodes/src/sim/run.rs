@@ -36,6 +36,10 @@ pub struct RunSpec {
     pub integrator: Integrator,
     /// Record one sample in this many control periods (1 = every period).
     pub record_every: usize,
+    /// Later steps of the commanded weight on bit, `(time [s], WOB [N])`: from each time on the
+    /// command is that WOB, whether or not `load_at` has passed. Empty (the default of
+    /// [`RunSpec::new`]): the command is `weight_on_bit` from `load_at` on.
+    pub wob_steps: Vec<(f64, f64)>,
 }
 
 impl RunSpec {
@@ -59,6 +63,7 @@ impl RunSpec {
                 _ => Integrator::Rk4,
             },
             record_every: 1,
+            wob_steps: Vec::new(),
         }
     }
 }
@@ -111,7 +116,17 @@ pub fn simulate(
             next_event += 1;
         }
         let loaded = spec.load_at.is_some_and(|tl| t >= tl - 0.5 * spec.dt);
-        let wob_command = if loaded { spec.weight_on_bit } else { 0.0 };
+        let stepped = spec
+            .wob_steps
+            .iter()
+            .filter(|(ts, _)| t >= ts - 0.5 * spec.dt)
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|&(_, w)| w);
+        let wob_command = match stepped {
+            Some(w) => w,
+            None if loaded => spec.weight_on_bit,
+            None => 0.0,
+        };
         // The torque on bit the contact exerts right now, for controllers that schedule on it.
         let tob_now = plant
             .outputs(

@@ -1,0 +1,488 @@
+//! Stick-slip maps: one simulation per cell of a setpoint × μ (× WOB, or × brake force) grid,
+//! each reduced to the metrics of `shared/docs/peers.md` over a stated window.
+//!
+//! Pure core: no files, no command line. The cells run in parallel on the current rayon pool
+//! (the caller picks its size); the result is in grid order whatever the pool, so the output
+//! does not depend on how many threads computed it.
+
+use super::record::Sample;
+use super::run::{simulate, RunSpec, SimError};
+use super::scenarios::{find_settling, Settled, Settling, LOAD_DELAY};
+use crate::control::{ControlStack, ControllerParams};
+use crate::model::{BrakeCommand, DrillString, PlantParams};
+use crate::spectra::{amplitude_spectrum, stick_slip_severity, stick_time_fraction, Window};
+use rayon::prelude::*;
+use std::io::Write;
+
+/// |ω_bit| below this counts as stuck [rad/s].
+pub const STICK_THRESHOLD: f64 = 0.1;
+/// Severity above which a cell counts as stick-slip even if the bit never sticks.
+pub const SEVERITY_LIMIT: f64 = 0.5;
+/// Default time from the load to the metrics window [s]. Long enough that a single stall at the
+/// load (which takes up to ~15 s to clear at low speed and high μ on the field string) is over,
+/// so the window sees the limit cycle, if any; the stall itself is reported as `stall_time`.
+pub const DEFAULT_TRANSIENT: f64 = 40.0;
+
+/// The rule that flags a cell as stick-slip: the bit sticks (|ω_bit| < `stick_threshold`
+/// for any sample of the window) or the severity exceeds `severity_limit`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StickSlipRule {
+    pub stick_threshold: f64,
+    pub severity_limit: f64,
+}
+
+impl Default for StickSlipRule {
+    fn default() -> Self {
+        Self {
+            stick_threshold: STICK_THRESHOLD,
+            severity_limit: SEVERITY_LIMIT,
+        }
+    }
+}
+
+impl StickSlipRule {
+    pub fn applies(&self, m: &Metrics) -> bool {
+        m.stick_fraction > 0.0 || !(m.severity <= self.severity_limit)
+    }
+
+    /// The rule in words, for CSV headers and help texts.
+    pub fn describe(&self) -> String {
+        format!(
+            "stick_slip = stick_fraction > 0 (|omega_bit| < {} rad/s at any sample) or severity > {}",
+            self.stick_threshold, self.severity_limit
+        )
+    }
+}
+
+/// The metrics of one window of one run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Metrics {
+    /// First and last sample time of the window [s].
+    pub from: f64,
+    pub to: f64,
+    /// Bit speed extremes and mean over the window [rad/s].
+    pub omega_min: f64,
+    pub omega_max: f64,
+    pub omega_mean: f64,
+    /// SSI = (ω_max − ω_min) / (2 ω_mean).
+    pub severity: f64,
+    /// Share of the window with |ω_bit| below the stick threshold.
+    pub stick_fraction: f64,
+    /// Peak of the single-sided amplitude spectrum of ω_bit (Hann window, mean removed) [Hz]
+    /// and its amplitude [rad/s].
+    pub dominant_frequency: f64,
+    pub dominant_amplitude: f64,
+    /// Largest |motor torque| in the window [N m].
+    pub max_motor_torque: f64,
+    /// Largest |string torque| in the window [N m].
+    pub max_string_torque: f64,
+}
+
+/// The metrics over the samples with `from <= t <= to` (`to` = infinity for "to the end").
+/// `None` when the window holds fewer than four samples.
+pub fn window_metrics(
+    samples: &[Sample],
+    from: f64,
+    to: f64,
+    stick_threshold: f64,
+) -> Option<Metrics> {
+    let w: Vec<&Sample> = samples
+        .iter()
+        .filter(|s| s.t >= from && s.t <= to)
+        .collect();
+    if w.len() < 4 {
+        return None;
+    }
+    let omega: Vec<f64> = w.iter().map(|s| s.omega_bit).collect();
+    let dt = w[1].t - w[0].t;
+    let (lo, hi) = omega
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+            (l.min(x), h.max(x))
+        });
+    let mean = omega.iter().sum::<f64>() / omega.len() as f64;
+    let (f, a) = amplitude_spectrum(&omega, 1.0 / dt, Window::Hann).peak();
+    Some(Metrics {
+        from: w[0].t,
+        to: w[w.len() - 1].t,
+        omega_min: lo,
+        omega_max: hi,
+        omega_mean: mean,
+        severity: stick_slip_severity(&omega),
+        stick_fraction: stick_time_fraction(&omega, stick_threshold),
+        dominant_frequency: f,
+        dominant_amplitude: a,
+        max_motor_torque: w.iter().map(|s| s.motor_torque.abs()).fold(0.0, f64::max),
+        max_string_torque: w.iter().map(|s| s.string_torque.abs()).fold(0.0, f64::max),
+    })
+}
+
+/// Time with |ω_bit| < `threshold` among the samples with `from <= t < to`, counted from the
+/// first sample there at which the bit turns [s]. A bit that starts at rest under load is
+/// breaking away, not stalling, so its first stuck stretch does not count.
+pub fn stuck_time(samples: &[Sample], from: f64, to: f64, threshold: f64) -> f64 {
+    let mut total = 0.0;
+    let mut turned = false;
+    for w in samples.windows(2) {
+        if w[0].t < from || w[0].t >= to {
+            continue;
+        }
+        let stuck = w[0].omega_bit.abs() < threshold;
+        turned |= !stuck;
+        if turned && stuck {
+            total += w[1].t - w[0].t;
+        }
+    }
+    total
+}
+
+/// How each cell's load arrives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Start {
+    /// The unloaded start-up settles first; the load (WOB, and the brake if any) is applied
+    /// [`LOAD_DELAY`] after settling, as in the `closed_loop_load_2s` scenario.
+    Loaded,
+    /// Loaded from rest: WOB (and brake) from t = 0, start-up under load.
+    Rest,
+}
+
+impl Start {
+    pub fn name(self) -> &'static str {
+        match self {
+            Start::Loaded => "loaded",
+            Start::Rest => "rest",
+        }
+    }
+}
+
+/// The grid. Every combination of the lists is one cell, in the order
+/// WOB (outer) → second axis → setpoint (inner).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapGrid {
+    /// [rad/s]
+    pub setpoints: Vec<f64>,
+    /// Bit-rock friction coefficients μ; ignored as an axis when `brake_forces` is set (then it
+    /// holds the one μ of the parameters).
+    pub mus: Vec<f64>,
+    /// Weights on bit [N].
+    pub wobs: Vec<f64>,
+    /// Sudden-brake forces [N] (the lab rig's contact), used as the second axis instead of μ.
+    pub brake_forces: Option<Vec<f64>>,
+}
+
+impl MapGrid {
+    /// Values of the second axis (μ, or the brake force).
+    pub fn second_axis(&self) -> &[f64] {
+        self.brake_forces.as_deref().unwrap_or(&self.mus)
+    }
+
+    pub fn len(&self) -> usize {
+        self.setpoints.len() * self.second_axis().len() * self.wobs.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Timing of every cell's run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MapConfig {
+    pub start: Start,
+    pub settling: Settling,
+    /// Time after the load before the metrics window opens [s].
+    pub transient: f64,
+    /// Length of the metrics window [s]; the run ends with it.
+    pub window: f64,
+    pub rule: StickSlipRule,
+}
+
+/// One computed cell.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cell {
+    pub setpoint: f64,
+    pub mu: f64,
+    pub wob: f64,
+    /// Sudden brake force [N]; 0 = no brake.
+    pub brake_force: f64,
+    /// Settling of the unloaded start-up at this setpoint (see [`find_settling`]).
+    pub settle: Settled,
+    /// When the load is applied [s] (0 for [`Start::Rest`]).
+    pub load_at: f64,
+    /// Simulated time [s]; the window ends here.
+    pub duration: f64,
+    pub metrics: Metrics,
+    pub stick_slip: bool,
+    /// Time the bit spent stuck (|ω_bit| < threshold) between the load and the window [s]: a
+    /// stall that clears is not stick-slip, but a driller sees it, so the map reports it.
+    pub stall_time: f64,
+}
+
+/// The run of one cell: its spec and when the load comes. Public so that a test (or another
+/// tool) can repeat any cell exactly.
+pub fn cell_spec(
+    p: &PlantParams,
+    setpoint: f64,
+    mu: f64,
+    wob: f64,
+    brake_force: f64,
+    settle: Settled,
+    cfg: &MapConfig,
+) -> RunSpec {
+    let loaded_at = settle.time + LOAD_DELAY;
+    let load_at = match cfg.start {
+        Start::Loaded => loaded_at,
+        Start::Rest => 0.0,
+    };
+    // The same absolute window for both starts, so that the two maps compare like with like.
+    let duration = loaded_at + cfg.transient + cfg.window;
+    let mut spec = RunSpec::new(p, setpoint, duration);
+    spec.friction_coefficient = mu;
+    spec.weight_on_bit = wob;
+    spec.load_at = Some(load_at);
+    if brake_force > 0.0 {
+        spec.brake_events = vec![(load_at, BrakeCommand::Sudden { force: brake_force })];
+    }
+    spec
+}
+
+/// Parameters of one cell: the base plant with this μ and WOB, as `drill_sim run --mu --wob`
+/// sets them.
+fn cell_params(base: &PlantParams, mu: f64, wob: f64) -> PlantParams {
+    let mut p = base.clone();
+    p.bit_rock_friction_coefficient = mu;
+    p.bit_rock_weight_on_bit = wob;
+    p
+}
+
+fn build(p: &PlantParams, cp: &ControllerParams) -> (DrillString, ControlStack) {
+    let plant = DrillString::new(p);
+    let stack = ControlStack::new(cp, &plant);
+    (plant, stack)
+}
+
+/// Computes every cell of `grid` on the current rayon pool. Deterministic: the same inputs give
+/// the same cells in the same order with any number of threads.
+pub fn compute_map(
+    base: &PlantParams,
+    cp: &ControllerParams,
+    grid: &MapGrid,
+    cfg: &MapConfig,
+) -> Result<Vec<Cell>, SimError> {
+    // The unloaded start-up depends on the setpoint only (no WOB, no brake before the load).
+    let settles: Vec<Settled> = grid
+        .setpoints
+        .par_iter()
+        .map(|&sp| {
+            let (plant, mut stack) = build(base, cp);
+            find_settling(
+                &plant,
+                &mut stack,
+                &RunSpec::new(base, sp, 1.0),
+                &cfg.settling,
+            )
+        })
+        .collect::<Result<_, _>>()?;
+    let mut jobs = Vec::with_capacity(grid.len());
+    for &wob in &grid.wobs {
+        for &second in grid.second_axis() {
+            for (i, &sp) in grid.setpoints.iter().enumerate() {
+                let (mu, brake) = match grid.brake_forces {
+                    Some(_) => (grid.mus.first().copied().unwrap_or(0.0), second),
+                    None => (second, 0.0),
+                };
+                jobs.push((sp, mu, wob, brake, settles[i]));
+            }
+        }
+    }
+    jobs.par_iter()
+        .map(|&(sp, mu, wob, brake, settle)| {
+            let p = cell_params(base, mu, wob);
+            let spec = cell_spec(&p, sp, mu, wob, brake, settle, cfg);
+            let (plant, mut stack) = build(&p, cp);
+            let run = simulate(&plant, &mut stack, &spec)?;
+            let from = settle.time + LOAD_DELAY + cfg.transient;
+            let metrics =
+                window_metrics(&run.samples, from, f64::INFINITY, cfg.rule.stick_threshold)
+                    .expect("the window is at least one control period long");
+            let load_at = spec.load_at.unwrap_or(0.0);
+            let stall_time = stuck_time(&run.samples, load_at, from, cfg.rule.stick_threshold);
+            Ok(Cell {
+                setpoint: sp,
+                mu,
+                wob,
+                brake_force: brake,
+                settle,
+                load_at,
+                duration: spec.duration,
+                stick_slip: cfg.rule.applies(&metrics),
+                metrics,
+                stall_time,
+            })
+        })
+        .collect()
+}
+
+/// The CSV columns of a map, in order.
+pub const MAP_CSV_HEADER: &[&str] = &[
+    "setpoint",
+    "mu",
+    "wob",
+    "brake_force",
+    "start",
+    "settled",
+    "settle_time",
+    "load_at",
+    "window_from",
+    "window_to",
+    "severity",
+    "stick_fraction",
+    "stall_time",
+    "dominant_frequency",
+    "dominant_amplitude",
+    "max_motor_torque",
+    "max_string_torque",
+    "omega_min",
+    "omega_max",
+    "omega_mean",
+    "stick_slip",
+];
+
+/// Writes the cells as CSV: first `comments` as `# ` lines, then [`MAP_CSV_HEADER`] and one row
+/// per cell (numbers in shortest round-trip form).
+pub fn write_map_csv<W: Write>(
+    mut out: W,
+    comments: &[String],
+    cells: &[Cell],
+    start: Start,
+) -> std::io::Result<()> {
+    for c in comments {
+        writeln!(out, "# {c}")?;
+    }
+    writeln!(out, "{}", MAP_CSV_HEADER.join(","))?;
+    for c in cells {
+        let m = &c.metrics;
+        writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            c.setpoint,
+            c.mu,
+            c.wob,
+            c.brake_force,
+            start.name(),
+            c.settle.settled,
+            c.settle.time,
+            c.load_at,
+            m.from,
+            m.to,
+            m.severity,
+            m.stick_fraction,
+            c.stall_time,
+            m.dominant_frequency,
+            m.dominant_amplitude,
+            m.max_motor_torque,
+            m.max_string_torque,
+            m.omega_min,
+            m.omega_max,
+            m.omega_mean,
+            c.stick_slip,
+        )?;
+    }
+    out.flush()
+}
+
+/// The header comments that state how the cells were computed.
+pub fn describe_config(cfg: &MapConfig) -> Vec<String> {
+    let s = &cfg.settling;
+    let load = match cfg.start {
+        Start::Loaded => format!(
+            "start loaded: the unloaded start-up settles (|omega_bit - setpoint| <= {}% of the setpoint for {} s, \
+             searched up to {} s; settled=false: not settled, settle_time = that limit), then WOB (and the \
+             sudden brake, if any) at load_at = settle_time + {LOAD_DELAY} s",
+            100.0 * s.band,
+            s.hold,
+            s.horizon
+        ),
+        Start::Rest => format!(
+            "start rest: WOB (and the sudden brake, if any) from t = 0; settle_time is that of the unloaded \
+             start-up (band {}%, hold {} s, limit {} s) and only places the window",
+            100.0 * s.band,
+            s.hold,
+            s.horizon
+        ),
+    };
+    vec![
+        load,
+        format!(
+            "window: window_from = settle_time + {LOAD_DELAY} s + {} s (transient) to window_to = window_from + {} s (end of run)",
+            cfg.transient, cfg.window
+        ),
+        "metrics over the window: severity SSI = (max - min) / (2 mean) of omega_bit; stick_fraction = share of \
+         samples with |omega_bit| < threshold; stall_time [s] = time with |omega_bit| < threshold from load_at to \
+         window_from (a stall at the load that clears); dominant_frequency [Hz] / dominant_amplitude [rad/s] = peak of the \
+         single-sided amplitude spectrum of omega_bit (Hann, mean removed); max |motor torque|, max |string torque| [N m]"
+            .to_string(),
+        cfg.rule.describe(),
+        "units: setpoint, omega_* rad/s; mu -; wob, brake_force N; times s".to_string(),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn samples(omega: impl Fn(f64) -> f64, n: usize, dt: f64) -> Vec<Sample> {
+        (0..n)
+            .map(|i| {
+                let t = i as f64 * dt;
+                Sample {
+                    t,
+                    omega_bit: omega(t),
+                    motor_torque: -2.0 * omega(t),
+                    ..Default::default()
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn window_metrics_of_a_tone() {
+        let s = samples(
+            |t| 6.0 + 3.0 * (2.0 * std::f64::consts::PI * 0.5 * t).sin(),
+            40_000,
+            0.001,
+        );
+        let m = window_metrics(&s, 10.0, f64::INFINITY, 0.1).unwrap();
+        assert!((m.severity - 0.5).abs() < 1e-3, "{}", m.severity);
+        assert_eq!(m.stick_fraction, 0.0);
+        assert!((m.dominant_frequency - 0.5).abs() < 0.05);
+        assert!((m.max_motor_torque - 18.0).abs() < 1e-3);
+        assert_eq!(m.from, 10.0);
+        let rule = StickSlipRule::default();
+        assert!(!rule.applies(&m), "SSI 0.5 is at the limit, not over it");
+    }
+
+    #[test]
+    fn a_stuck_bit_is_stick_slip_and_a_short_window_has_no_metrics() {
+        let s = samples(|_| 0.0, 100, 0.01);
+        let m = window_metrics(&s, 0.0, f64::INFINITY, 0.1).unwrap();
+        assert_eq!(m.stick_fraction, 1.0);
+        assert!(StickSlipRule::default().applies(&m));
+        assert!(window_metrics(&s, 0.975, f64::INFINITY, 0.1).is_none());
+    }
+
+    #[test]
+    fn stuck_time_counts_only_the_stuck_samples_in_its_interval() {
+        // Stuck for 1 <= t < 3 s, turning otherwise; 10 ms samples.
+        let s = samples(
+            |t| if (1.0..3.0).contains(&t) { 0.0 } else { 5.0 },
+            500,
+            0.01,
+        );
+        assert!((stuck_time(&s, 0.0, 5.0, 0.1) - 2.0).abs() < 0.011);
+        assert!((stuck_time(&s, 0.5, 2.0, 0.1) - 1.0).abs() < 0.011);
+        assert_eq!(stuck_time(&s, 3.5, 5.0, 0.1), 0.0);
+        // From rest: the first stuck stretch is the break-away, not a stall.
+        assert_eq!(stuck_time(&s, 1.5, 5.0, 0.1), 0.0);
+    }
+}
