@@ -5,6 +5,13 @@ use drill_core::cli::{self, Cli};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    // Piped into `head`, a Unix tool ends quietly when the reader goes; Rust ignores SIGPIPE and
+    // would panic on the next print instead.
+    // SAFETY: restoring a signal's default disposition before any thread starts.
+    #[cfg(unix)]
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     // clap exits with status 2 on unknown flags and unparsable values, naming the flag.
     let args = Cli::parse();
     match cli::run(args) {

@@ -15,6 +15,12 @@ pub enum Command {
     Run(RunArgs),
     /// List every declared parameter with type, default, unit, range and description.
     Params(ParamsArgs),
+    /// Run a scenario of thesis Table 3.2 by name (or `all`): CSV, PNG and metrics.
+    Scenario(super::scenario::ScenarioArgs),
+    /// Stick-slip map over setpoint x mu (or brake force) [x WOB]: CSV and PNG heatmap.
+    Map(super::map::MapArgs),
+    /// Design the gain schedule from the linearised string and check it by simulation.
+    Tune(TuneArgs),
 }
 
 #[derive(Debug, Args)]
@@ -108,6 +114,46 @@ pub struct RunArgs {
 pub enum IntegratorArg {
     Rk4,
     Dopri5,
+}
+
+#[derive(Debug, Args)]
+pub struct TuneArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Friction coefficients of the design and check conditions.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "0.09,0.2,0.3,0.4",
+        value_name = "LIST"
+    )]
+    pub mu: Vec<f64>,
+    /// Setpoints [rad/s] of the design and check conditions.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "3,5,7,9,11,13,15",
+        value_name = "LIST"
+    )]
+    pub setpoints: Vec<f64>,
+    /// Derivative filter bandwidth N [1/s] of the designed PID (default: schedule.derivative_filter).
+    #[arg(long, value_name = "PER_SECOND")]
+    pub derivative_filter: Option<f64>,
+    /// Only design; skip the check by simulation.
+    #[arg(long, conflicts_with = "check_only")]
+    pub no_verify: bool,
+    /// Candidates per breakpoint tried in the simulated refinement.
+    #[arg(long, default_value_t = 6, value_name = "K")]
+    pub refine: usize,
+    /// Sweeps over the breakpoints in the refinement (it stops early when a sweep changes nothing).
+    #[arg(long, default_value_t = 2, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub passes: u32,
+    /// Only check the schedule the parameters hold; no design.
+    #[arg(long)]
+    pub check_only: bool,
+    /// Threads for the check (default: all cores).
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
 }
 
 #[derive(Debug, Args)]

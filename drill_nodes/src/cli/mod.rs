@@ -1,12 +1,18 @@
 //! The `drill_sim` command line: argument definitions and one module per subcommand.
 
 mod args;
+mod map;
 mod model;
 mod params_cmd;
+mod plot;
 mod run;
+mod scenario;
+mod tune;
 
 pub use args::{Cli, Command, ControllerArgs, ModelArgs};
+pub use map::MapArgs;
 pub use model::{Model, CONTROLLER_NODE, PLANT_NODE};
+pub use scenario::ScenarioArgs;
 
 use crate::params::ParamsFileError;
 use crate::sim::SimError;
@@ -38,5 +44,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Run(a) => run::run_cmd(a),
         Command::Params(a) => params_cmd::params_cmd(a),
+        Command::Scenario(a) => scenario::scenario_cmd(a),
+        Command::Map(a) => map::map_cmd(a),
+        Command::Tune(a) => tune::tune_cmd(a),
     }
 }

@@ -4,7 +4,7 @@ use super::args::{ControllerArgs, ModelArgs};
 use super::CliError;
 use crate::control::{ControlStack, ControllerParams};
 use crate::model::{DrillString, PlantParams};
-use crate::params::{apply_file, parse_scalar, ParamError, ParamSet, Value};
+use crate::params::{apply_file, parse_value, ParamError, ParamSet, Value};
 
 /// The node whose section of a params file the plant reads.
 pub const PLANT_NODE: &str = "drill_plant";
@@ -30,11 +30,32 @@ impl Model {
             apply_file(&mut model.plant, path, PLANT_NODE, "")?;
             apply_file(&mut model.controller, path, CONTROLLER_NODE, "")?;
         }
+        // All `-p` overrides land together, so that arrays which must agree in length (the
+        // gain schedule) can be changed in one command.
+        let (mut plant, mut controller) = (Vec::new(), Vec::new());
         for kv in &m.param {
             let (name, value) = kv
                 .split_once('=')
                 .ok_or_else(|| CliError::Usage(format!("--param '{kv}': expected NAME=VALUE")))?;
-            model.set("--param", name.trim(), parse_scalar(value.trim()))?;
+            let value =
+                parse_value(value).map_err(|e| CliError::Usage(format!("--param {kv}: {e}")))?;
+            let name = name.trim().to_string();
+            if model.plant.spec(&name).is_some() {
+                plant.push((name, value));
+            } else if model.controller.spec(&name).is_some() {
+                controller.push((name, value));
+            } else {
+                return Err(CliError::Usage(format!(
+                    "--param: unknown parameter '{name}' (see `drill_sim params` for the list)"
+                )));
+            }
+        }
+        for (set, changes) in [
+            (&mut model.plant, plant),
+            (&mut model.controller, controller),
+        ] {
+            set.set_many(&changes)
+                .map_err(|e| CliError::Usage(format!("--param: {e}")))?;
         }
         Ok(model)
     }
