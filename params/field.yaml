@@ -51,3 +51,60 @@ drill_plant:
     sim.dt: 0.001                    # [s] 1 kHz; the fastest plant pole is ~1/(7 ms)
     sim.rel_tol: 1.0e-8
     sim.abs_tol: 1.0e-10
+
+# Controllers (node drill_controller). The gain schedule is the output of
+#   drill_sim tune --params params/field.yaml --setpoints 3,4,5,6,7,8,9,10,11,12,13,14,15 --refine 8
+#     -p 'schedule.breakpoints=[0,100,400,1000]' -p 'schedule.kp=[0,0,0,0]'
+#     -p 'schedule.ki=[0,0,0,0]' -p 'schedule.kd=[0,0,0,0]'
+# (4 min on 2 cores; the method is in the README, "How the gains were found"). Breakpoint 0 N m is
+# the start-up set (no condition's steady TOB is near it: only the unloaded start-up and a stuck
+# bit use it), the others the load sets. The refinement drops kp to 0: on this string the
+# derivative of the bit-speed error (a torque against the bit's acceleration) damps, and kp only
+# adds a lightly damped mode. Its check over mu {0.09, 0.2, 0.3, 0.4} x 3..15 rad/s: of the cells
+# where stiff_pi sticks and slips, this cures 17/17 with the load after settling and 42/43 with
+# the load from rest (left: 3 rad/s, mu 0.4, the hard corner); the bit still stalls for up to
+# 2.8 s when the load arrives at 3-5 rad/s and mu >= 0.2, then recovers.
+# pid_bit (one gain set everywhere) is the same tune with a single breakpoint:
+#   ... --refine 8 --passes 1 -p 'schedule.breakpoints=[0]' -p 'schedule.kp=[0]' -p 'schedule.ki=[0]' -p 'schedule.kd=[0]'
+# (its check runs with WOB regulation on, as gain_scheduled; pid_bit itself runs without it).
+# That check cures 16/17 (loaded) and 42/43 (from rest), with stalls of up to 7.6 s at the load.
+# The baselines use NORCE Simulator4nDOF's formulas with Z = sqrt(k J2) (baseline.impedance 0).
+drill_controller:
+  ros__parameters:
+    baseline.impedance: 0.0
+    controller.bit_speed_source: measured
+    controller.mode: gain_scheduled
+    drive.current_time_constant: 0.005
+    observer.pole_scale: 3.0
+    pid_bit.derivative_filter: 20.0
+    pid_bit.kd: 396.7001
+    pid_bit.ki: 68.9767
+    pid_bit.kp: 0.0
+    pid_motor.derivative_filter: 20.0
+    pid_motor.kd: 0.0
+    pid_motor.ki: 1000.0
+    pid_motor.kp: 2000.0
+    schedule.breakpoints: [0, 100, 400, 1000]
+    schedule.derivative_filter: 20.0
+    schedule.interpolation: linear
+    schedule.kd: [396.7001, 396.7001, 396.7001, 274.6385]
+    schedule.ki: [344.8834, 344.8834, 68.9767, 34.4883]
+    schedule.kp: [0.0, 0.0, 0.0, 0.0]
+    schedule.variable: torque_on_bit
+    soft_torque.frequency: 0.2
+    soft_torque.inertia_compensation: 0.0
+    soft_torque.kp_per_impedance: 4.0
+    startup.ramp_rate: 0.5
+    stiff_pi.ki_per_inertia: 5.0
+    stiff_pi.kp_per_impedance: 50.0
+    wob_regulation.cutoff_frequency: 0.5
+    wob_regulation.min_fraction: 0.2
+    wob_regulation.mode: auto
+    wob_regulation.reduce_rate: 20000.0
+    wob_regulation.release: 0.8
+    wob_regulation.restore_rate: 5000.0
+    wob_regulation.threshold: 0.9
+    ztorque.highpass: 20.0
+    ztorque.impedance_factor: 0.25
+    ztorque.speed_filter: 0.002
+    ztorque.torque_filter: 0.005

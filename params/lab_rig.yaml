@@ -52,3 +52,48 @@ drill_plant:
     sim.dt: 0.0001                   # [s] 10 kHz: the 22 Hz torsional mode and L/R = 0.26 ms
     sim.rel_tol: 1.0e-8
     sim.abs_tol: 1.0e-10
+
+# Controllers (node drill_controller). NOT YET TUNED for the rig: the field gains scaled
+# dimensionally (kp ~ Z, ki ~ Z wn, kd ~ Z/wn with Z = sqrt(k J2) and wn the torsional natural
+# angular frequency; Z ratio 1.10e-3, wn ratio 41.4) and TOB breakpoints by the motor-torque
+# ratio. With a 1 N brake at 100 rpm the top-drive loops saturate at the motor's 116 mN m and
+# pid_bit still sticks and slips; rig tuning belongs to the controller issue.
+drill_controller:
+  ros__parameters:
+    baseline.impedance: 0.0
+    controller.bit_speed_source: measured
+    controller.mode: gain_scheduled
+    drive.current_time_constant: 0.005
+    observer.pole_scale: 3.0
+    pid_bit.derivative_filter: 20.0
+    pid_bit.kd: 0.0053
+    pid_bit.ki: 13.6
+    pid_bit.kp: 0.219
+    pid_motor.derivative_filter: 20.0
+    pid_motor.kd: 0.0
+    pid_motor.ki: 45.4
+    pid_motor.kp: 2.19
+    schedule.breakpoints: [0, 0.0037, 0.0093]
+    schedule.derivative_filter: 20.0
+    schedule.interpolation: linear
+    schedule.kd: [0.0053, 0.0053, 0.0079]
+    schedule.ki: [13.6, 13.6, 4.5]
+    schedule.kp: [0.219, 0.219, 0.0]
+    schedule.variable: torque_on_bit
+    soft_torque.frequency: 0.2
+    soft_torque.inertia_compensation: 0.0
+    soft_torque.kp_per_impedance: 4.0
+    startup.ramp_rate: 20.0
+    stiff_pi.ki_per_inertia: 5.0
+    stiff_pi.kp_per_impedance: 50.0
+    wob_regulation.cutoff_frequency: 0.5
+    wob_regulation.min_fraction: 0.2
+    wob_regulation.mode: auto
+    wob_regulation.reduce_rate: 0.0
+    wob_regulation.release: 0.8
+    wob_regulation.restore_rate: 0.0
+    wob_regulation.threshold: 0.9
+    ztorque.highpass: 20.0
+    ztorque.impedance_factor: 0.25
+    ztorque.speed_filter: 0.002
+    ztorque.torque_filter: 0.005

@@ -1,6 +1,7 @@
 //! The shipped params files against the declarations: every value in range, every name known,
 //! and the values the thesis tables give.
 
+use drill_core::control::{schedule_is_consistent, ControllerParams};
 use drill_core::model::{DrillString, PlantParams};
 use drill_core::params::{apply_file, read_entries, ParamSet};
 use std::path::PathBuf;
@@ -11,9 +12,12 @@ fn load(file: &str) -> PlantParams {
         .join(file);
     let mut set = ParamSet::new(PlantParams::SPECS);
     apply_file(&mut set, &path, "drill_plant", "").unwrap();
-    // Every declared plant parameter is written out in the shipped files.
+    let mut ctrl = ControllerParams::param_set();
+    apply_file(&mut ctrl, &path, "drill_controller", "").unwrap();
+    schedule_is_consistent(&ctrl).unwrap();
+    // Every declared parameter of both nodes is written out in the shipped files.
     let entries = read_entries(&path).unwrap();
-    for spec in PlantParams::SPECS {
+    for spec in PlantParams::SPECS.iter().chain(ControllerParams::SPECS) {
         assert!(
             entries.iter().any(|e| e.name == spec.name),
             "{file} does not state {}",

@@ -1,5 +1,5 @@
 //! The controllers' parameters (node `drill_controller`), each declared once. Defaults are the
-//! tuned field-set values of `params/field.yaml`; how they were found is written there.
+//! field-set values of `params/field.yaml`, where the way they were found is written down.
 
 use crate::declare_params;
 use crate::params::{DoubleArray, ParamSet, Range};
@@ -38,11 +38,11 @@ declare_params! {
         /// pid_motor: derivative filter bandwidth N.
         pid_motor_derivative_filter: f64 = "pid_motor.derivative_filter", default 20.0, unit "1/s", range POSITIVE;
         /// pid_bit: proportional gain on bit speed error.
-        pid_bit_kp: f64 = "pid_bit.kp", default 400.0, unit "N m s/rad", range GAIN;
+        pid_bit_kp: f64 = "pid_bit.kp", default 0.0, unit "N m s/rad", range GAIN;
         /// pid_bit: integral gain.
-        pid_bit_ki: f64 = "pid_bit.ki", default 150.0, unit "N m/rad", range GAIN;
+        pid_bit_ki: f64 = "pid_bit.ki", default 68.9767, unit "N m/rad", range GAIN;
         /// pid_bit: derivative gain.
-        pid_bit_kd: f64 = "pid_bit.kd", default 0.0, unit "N m s^2/rad", range GAIN;
+        pid_bit_kd: f64 = "pid_bit.kd", default 396.7001, unit "N m s^2/rad", range GAIN;
         /// pid_bit: derivative filter bandwidth N.
         pid_bit_derivative_filter: f64 = "pid_bit.derivative_filter", default 20.0, unit "1/s", range POSITIVE;
         /// Scheduling variable: torque_on_bit (simulation, thesis Fig. 3.6) or bit_speed (the rig).
@@ -50,13 +50,13 @@ declare_params! {
         /// Between breakpoints: linear interpolation of gains, or switch at each breakpoint.
         schedule_interpolation: String = "schedule.interpolation", default "linear", unit "-", range Range::OneOf(&["linear", "switch"]);
         /// Breakpoints of the scheduling variable, increasing (N m for TOB, rad/s for bit speed).
-        schedule_breakpoints: DoubleArray = "schedule.breakpoints", default [0.0, 300.0], unit "N m | rad/s", range Range::Float { min: -1e9, max: 1e9 };
+        schedule_breakpoints: DoubleArray = "schedule.breakpoints", default [0.0, 100.0, 400.0, 1000.0], unit "N m | rad/s", range Range::Float { min: -1e9, max: 1e9 };
         /// Proportional gain at each breakpoint (first = start-up set, last = load set).
-        schedule_kp: DoubleArray = "schedule.kp", default [150.0, 1500.0], unit "N m s/rad", range GAIN;
+        schedule_kp: DoubleArray = "schedule.kp", default [0.0, 0.0, 0.0, 0.0], unit "N m s/rad", range GAIN;
         /// Integral gain at each breakpoint.
-        schedule_ki: DoubleArray = "schedule.ki", default [20.0, 400.0], unit "N m/rad", range GAIN;
+        schedule_ki: DoubleArray = "schedule.ki", default [344.8834, 344.8834, 68.9767, 34.4883], unit "N m/rad", range GAIN;
         /// Derivative gain at each breakpoint.
-        schedule_kd: DoubleArray = "schedule.kd", default [0.0, 0.0], unit "N m s^2/rad", range GAIN;
+        schedule_kd: DoubleArray = "schedule.kd", default [396.7001, 396.7001, 396.7001, 274.6385], unit "N m s^2/rad", range GAIN;
         /// Derivative filter bandwidth N of the scheduled PID.
         schedule_derivative_filter: f64 = "schedule.derivative_filter", default 20.0, unit "1/s", range POSITIVE;
         /// Setpoint ramp rate for a smooth start-up (0 = step).
