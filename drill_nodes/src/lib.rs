@@ -9,5 +9,6 @@ pub mod control;
 pub mod integrate;
 pub mod model;
 pub mod params;
+pub mod ros;
 pub mod sim;
 pub mod spectra;

@@ -239,6 +239,8 @@ fn write_struct(
         writeln!(out, "        }}\n    }}\n}}\n").unwrap();
     }
 
+    writeln!(out, "#[cfg(feature = \"ros2\")]").unwrap();
+    writeln!(out, "impl ::ros2_client::Message for {rust_name} {{}}\n").unwrap();
     writeln!(out, "impl {rt}::RosMessage for {rust_name} {{").unwrap();
     writeln!(
         out,

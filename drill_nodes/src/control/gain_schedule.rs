@@ -125,6 +125,13 @@ impl Controller for GainScheduled {
         }
         Command::Torque(self.pid.update(r - m.omega_bit, dt))
     }
+    fn retune(&mut self, p: &super::ControllerParams) -> bool {
+        // The next update picks the gains at the current scheduling variable; Pid::set_gains
+        // carries the output over.
+        self.set_schedule(super::schedule(p));
+        self.ramp_rate = p.startup_ramp_rate;
+        true
+    }
 }
 
 #[cfg(test)]

@@ -55,6 +55,11 @@ pub trait Controller: Send {
     fn reset(&mut self);
     /// The command for the next `dt` seconds.
     fn update(&mut self, m: &Measurement, setpoint: f64, dt: f64) -> Command;
+    /// Takes new gains from `p` in place, without a bump in the command; `false` when this
+    /// controller cannot (the stack then builds a fresh one).
+    fn retune(&mut self, _p: &ControllerParams) -> bool {
+        false
+    }
 }
 
 /// The string's characteristic impedance for the baselines [N m s/rad].
@@ -232,6 +237,25 @@ impl ControlStack {
 
     pub fn uses_observer(&self) -> bool {
         self.use_observer
+    }
+
+    /// Applies new parameters to a running loop. Gains of the same controller change in place
+    /// and bumplessly (the PID's integrator absorbs the step in its proportional and derivative
+    /// terms); any other change builds the loop anew. Returns whether it was in place.
+    pub fn retune(&mut self, p: &ControllerParams, plant: &DrillString) -> bool {
+        let in_place = self.controller.name() == p.mode && self.controller.retune(p);
+        let fresh = Self::new(p, plant);
+        if !in_place {
+            self.controller = fresh.controller;
+        }
+        self.use_observer = fresh.use_observer;
+        self.drive = fresh.drive;
+        // The WOB regulator keeps its filter state unless it was switched on or off.
+        match (&mut self.wob, fresh.wob) {
+            (Some(w), Some(f)) => w.reconfigure(f.config),
+            (w, f) => *w = f,
+        }
+        in_place
     }
 
     pub fn reset(&mut self) {

@@ -41,6 +41,18 @@ impl WobRegulator {
         }
     }
 
+    /// New settings for a running regulator: its filter keeps its state unless the cut-off
+    /// changed, and a reduction in force stays in force.
+    pub fn reconfigure(&mut self, config: WobRegulatorConfig) {
+        let deficit = self.deficit;
+        if config.cutoff != self.config.cutoff {
+            *self = Self::new(config);
+            self.deficit = deficit;
+        } else {
+            self.config = config;
+        }
+    }
+
     pub fn reset(&mut self) {
         self.filter.reset();
         self.deficit = 0.0;

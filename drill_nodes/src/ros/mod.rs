@@ -1,0 +1,14 @@
+//! The ROS 2 shell around the core: environment, `--ros-args`, parameter services, QoS and node
+//! start-up, shared by the node binaries. The only module of drill_core that speaks DDS.
+
+pub mod args;
+pub mod controller_node;
+pub mod env;
+pub mod node;
+pub mod param_server;
+pub mod plant_node;
+pub mod qos;
+
+pub use args::RosArgs;
+pub use env::{DiscoveryRange, RosEnv};
+pub use node::{type_name, RosNode, StartError};

@@ -1,0 +1,313 @@
+//! `drill_plant`: the simulated string as a ROS 2 node. Steps [`LivePlant`] at `sim.dt`, paced
+//! to `node.real_time_factor` times real time, and publishes what a rig's sensors would.
+//!
+//! | direction | name | type |
+//! |---|---|---|
+//! | pub | `joint_states` | sensor_msgs/JointState: `top_drive_joint`, `bit_joint`; effort = motor torque, TOB |
+//! | pub | `drill/torque_on_bit` | drill_msgs/TorqueOnBit |
+//! | pub | `drill/string_torsion` | drill_msgs/StringTorsion |
+//! | pub | `drill/weight_on_bit` | std_msgs/Float64, the WOB acting at the bit [N] |
+//! | pub | `/clock` | rosgraph_msgs/Clock, when `node.publish_clock` |
+//! | sub | `drill/armature_voltage` | std_msgs/Float64 [V], from the controller |
+//! | sub | `drill/wob_applied` | std_msgs/Float64 [N], from the controller (after WOB regulation) |
+//! | srv | `drill/trigger_brake` | drill_msgs/TriggerBrake |
+
+use super::node::{type_name, RosNode, StartError};
+use super::qos;
+use crate::declare_params;
+use crate::model::{BrakeCommand, PlantParams};
+use crate::params::{ParamSet, Range};
+use crate::sim::live::{LivePlant, Snapshot};
+use drill_msgs::builtin_interfaces::msg::Time;
+use drill_msgs::msg::{StringTorsion, TorqueOnBit};
+use drill_msgs::rosgraph_msgs::msg::Clock;
+use drill_msgs::sensor_msgs::msg::JointState;
+use drill_msgs::srv::{TriggerBrakeRequest, TriggerBrakeResponse};
+use drill_msgs::std_msgs::msg::{Float64, Header};
+use ros2_client::log::LogLevel;
+use ros2_client::{Name, Publisher, ServiceMapping, ServiceTypeName, Subscription};
+use std::time::{Duration, Instant};
+
+pub const NODE_NAME: &str = "drill_plant";
+
+declare_params! {
+    /// How the plant node runs (the physics is in [`PlantParams`]).
+    pub struct PlantNodeParams {
+        /// Rate of /joint_states and the drill topics.
+        publish_rate: f64 = "node.publish_rate", default 100.0, unit "Hz", range Range::Float { min: 1.0, max: 10000.0 };
+        /// Simulated seconds per wall second; above 1 the graph runs on sim time (/clock).
+        real_time_factor: f64 = "node.real_time_factor", default 1.0, unit "-", range Range::Float { min: 0.01, max: 1000.0 };
+        /// Publish /clock (rosgraph_msgs/Clock) with the simulated time.
+        publish_clock: bool = "node.publish_clock", default false, unit "-", range Range::Any;
+    }
+}
+
+/// Parameters that cannot change while the node runs: the step and the integrator.
+pub const READ_ONLY: &[&str] = &["sim.dt", "sim.integrator"];
+
+pub fn param_set() -> ParamSet {
+    let mut set = ParamSet::new(PlantParams::SPECS);
+    set.extend(PlantNodeParams::SPECS);
+    set
+}
+
+struct Io {
+    joint_states: Publisher<JointState>,
+    tob: Publisher<TorqueOnBit>,
+    torsion: Publisher<StringTorsion>,
+    wob: Publisher<Float64>,
+    clock: Option<Publisher<Clock>>,
+    voltage: Subscription<Float64>,
+    wob_in: Subscription<Float64>,
+    brake: ros2_client::Server<TriggerBrakeRequest, TriggerBrakeResponse>,
+}
+
+fn open(n: &mut RosNode, clock: bool) -> Result<Io, StartError> {
+    let s = qos::stream();
+    let t = n.topic("joint_states", type_name::<JointState>(), &s)?;
+    let joint_states = n
+        .node
+        .create_publisher(&t, None)
+        .map_err(err("joint_states"))?;
+    let t = n.topic("drill/torque_on_bit", type_name::<TorqueOnBit>(), &s)?;
+    let tob = n
+        .node
+        .create_publisher(&t, None)
+        .map_err(err("torque_on_bit"))?;
+    let t = n.topic("drill/string_torsion", type_name::<StringTorsion>(), &s)?;
+    let torsion = n
+        .node
+        .create_publisher(&t, None)
+        .map_err(err("string_torsion"))?;
+    let t = n.topic("drill/weight_on_bit", type_name::<Float64>(), &s)?;
+    let wob = n
+        .node
+        .create_publisher(&t, None)
+        .map_err(err("weight_on_bit"))?;
+    let clock = if clock {
+        let t = n.topic("/clock", type_name::<Clock>(), &qos::clock())?;
+        Some(n.node.create_publisher(&t, None).map_err(err("/clock"))?)
+    } else {
+        None
+    };
+    let t = n.topic("drill/armature_voltage", type_name::<Float64>(), &s)?;
+    let voltage = n
+        .node
+        .create_subscription(&t, None)
+        .map_err(err("armature_voltage"))?;
+    let t = n.topic("drill/wob_applied", type_name::<Float64>(), &s)?;
+    let wob_in = n
+        .node
+        .create_subscription(&t, None)
+        .map_err(err("wob_applied"))?;
+    let srv = n.resolve("drill/trigger_brake");
+    let brake = n
+        .node
+        .create_server(
+            ServiceMapping::Enhanced,
+            &Name::parse(&srv).map_err(|e| StartError(format!("{srv}: {e:?}")))?,
+            &ServiceTypeName::new("drill_msgs", "TriggerBrake"),
+            qos::services(),
+            qos::services(),
+        )
+        .map_err(err("trigger_brake"))?;
+    Ok(Io {
+        joint_states,
+        tob,
+        torsion,
+        wob,
+        clock,
+        voltage,
+        wob_in,
+        brake,
+    })
+}
+
+fn err<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> StartError {
+    move |e| StartError(format!("creating {what}: {e:?}"))
+}
+
+fn stamp(t: f64) -> Time {
+    let ns = (t.max(0.0) * 1e9).round() as i64;
+    Time {
+        sec: (ns / 1_000_000_000) as i32,
+        nanosec: (ns % 1_000_000_000) as u32,
+    }
+}
+
+fn header(t: f64) -> Header {
+    Header {
+        stamp: stamp(t),
+        frame_id: String::new(),
+    }
+}
+
+/// The brake request as a command, or the reason it is refused.
+pub fn brake_command(r: &TriggerBrakeRequest) -> Result<BrakeCommand, String> {
+    match r.mode {
+        TriggerBrakeRequest::MODE_SUDDEN => Ok(BrakeCommand::Sudden { force: r.force }),
+        TriggerBrakeRequest::MODE_RAMP => Ok(BrakeCommand::Ramp {
+            force: r.force,
+            ramp_time: r.ramp_time,
+        }),
+        TriggerBrakeRequest::MODE_RELEASE => Ok(BrakeCommand::Release),
+        m => Err(format!(
+            "unknown brake mode {m}: use MODE_SUDDEN (0), MODE_RAMP (1) or MODE_RELEASE (2)"
+        )),
+    }
+}
+
+fn publish(io: &Io, s: &Snapshot) {
+    let h = header(s.t);
+    let _ = io.joint_states.publish(JointState {
+        header: h.clone(),
+        name: vec!["top_drive_joint".into(), "bit_joint".into()],
+        position: vec![s.theta_top, s.theta_bit],
+        velocity: vec![s.omega_top, s.omega_bit],
+        effort: vec![s.outputs.motor_torque, s.outputs.torque_on_bit],
+    });
+    let _ = io.tob.publish(TorqueOnBit {
+        header: h.clone(),
+        torque_on_bit: s.outputs.torque_on_bit,
+        weight_on_bit: s.weight_on_bit,
+        friction_coefficient: s.friction_coefficient,
+        bit_speed: s.omega_bit,
+    });
+    let _ = io.torsion.publish(StringTorsion {
+        header: h,
+        twist_angle: s.twist,
+        string_torque: s.outputs.string_torque,
+    });
+    let _ = io.wob.publish(Float64 {
+        data: s.weight_on_bit,
+    });
+    if let Some(c) = &io.clock {
+        let _ = c.publish(Clock { clock: stamp(s.t) });
+    }
+}
+
+/// Runs the node until SIGINT/SIGTERM. Returns the process exit code.
+pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
+    let mut n = RosNode::start(NODE_NAME, argv, param_set(), READ_ONLY)?;
+    let mut p = PlantParams::from_set(&n.params);
+    let mut np = PlantNodeParams::from_set(&n.params);
+    let io = open(&mut n, np.publish_clock)?;
+    let mut live = LivePlant::new(&p);
+    let dt = p.sim_dt;
+    let mut publish_every = ((1.0 / np.publish_rate) / dt).round().max(1.0) as u64;
+    let mut step: u64 = 0;
+    let started = Instant::now();
+    let mut wall_origin = started;
+    let mut sim_origin = 0.0;
+    let mut warned_late = false;
+    n.log(
+        LogLevel::Info,
+        &format!(
+            "plant: natural frequency {:.4} Hz, dt {dt} s, publishing at {} Hz, {}x real time",
+            live.plant().natural_frequency_hz(),
+            np.publish_rate,
+            np.real_time_factor
+        ),
+    );
+    while n.running() {
+        let changed = n.poll_params();
+        if !changed.is_empty() {
+            p = PlantParams::from_set(&n.params);
+            let old_rtf = np.real_time_factor;
+            np = PlantNodeParams::from_set(&n.params);
+            live.reconfigure(&p);
+            publish_every = ((1.0 / np.publish_rate) / dt).round().max(1.0) as u64;
+            if np.real_time_factor != old_rtf {
+                wall_origin = Instant::now();
+                sim_origin = live.time();
+            }
+            n.log(
+                LogLevel::Info,
+                &format!("parameters changed: {}", changed.join(", ")),
+            );
+        }
+        while let Ok(Some((m, _))) = io.voltage.take() {
+            if m.data.is_finite() {
+                live.armature_voltage = m.data;
+            } else {
+                n.log(
+                    LogLevel::Warn,
+                    &format!(
+                        "armature voltage {} refused: not finite; keeping {}",
+                        m.data, live.armature_voltage
+                    ),
+                );
+            }
+        }
+        while let Ok(Some((m, _))) = io.wob_in.take() {
+            if m.data.is_finite() && m.data >= 0.0 {
+                live.weight_on_bit = m.data;
+            } else {
+                n.log(
+                    LogLevel::Warn,
+                    &format!(
+                        "WOB {} N refused: must be finite and >= 0; keeping {}",
+                        m.data, live.weight_on_bit
+                    ),
+                );
+            }
+        }
+        while let Ok(Some((id, req))) = io.brake.receive_request() {
+            let resp = match brake_command(&req).and_then(|c| live.brake(c).map(|()| c)) {
+                Ok(c) => {
+                    n.log(
+                        LogLevel::Info,
+                        &format!("brake: {c:?} at t = {:.3} s", live.time()),
+                    );
+                    TriggerBrakeResponse {
+                        success: true,
+                        message: format!("{c:?} at t = {:.3} s", live.time()),
+                    }
+                }
+                Err(reason) => TriggerBrakeResponse {
+                    success: false,
+                    message: reason,
+                },
+            };
+            let _ = io.brake.send_response(id, resp);
+        }
+        if let Err(e) = live.step(dt) {
+            // The state stays at its last finite value; say so once a second at most.
+            n.log(
+                LogLevel::Error,
+                &format!(
+                    "step refused: {e}; inputs held at va {} V, WOB {} N",
+                    live.armature_voltage, live.weight_on_bit
+                ),
+            );
+            std::thread::sleep(Duration::from_millis(1000));
+            continue;
+        }
+        step += 1;
+        if step % publish_every == 0 {
+            publish(&io, &live.snapshot());
+        }
+        // Pace: the simulated time may run ahead of the wall clock by at most one step.
+        let due =
+            wall_origin + Duration::from_secs_f64((live.time() - sim_origin) / np.real_time_factor);
+        let now = Instant::now();
+        if due > now {
+            std::thread::sleep(due - now);
+        } else if now - due > Duration::from_millis(100) {
+            if !warned_late {
+                n.log(
+                    LogLevel::Warn,
+                    "plant is more than 100 ms behind its real-time schedule; catching up from now",
+                );
+                warned_late = true;
+            }
+            wall_origin = now;
+            sim_origin = live.time();
+        }
+    }
+    n.log(
+        LogLevel::Info,
+        &format!("shutting down at t = {:.3} s simulated", live.time()),
+    );
+    Ok(())
+}

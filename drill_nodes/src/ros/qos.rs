@@ -1,0 +1,41 @@
+//! The QoS profiles of our endpoints, named for what they carry (ROS 2 defaults unless said).
+
+use ros2_client::qos::{Durability, History, Reliability, WhenFull};
+use ros2_client::QosProfile;
+
+const RELIABLE: Reliability = Reliability::Reliable {
+    when_full: WhenFull::DEFAULT,
+};
+
+/// Streams (`/joint_states`, TOB, torsion, commands): rclcpp's default, reliable keep-last 10,
+/// which both reliable and best-effort subscribers match.
+pub fn stream() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability(RELIABLE)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 10 })
+}
+
+/// Latched state (the active gain schedule, the plant's status): transient-local depth 1, so a
+/// late subscriber gets the current value (stack pitfall 6).
+pub fn latched() -> QosProfile {
+    stream()
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1 })
+}
+
+/// Services: rmw's services default (reliable, volatile, keep-last 10).
+pub fn services() -> QosProfile {
+    stream()
+}
+
+/// `/parameter_events`: rclcpp's profile, reliable keep-last 1000.
+pub fn parameter_events() -> QosProfile {
+    stream().history(History::KeepLast { depth: 1000 })
+}
+
+/// `/clock`: rclcpp's clock QoS, best-effort keep-last 1 would drop nothing at our rates but
+/// would not match a reliable subscriber; keep it reliable.
+pub fn clock() -> QosProfile {
+    stream().history(History::KeepLast { depth: 1 })
+}

@@ -1,0 +1,166 @@
+//! The plant stepped one period at a time with inputs that arrive from outside: what the
+//! `drill_plant` node runs. Pure core, no DDS; the batch runner in `run.rs` keeps its own loop
+//! because it also owns the controller.
+
+use super::run::SimError;
+use crate::integrate::{rk4_step, Dopri5};
+use crate::model::{
+    idx, BrakeActuator, BrakeCommand, DrillString, HeldInputs, Inputs, Outputs, PlantParams, State,
+};
+
+pub struct LivePlant {
+    plant: DrillString,
+    x: State,
+    t: f64,
+    brake: BrakeActuator,
+    dopri: Option<Dopri5>,
+    /// Inputs held until the next command.
+    pub armature_voltage: f64,
+    pub weight_on_bit: f64,
+    pub friction_coefficient: f64,
+}
+
+/// One instant of the plant, as the node publishes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Snapshot {
+    pub t: f64,
+    pub theta_top: f64,
+    pub theta_bit: f64,
+    pub omega_top: f64,
+    pub omega_bit: f64,
+    pub twist: f64,
+    pub current: f64,
+    pub outputs: Outputs,
+    pub weight_on_bit: f64,
+    pub friction_coefficient: f64,
+}
+
+impl LivePlant {
+    pub fn new(p: &PlantParams) -> Self {
+        Self {
+            plant: DrillString::new(p),
+            x: State::zeros(),
+            t: 0.0,
+            brake: BrakeActuator::new(p.brake_max_force),
+            dopri: (p.sim_integrator == "dopri5")
+                .then(|| Dopri5::new(p.sim_rel_tol, p.sim_abs_tol)),
+            armature_voltage: 0.0,
+            weight_on_bit: 0.0,
+            friction_coefficient: p.bit_rock_friction_coefficient,
+        }
+    }
+
+    /// New parameters, keeping the state (a live parameter change acts from now on).
+    pub fn reconfigure(&mut self, p: &PlantParams) {
+        let profile_force = self.brake.force_at(self.t);
+        self.plant = DrillString::new(p);
+        self.dopri =
+            (p.sim_integrator == "dopri5").then(|| Dopri5::new(p.sim_rel_tol, p.sim_abs_tol));
+        self.friction_coefficient = p.bit_rock_friction_coefficient;
+        let mut brake = BrakeActuator::new(p.brake_max_force);
+        if profile_force > 0.0 && profile_force <= p.brake_max_force {
+            let _ = brake.command(
+                BrakeCommand::Sudden {
+                    force: profile_force,
+                },
+                self.t,
+            );
+        }
+        self.brake = brake;
+    }
+
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    pub fn plant(&self) -> &DrillString {
+        &self.plant
+    }
+
+    pub fn brake(&mut self, cmd: BrakeCommand) -> Result<(), String> {
+        self.brake.command(cmd, self.t).map_err(|e| e.0)
+    }
+
+    fn inputs(&self) -> Inputs {
+        Inputs {
+            armature_voltage: self.armature_voltage,
+            weight_on_bit: self.weight_on_bit,
+            friction_coefficient: self.friction_coefficient,
+            brake: self.brake.profile(),
+        }
+    }
+
+    /// Advances by `dt` with the held inputs. A non-finite state is refused and the plant keeps
+    /// its last finite state.
+    pub fn step(&mut self, dt: f64) -> Result<(), SimError> {
+        let sys = HeldInputs {
+            plant: &self.plant,
+            inputs: self.inputs(),
+        };
+        let next = match self.dopri.as_mut() {
+            None => rk4_step(&sys, self.t, &self.x, dt),
+            Some(d) => d.integrate(&sys, self.t, &self.x, self.t + dt)?,
+        };
+        if !next.iter().all(|v| v.is_finite()) {
+            return Err(SimError::Diverged(self.t));
+        }
+        self.x = next;
+        self.t += dt;
+        Ok(())
+    }
+
+    pub fn snapshot(&self) -> Snapshot {
+        let o = self.plant.outputs(self.t, &self.x, &self.inputs());
+        Snapshot {
+            t: self.t,
+            theta_top: self.x[idx::THETA_TOP],
+            theta_bit: self.x[idx::THETA_TOP] + self.x[idx::TWIST],
+            omega_top: self.x[idx::OMEGA_TOP],
+            omega_bit: self.x[idx::OMEGA_BIT],
+            twist: self.x[idx::TWIST],
+            current: self.x[idx::CURRENT],
+            outputs: o,
+            weight_on_bit: self.weight_on_bit,
+            friction_coefficient: self.friction_coefficient,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::ControlStack;
+    use crate::params::ParamSet;
+    use crate::sim::{simulate, RunSpec};
+
+    /// Stepped from outside with the same controller, the live plant follows the batch runner
+    /// sample for sample: the node and drill_sim simulate the same string.
+    #[test]
+    fn live_plant_matches_the_batch_runner() {
+        let p = PlantParams::from_set(&ParamSet::new(PlantParams::SPECS));
+        let plant = DrillString::new(&p);
+        let mut stack = ControlStack::named("pid_motor", &plant);
+        let mut spec = RunSpec::new(&p, 6.0, 5.0);
+        spec.load_at = None;
+        let batch = simulate(&plant, &mut stack, &spec).unwrap().samples;
+
+        let mut live = LivePlant::new(&p);
+        let mut stack = ControlStack::named("pid_motor", &plant);
+        stack.reset();
+        for s in &batch[..batch.len() - 1] {
+            let snap = live.snapshot();
+            assert!((snap.omega_bit - s.omega_bit).abs() < 1e-12, "t {}", s.t);
+            let sensors = crate::control::Sensors {
+                t: snap.t,
+                omega_top: snap.omega_top,
+                omega_bit: snap.omega_bit,
+                motor_current: snap.current,
+                torque_on_bit: snap.outputs.torque_on_bit,
+            };
+            let act = stack.step(&sensors, 6.0, 0.0, p.sim_dt);
+            live.armature_voltage = act.voltage;
+            live.weight_on_bit = act.weight_on_bit;
+            live.step(p.sim_dt).unwrap();
+        }
+    }
+}
