@@ -77,8 +77,9 @@ test: setup test-rust test-python
 test-rust:
 	cargo test --workspace
 
-test-python: $(STAMP)
-	PATH="$(CURDIR)/$(BIN):$$PATH" $(PY) -m pytest -q tests
+# env.sh: the venv, drill_sim on PATH, and the colcon-built drill_msgs for rclpy (tests/test_rclpy_cdr.py).
+test-python: $(STAMP) setup-ros
+	. ./env.sh && $(PY) -m pytest -q tests
 
 demo: setup
 	@mkdir -p $(DEMO_DIR)
