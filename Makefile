@@ -65,12 +65,12 @@ $(ROS_BUILT): $(ROS_STAMP) $(ROS_SOURCES)
 	touch $@
 
 # Re-resolves requirements-ros.in (on top of requirements.txt) in a throwaway venv and rewrites
-# the pins in requirements-ros.txt. Then `make setup-ros` installs them.
+# the pins in requirements-ros.txt (left untouched when nothing changed, so setup-ros stays a no-op).
 pin-ros:
 	set -e; tmp=$$(mktemp -d); trap 'rm -rf "$$tmp"' EXIT; python3 -m venv "$$tmp/venv"; \
 	"$$tmp/venv/bin/pip" install --quiet --disable-pip-version-check -r requirements.txt -r requirements-ros.in; \
 	"$$tmp/venv/bin/python" scripts/pin_ros_requirements.py requirements.txt requirements-ros.in > "$$tmp/pins"; \
-	mv "$$tmp/pins" requirements-ros.txt
+	cmp -s "$$tmp/pins" requirements-ros.txt || mv "$$tmp/pins" requirements-ros.txt
 
 test: setup test-rust test-python
 
