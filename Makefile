@@ -29,10 +29,11 @@ CONTROLLERS := gain_scheduled pid_bit stiff_pi soft_torque ztorque pid_motor ope
 LAB_GRID := --setpoints 5:35:7 --brake-force 0,0.5,1,1.5,2
 export PYTHONPATH := $(CURDIR)/ros_ws/src/drill_experiments$(if $(PYTHONPATH),:$(PYTHONPATH))
 
-.PHONY: help setup setup-ros pin-ros test test-rust test-python demo maps clean
+.PHONY: help setup setup-ros pin-ros test test-rust test-python test-ros demo maps clean
 
 help:
-	@echo "make test   - set up, then run every test (cargo, then pytest)"
+	@echo "make test   - set up, then run every test (cargo, pytest, then the ROS graph's)"
+	@echo "make test-ros - the ROS 2 graph end to end: Rust nodes and rclpy, DDS on loopback only"
 	@echo "make demo   - set up, then reproduce thesis Fig. 3.13 into $(DEMO_DIR)/"
 	@echo "make maps   - stick-slip maps of every controller on both parameter sets, and their table"
 	@echo "make setup  - Python venv ($(VENV)), ROS 2 setup and release build of the Rust binaries"
@@ -72,14 +73,18 @@ pin-ros:
 	"$$tmp/venv/bin/python" scripts/pin_ros_requirements.py requirements.txt requirements-ros.in > "$$tmp/pins"; \
 	cmp -s "$$tmp/pins" requirements-ros.txt || mv "$$tmp/pins" requirements-ros.txt
 
-test: setup test-rust test-python
+test: setup test-rust test-python test-ros
 
 test-rust:
 	cargo test --workspace
 
 # env.sh: the venv, drill_sim on PATH, and the colcon-built drill_msgs for rclpy (tests/test_rclpy_cdr.py).
 test-python: $(STAMP) setup-ros
-	. ./env.sh && $(PY) -m pytest -q tests
+	. ./env.sh && $(PY) -m pytest -q tests --ignore=tests/ros
+
+# The ROS 2 graph end to end (scripts/run_ros_tests.sh keeps DDS on loopback).
+test-ros: setup
+	scripts/run_ros_tests.sh
 
 demo: setup
 	@mkdir -p $(DEMO_DIR)

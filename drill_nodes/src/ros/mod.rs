@@ -8,6 +8,7 @@ pub mod node;
 pub mod param_server;
 pub mod plant_node;
 pub mod qos;
+pub mod spectrum_node;
 
 pub use args::RosArgs;
 pub use env::{DiscoveryRange, RosEnv};

@@ -1,0 +1,13 @@
+//! `drill_spectrum`: see [`drill_core::ros::spectrum_node`]. `drill_spectrum --ros-args --params-file FILE ...`.
+
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    match drill_core::ros::spectrum_node::run(std::env::args().skip(1)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("drill_spectrum: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

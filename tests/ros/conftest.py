@@ -1,0 +1,111 @@
+"""The ROS 2 graph under test: the real Rust nodes, started as a user starts them, and a real
+Jazzy rclpy node that talks to them.
+
+Run through `make test-ros`, which puts this session in its own network namespace (loopback
+only) where the machine allows it, sets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and picks a
+ROS_DOMAIN_ID for the run. The fixtures refuse to run without LOCALHOST, so no test can put DDS
+traffic on a real network."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+from typing import Callable
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+BIN = ROOT / "target" / "release"
+
+
+def pytest_configure(config):
+    if os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE") != "LOCALHOST":
+        raise pytest.UsageError("ROS tests need ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST (use `make test-ros`)")
+    if "ROS_DOMAIN_ID" not in os.environ:
+        raise pytest.UsageError("ROS tests need a ROS_DOMAIN_ID of their own (use `make test-ros`)")
+
+
+class Graph:
+    """Node processes started by one test; each is ended by its PID when the test ends."""
+
+    def __init__(self, tmp: Path):
+        self.tmp = tmp
+        self.procs: list[tuple[str, subprocess.Popen]] = []
+
+    def start(self, node: str, *ros_args: str) -> subprocess.Popen:
+        log = (self.tmp / f"{node}-{len(self.procs)}.log").open("w")
+        p = subprocess.Popen([str(BIN / node), "--ros-args", *ros_args], cwd=ROOT, stdout=log,
+                             stderr=subprocess.STDOUT, text=True)
+        self.procs.append((node, p))
+        return p
+
+    def log(self, index: int) -> str:
+        node, _ = self.procs[index]
+        return (self.tmp / f"{node}-{index}.log").read_text()
+
+    def stop(self, p: subprocess.Popen, sig=signal.SIGINT, timeout=10.0) -> int:
+        if p.poll() is None:
+            p.send_signal(sig)
+            try:
+                p.wait(timeout)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        return p.returncode
+
+    def close(self):
+        for _, p in self.procs:
+            self.stop(p)
+
+
+@pytest.fixture
+def graph(tmp_path: Path):
+    g = Graph(tmp_path)
+    yield g
+    g.close()
+
+
+@pytest.fixture(scope="session")
+def rclpy_ctx():
+    import rclpy
+    rclpy.init()
+    yield rclpy
+    rclpy.shutdown()
+
+
+@pytest.fixture
+def node(rclpy_ctx, request):
+    from rclpy.node import Node
+    n = Node("test_" + request.node.name.replace("[", "_").replace("]", "").replace("-", "_")[:40])
+    yield n
+    n.destroy_node()
+
+
+def spin_until(node, cond: Callable[[], bool], timeout: float) -> bool:
+    """Spins `node` until `cond()` holds or `timeout` wall seconds pass."""
+    import rclpy
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.02)
+        if cond():
+            return True
+    return cond()
+
+
+def call(node, client, request, timeout: float = 10.0):
+    """A service call with the retry a fresh RustDDS server needs (stack pitfall 4): the first
+    request can be dropped before the server matched the client's writer, so resend until an
+    answer arrives or `timeout` passes."""
+    import rclpy
+    assert client.wait_for_service(timeout_sec=timeout), f"{client.srv_name} never appeared"
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        fut = client.call_async(request)
+        rclpy.spin_until_future_complete(node, fut, timeout_sec=1.0)
+        if fut.done():
+            return fut.result()
+        client.remove_pending_request(fut)
+    raise AssertionError(f"{client.srv_name}: no answer within {timeout} s")
