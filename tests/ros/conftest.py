@@ -84,28 +84,5 @@ def node(rclpy_ctx, request):
     n.destroy_node()
 
 
-def spin_until(node, cond: Callable[[], bool], timeout: float) -> bool:
-    """Spins `node` until `cond()` holds or `timeout` wall seconds pass."""
-    import rclpy
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        rclpy.spin_once(node, timeout_sec=0.02)
-        if cond():
-            return True
-    return cond()
-
-
-def call(node, client, request, timeout: float = 10.0):
-    """A service call with the retry a fresh RustDDS server needs (stack pitfall 4): the first
-    request can be dropped before the server matched the client's writer, so resend until an
-    answer arrives or `timeout` passes."""
-    import rclpy
-    assert client.wait_for_service(timeout_sec=timeout), f"{client.srv_name} never appeared"
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        fut = client.call_async(request)
-        rclpy.spin_until_future_complete(node, fut, timeout_sec=1.0)
-        if fut.done():
-            return fut.result()
-        client.remove_pending_request(fut)
-    raise AssertionError(f"{client.srv_name}: no answer within {timeout} s")
+# The product's own rclpy helpers, as a user's script uses them.
+from drill_experiments.rclpy_tools import call, spin_until  # noqa: E402,F401

@@ -22,9 +22,11 @@ impl Model {
     /// Defaults, then the params file's sections for each node, then `-p` overrides (each goes
     /// to whichever node declares the name).
     pub fn load(m: &ModelArgs) -> Result<Self, CliError> {
+        // The nodes' full declarations, so a params file written for the ROS nodes (with
+        // `node.*` settings) loads here unchanged; drill_sim simply has no use for those.
         let mut model = Self {
-            plant: ParamSet::new(PlantParams::SPECS),
-            controller: ControllerParams::param_set(),
+            plant: crate::ros::plant_node::param_set(),
+            controller: crate::ros::controller_node::param_set(),
         };
         if let Some(path) = &m.params {
             apply_file(&mut model.plant, path, PLANT_NODE, "")?;

@@ -15,9 +15,11 @@ pub fn params_cmd(a: ParamsArgs) -> Result<(), CliError> {
         Range::Integer { min, max } => format!("[{min}, {max}]"),
         Range::OneOf(v) => v.join(" | "),
     };
-    let nodes: [(&str, &ParamSet); 2] = [
+    let spectrum = ParamSet::new(crate::ros::spectrum_node::SpectrumParams::SPECS);
+    let nodes: [(&str, &ParamSet); 3] = [
         (PLANT_NODE, &model.plant),
         (CONTROLLER_NODE, &model.controller),
+        (crate::ros::spectrum_node::NODE_NAME, &spectrum),
     ];
     match a.format {
         ParamsFormat::Table => {
