@@ -18,7 +18,7 @@ from typing import Callable
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-BIN = ROOT / "target" / "release"
+BIN = ROOT / "target" / "release"  # "examples/x" reaches the test tools
 
 
 def pytest_configure(config):
@@ -36,15 +36,18 @@ class Graph:
         self.procs: list[tuple[str, subprocess.Popen]] = []
 
     def start(self, node: str, *ros_args: str) -> subprocess.Popen:
-        log = (self.tmp / f"{node}-{len(self.procs)}.log").open("w")
+        log = self.logfile(node, len(self.procs)).open("w")
         p = subprocess.Popen([str(BIN / node), "--ros-args", *ros_args], cwd=ROOT, stdout=log,
                              stderr=subprocess.STDOUT, text=True)
         self.procs.append((node, p))
         return p
 
+    def logfile(self, node: str, index: int) -> Path:
+        return self.tmp / f"{node.replace('/', '_')}-{index}.log"
+
     def log(self, index: int) -> str:
         node, _ = self.procs[index]
-        return (self.tmp / f"{node}-{index}.log").read_text()
+        return self.logfile(node, index).read_text()
 
     def stop(self, p: subprocess.Popen, sig=signal.SIGINT, timeout=10.0) -> int:
         if p.poll() is None:

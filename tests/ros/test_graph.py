@@ -169,3 +169,153 @@ def test_spectrum_node_finds_the_stick_slip_frequency(graph, node):
     assert 90 <= last.sample_rate <= 110, last.sample_rate
     assert 0.1 <= last.peak_frequency <= 0.35, last.peak_frequency
     assert last.stick_slip_severity > 0.5, last.stick_slip_severity
+
+
+def stamp(m):
+    return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+
+
+def test_a_brake_trigger_raises_tob_and_slows_the_bit(graph, node):
+    """Lab rig, open loop at 100 rpm: a sudden 1.5 N brake puts contact torque on the bit and
+    the bit slows down (the rig's way of emulating bit-rock contact)."""
+    from drill_msgs.msg import TorqueOnBit
+    from drill_msgs.srv import TriggerBrake
+    from sensor_msgs.msg import JointState
+    graph.start("drill_plant", "--params-file", LAB)
+    graph.start("drill_controller", "--params-file", LAB, "-p", "controller.mode:=open_loop",
+                "-p", "node.initial_setpoint:=10.472")
+    js = latest(node, JointState, "/joint_states")
+    tob = latest(node, TorqueOnBit, "/drill/torque_on_bit")
+    assert spin_until(node, lambda: js["msgs"] and stamp(js["msgs"][-1]) > 4.0, 30), graph.log(0)
+    before = [m.velocity[1] for m in js["msgs"][-100:]]
+    tob_before = max(abs(m.torque_on_bit) for m in tob["msgs"][-100:])
+    r = call(node, node.create_client(TriggerBrake, "/drill/trigger_brake"),
+             TriggerBrake.Request(mode=TriggerBrake.Request.MODE_SUDDEN, force=1.5))
+    assert r.success, r.message
+    n0, t0 = len(js["msgs"]), stamp(js["msgs"][-1])
+    assert spin_until(node, lambda: stamp(js["msgs"][-1]) > t0 + 2.0, 10)
+    after = [m.velocity[1] for m in js["msgs"][n0:]][-100:]
+    tob_after = [m.torque_on_bit for m in tob["msgs"][-100:]]
+    assert sum(before) / len(before) > 9.0, before[-5:]
+    assert sum(after) / len(after) < 0.9 * sum(before) / len(before), (before[-3:], after[-3:])
+    assert tob_before < 1e-6 and min(tob_after) > 0.02, (tob_before, tob_after[-3:])
+
+
+def test_gain_schedule_parameters_change_the_loop_live_and_bumplessly(graph, node):
+    """With its tuned schedule the controller holds 6 rad/s under the field WOB (see the
+    closed-loop test); with the schedule's gains set to zero at run time it can no longer react,
+    and the same load stalls the bit. The change itself does not bump the motor command."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParametersAtomically
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    graph.start("drill_plant", "--params-file", FIELD, "-p", "node.real_time_factor:=5.0",
+                "-p", "node.publish_rate:=200.0")
+    graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
+    js = latest(node, JointState, "/joint_states")
+    volts = latest(node, Float64, "/drill/armature_voltage")
+    wob = node.create_publisher(Float64, "/drill/wob_command", 10)
+    assert spin_until(node, lambda: js["msgs"] and stamp(js["msgs"][-1]) > 30.0, 40), graph.log(1)
+    assert abs(js["msgs"][-1].velocity[1] - 6.0) < 0.12
+
+    def zeros(name):
+        return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY,
+                                                         double_array_value=[0.0] * 4))
+
+    v_before = [m.data for m in volts["msgs"][-20:]]
+    n0 = len(volts["msgs"])
+    r = call(node, node.create_client(SetParametersAtomically, "/drill_controller/set_parameters_atomically"),
+             SetParametersAtomically.Request(parameters=[zeros("schedule.kp"), zeros("schedule.ki"), zeros("schedule.kd")]))
+    assert r.result.successful, r.result.reason
+    assert spin_until(node, lambda: len(volts["msgs"]) > n0 + 50, 10)
+    v_after = [m.data for m in volts["msgs"][n0:n0 + 50]]
+    mean = sum(v_before) / len(v_before)
+    assert all(abs(v - mean) < 0.05 * abs(mean) for v in v_after), (mean, v_after[:5])
+    assert spin_until(node, lambda: wob.get_subscription_count() > 0, 10)
+    wob.publish(Float64(data=97347.0))
+    t_load = stamp(js["msgs"][-1])
+    assert spin_until(node, lambda: stamp(js["msgs"][-1]) > t_load + 20.0, 20)
+    assert min(m.velocity[1] for m in js["msgs"] if stamp(m) > t_load) < 3.0
+
+
+def test_nodes_started_in_any_order_find_each_other(graph, node):
+    from sensor_msgs.msg import JointState
+    graph.start("drill_spectrum")
+    graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
+    graph.start("drill_plant", "--params-file", FIELD, "-p", "node.real_time_factor:=5.0")
+    js = latest(node, JointState, "/joint_states")
+    assert spin_until(node, lambda: js["msgs"] and stamp(js["msgs"][-1]) > 25.0, 40), graph.log(2)
+    assert abs(js["msgs"][-1].velocity[1] - 6.0) < 0.12, js["msgs"][-1].velocity
+
+
+def test_sim_time_follows_clock(graph, node):
+    """With node.publish_clock the plant publishes rosgraph_msgs/Clock on /clock: sim time runs
+    at the real-time factor and the joint_states stamps are that time."""
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    graph.start("drill_plant", "--params-file", FIELD, "-p", "node.publish_clock:=true",
+                "-p", "node.real_time_factor:=4.0")
+    clock = latest(node, Clock, "/clock")
+    js = latest(node, JointState, "/joint_states")
+    assert spin_until(node, lambda: len(clock["msgs"]) > 10 and js["msgs"], 20), graph.log(0)
+    c0, w0 = clock["msgs"][-1].clock, time.monotonic()
+    spin_until(node, lambda: False, 2.0)
+    c1, w1 = clock["msgs"][-1].clock, time.monotonic()
+    rate = ((c1.sec - c0.sec) + (c1.nanosec - c0.nanosec) * 1e-9) / (w1 - w0)
+    assert 3.0 < rate < 4.5, rate
+    ts = [(m.clock.sec, m.clock.nanosec) for m in clock["msgs"]]
+    assert ts == sorted(ts), "clock must not go backwards"
+    last_clock = clock["msgs"][-1].clock.sec + clock["msgs"][-1].clock.nanosec * 1e-9
+    assert abs(stamp(js["msgs"][-1]) - last_clock) < 0.1
+
+
+def test_every_drill_msgs_type_round_trips_between_rclpy_and_rust(graph, node):
+    """rclpy publishes each message type to the Rust test node `drill_echo`, which decodes and
+    re-encodes it; the copy must come back field for field. TriggerBrake's request and response
+    cross in the brake-service test."""
+    from drill_msgs.msg import Spectrum, StringTorsion, TorqueOnBit
+    graph.start("examples/drill_echo")
+    cases = {
+        "torque_on_bit": TorqueOnBit(torque_on_bit=-1234.5, weight_on_bit=97347.0, friction_coefficient=0.4,
+                                     bit_speed=6.25),
+        "string_torsion": StringTorsion(twist_angle=-2.5, string_torque=1182.5),
+        "spectrum": Spectrum(signal=Spectrum.SIGNAL_STRING_TORSION, signal_name="string_torque",
+                             sample_rate=100.0, window="hann", window_length=3,
+                             frequencies=[0.0, 33.3, 66.6], magnitudes=[1.0, 2.5, -0.0],
+                             peak_frequency=33.3, peak_magnitude=2.5, stick_slip_severity=0.125),
+    }
+    for i, (name, msg) in enumerate(cases.items()):
+        msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id = 17 + i, 999_999_999, "bit_link"
+        got = latest(node, type(msg), f"/echo_out/{name}")
+        pub = node.create_publisher(type(msg), f"/echo_in/{name}", 10)
+        assert spin_until(node, lambda: pub.get_subscription_count() > 0, 20), graph.log(0)
+        # Resent until the echo arrives: the first sample may precede the reader's match (pitfall 6).
+        end = time.monotonic() + 10
+        while not got["msgs"] and time.monotonic() < end:
+            pub.publish(msg)
+            spin_until(node, lambda: bool(got["msgs"]), 0.5)
+        assert got["msgs"], f"{name}: no echo"
+        assert got["msgs"][0] == msg, (name, got["msgs"][0], msg)
+
+
+def test_make_up_runs_the_three_nodes_until_ctrl_c(node, tmp_path):
+    """`make up` (scripts/up.sh) starts plant, controller and spectrum; Ctrl-C ends all three."""
+    import subprocess
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+    log = (tmp_path / "up.log").open("w")
+    p = subprocess.Popen(["make", "--no-print-directory", "up", "PARAMS=params/lab_rig.yaml"], cwd=ROOT,
+                         stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        js = latest(node, JointState, "/joint_states")
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
+        sched = latest(node, String, "/drill/active_schedule", latched)
+        assert spin_until(node, lambda: js["msgs"] and sched["msgs"], 60), (tmp_path / "up.log").read_text()
+        assert node.count_subscribers("/joint_states") >= 2  # controller and spectrum (and us)
+    finally:
+        import os
+        os.killpg(p.pid, signal.SIGINT)  # what Ctrl-C in the terminal sends to the group
+        rc = p.wait(20)
+    out = (tmp_path / "up.log").read_text()
+    assert rc in (0, 2, 130, -signal.SIGINT), out  # make may die of the SIGINT itself
+    assert out.count("shutting down") == 3, out

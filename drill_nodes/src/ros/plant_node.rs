@@ -4,6 +4,9 @@
 //! | direction | name | type |
 //! |---|---|---|
 //! | pub | `joint_states` | sensor_msgs/JointState: `top_drive_joint`, `bit_joint`; effort = motor torque, TOB |
+//!
+//! TOB here is the whole contact torque on the bit: rock and, on the lab rig, the brake that
+//! emulates it (the batch runner gives its controllers the same).
 //! | pub | `drill/torque_on_bit` | drill_msgs/TorqueOnBit |
 //! | pub | `drill/string_torsion` | drill_msgs/StringTorsion |
 //! | pub | `drill/weight_on_bit` | std_msgs/Float64, the WOB acting at the bit [N] |
@@ -164,11 +167,11 @@ fn publish(io: &Io, s: &Snapshot) {
         name: vec!["top_drive_joint".into(), "bit_joint".into()],
         position: vec![s.theta_top, s.theta_bit],
         velocity: vec![s.omega_top, s.omega_bit],
-        effort: vec![s.outputs.motor_torque, s.outputs.torque_on_bit],
+        effort: vec![s.outputs.motor_torque, s.contact_torque()],
     });
     let _ = io.tob.publish(TorqueOnBit {
         header: h.clone(),
-        torque_on_bit: s.outputs.torque_on_bit,
+        torque_on_bit: s.contact_torque(),
         weight_on_bit: s.weight_on_bit,
         friction_coefficient: s.friction_coefficient,
         bit_speed: s.omega_bit,

@@ -35,6 +35,14 @@ pub struct Snapshot {
     pub friction_coefficient: f64,
 }
 
+impl Snapshot {
+    /// The torque the contact exerts on the bit: rock and, on the rig, the brake that
+    /// emulates it [N m]. What `joint_states` effort and `TorqueOnBit` carry.
+    pub fn contact_torque(&self) -> f64 {
+        self.outputs.torque_on_bit + self.outputs.brake_torque
+    }
+}
+
 impl LivePlant {
     pub fn new(p: &PlantParams) -> Self {
         Self {
@@ -155,7 +163,7 @@ mod tests {
                 omega_top: snap.omega_top,
                 omega_bit: snap.omega_bit,
                 motor_current: snap.current,
-                torque_on_bit: snap.outputs.torque_on_bit,
+                torque_on_bit: snap.contact_torque(),
             };
             let act = stack.step(&sensors, 6.0, 0.0, p.sim_dt);
             live.armature_voltage = act.voltage;

@@ -127,19 +127,19 @@ pub fn simulate(
             None if loaded => spec.weight_on_bit,
             None => 0.0,
         };
-        // The torque on bit the contact exerts right now, for controllers that schedule on it.
-        let tob_now = plant
-            .outputs(
-                t,
-                &x,
-                &Inputs {
-                    armature_voltage: 0.0,
-                    weight_on_bit: last_wob,
-                    friction_coefficient: spec.friction_coefficient,
-                    brake: brake.profile(),
-                },
-            )
-            .torque_on_bit;
+        // The torque the contact exerts on the bit right now (rock and, on the rig, the brake
+        // that emulates it), for controllers that schedule on it; the ROS plant reports the same.
+        let contact = plant.outputs(
+            t,
+            &x,
+            &Inputs {
+                armature_voltage: 0.0,
+                weight_on_bit: last_wob,
+                friction_coefficient: spec.friction_coefficient,
+                brake: brake.profile(),
+            },
+        );
+        let tob_now = contact.torque_on_bit + contact.brake_torque;
         let sensors = Sensors {
             t,
             omega_top: x[idx::OMEGA_TOP],
