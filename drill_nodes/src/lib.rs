@@ -4,6 +4,7 @@
 //! no DDS, so they are deterministic, unit-tested and fast; the ROS nodes and `drill_sim` are
 //! thin shells around them.
 
+pub mod bag;
 pub mod cli;
 pub mod control;
 pub mod integrate;

@@ -1,0 +1,25 @@
+//! rosbag2 bags without ROS: MCAP files with the `ros2` profile and `metadata.yaml` version 9,
+//! as Jazzy's `ros2 bag` writes and reads them. Pure file work; the recorder's DDS side is
+//! `ros::bag_node`.
+
+pub mod format;
+pub mod metadata;
+pub mod reader;
+pub mod writer;
+
+pub use reader::{info, read_mcap, BagInfo, StoredMessage};
+pub use writer::{BagWriter, TopicInfo};
+
+/// A bag failure; the message names the file (or folder) it concerns.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct BagError(pub String);
+
+impl BagError {
+    pub fn at(path: &std::path::Path, e: impl std::fmt::Display) -> Self {
+        Self(format!("{}: {e}", path.display()))
+    }
+}
+
+#[cfg(test)]
+mod tests;
