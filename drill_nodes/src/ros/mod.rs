@@ -2,6 +2,7 @@
 //! start-up, shared by the node binaries. The only module of drill_core that speaks DDS.
 
 pub mod args;
+pub mod bag_node;
 pub mod controller_node;
 pub mod env;
 pub mod node;

@@ -1,0 +1,68 @@
+//! `drill_bag`: rosbag2 bags of the drill graph. `drill_bag record -o DIR [TOPIC...]
+//! [--ros-args ...]` (see [`drill_core::ros::bag_node`]) and `drill_bag info DIR`
+//! (see [`drill_core::bag`]). Errors exit with status 2.
+
+use clap::{Parser, Subcommand};
+use drill_core::ros::bag_node;
+use drill_core::ros::RosArgs;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "drill_bag",
+    about = "Record and inspect rosbag2 (MCAP) bags of the drill graph"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Record topics into a new bag directory until Ctrl-C (SIGINT) or SIGTERM.
+    Record {
+        /// The bag directory to create; it must not exist.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Topics to record (default: every drill stream and /joint_states).
+        topics: Vec<String>,
+    },
+    /// Print what `ros2 bag info` prints; works on a bag whose recorder was killed, too.
+    Info { bag: PathBuf },
+}
+
+fn main() -> ExitCode {
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    // `--ros-args` sections belong to the node; clap sees the rest.
+    let ros = match RosArgs::parse(argv.clone()) {
+        Ok(r) => r,
+        Err(e) => return fail(&e),
+    };
+    let cli = Cli::parse_from(std::iter::once("drill_bag".to_string()).chain(ros.other));
+    let result = match cli.command {
+        Command::Record { output, topics } => {
+            let topics = if topics.is_empty() {
+                bag_node::DEFAULT_TOPICS
+                    .iter()
+                    .map(|t| t.to_string())
+                    .collect()
+            } else {
+                topics
+            };
+            bag_node::record(argv, &output, &topics).map_err(|e| e.to_string())
+        }
+        Command::Info { bag } => drill_core::bag::info(&bag)
+            .map(|i| print!("{}", drill_core::bag::format::info_text(&i)))
+            .map_err(|e| e.to_string()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => fail(&e),
+    }
+}
+
+fn fail(e: &str) -> ExitCode {
+    eprintln!("drill_bag: error: {e}");
+    ExitCode::from(2)
+}
