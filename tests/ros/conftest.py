@@ -36,8 +36,12 @@ class Graph:
         self.procs: list[tuple[str, subprocess.Popen]] = []
 
     def start(self, node: str, *ros_args: str) -> subprocess.Popen:
+        return self.start_cmd(node, "--ros-args", *ros_args)
+
+    def start_cmd(self, node: str, *argv: str) -> subprocess.Popen:
+        """Like `start`, for a tool whose own arguments come first (`drill_bag record -o DIR`)."""
         log = self.logfile(node, len(self.procs)).open("w")
-        p = subprocess.Popen([str(BIN / node), "--ros-args", *ros_args], cwd=ROOT, stdout=log,
+        p = subprocess.Popen([str(BIN / node), *argv], cwd=ROOT, stdout=log,
                              stderr=subprocess.STDOUT, text=True)
         self.procs.append((node, p))
         return p

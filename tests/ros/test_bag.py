@@ -1,0 +1,132 @@
+"""drill_bag record against the running plant; the bag read back by two third-party readers
+(rosbags, and mcap with mcap-ros2-support) and by `drill_bag info`."""
+
+from __future__ import annotations
+
+import re
+import signal
+import subprocess
+import time
+from collections import Counter
+from pathlib import Path
+
+from conftest import BIN, ROOT, spin_until
+
+FIELD = str(ROOT / "params/field.yaml")
+PLANT_TOPICS = {"/joint_states": "sensor_msgs/msg/JointState",
+                "/drill/torque_on_bit": "drill_msgs/msg/TorqueOnBit",
+                "/drill/string_torsion": "drill_msgs/msg/StringTorsion",
+                "/drill/weight_on_bit": "std_msgs/msg/Float64"}
+TOPIC_LINE = re.compile(r"Topic: (\S+) \| Type: (\S+) \| Count: (\d+) \| Serialization Format: cdr")
+
+
+def info(bag: Path) -> tuple[int, str, dict[str, int]]:
+    r = subprocess.run([str(BIN / "drill_bag"), "info", str(bag)], capture_output=True, text=True)
+    return r.returncode, r.stdout + r.stderr, {m[1]: int(m[3]) for m in TOPIC_LINE.finditer(r.stdout)}
+
+
+def record_from_plant(graph, node, bag: Path, *topics: str, joint_states: int):
+    """Starts the plant at 5x real time and the recorder, and returns the recorder once the bag's
+    flushed chunks hold `joint_states` messages (the recorder flushes twice a second)."""
+    graph.start("drill_plant", "--params-file", FIELD, "-p", "node.real_time_factor:=5.0")
+    rec = graph.start_cmd("drill_bag", "record", "-o", str(bag), *topics)
+    assert spin_until(node, lambda: node.count_subscribers("/joint_states") >= 1
+                      and node.count_publishers("/joint_states") >= 1, 20), graph.log(1)
+    mcap = bag / f"{bag.name}_0.mcap"
+    # spin_until's own spinning paces this poll; the condition is the bag's content, not a time.
+    assert spin_until(node, lambda: mcap.exists() and info(bag)[2].get("/joint_states", 0) >= joint_states, 30), \
+        graph.log(0) + graph.log(1)
+    assert rec.poll() is None, graph.log(1)
+    return rec, mcap
+
+
+def mcap_messages(path: Path, finished: bool = True):
+    """(topic, schema name, log time, decoded message) of every message mcap-ros2-support reads.
+    A finished file is read through its summary and index; an unfinished one (a killed recorder)
+    as a stream, which yields the messages before the file's cut-off end and then raises."""
+    from mcap.exceptions import McapError
+    from mcap.reader import NonSeekingReader, make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    out = []
+    with path.open("rb") as f:
+        reader = (make_reader(f, decoder_factories=[DecoderFactory()]) if finished
+                  else NonSeekingReader(f, decoder_factories=[DecoderFactory()]))
+        try:
+            # In file order: a stream sorted by log time would be read whole before the first.
+            for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=False):
+                out.append((channel.topic, schema.name, message.log_time, decoded))
+        except McapError as e:
+            out.append(("error", type(e).__name__, 0, str(e)))
+    return out
+
+
+def stamp(m) -> float:
+    return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+
+
+def test_a_recorded_bag_reads_the_same_in_rosbags_mcap_and_metadata(graph, node, tmp_path):
+    bag = tmp_path / "bag"
+    rec, mcap = record_from_plant(graph, node, bag, joint_states=1000)  # ~2 s at 500 Hz wall
+    assert graph.stop(rec, signal.SIGINT) == 0, graph.log(1)
+
+    import yaml
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
+    assert meta["relative_file_paths"] == ["bag_0.mcap"]
+    by_meta = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
+    assert len(by_meta) == 10, by_meta  # the default topics, recorded or not
+    assert all(by_meta[t] > 0 for t in PLANT_TOPICS), by_meta
+    assert sum(by_meta.values()) == meta["message_count"] == meta["files"][0]["message_count"]
+
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(bag) as r:
+        for c in r.connections:  # drill_msgs types from the definitions stored in the bag
+            store.register(get_types_from_msg(c.msgdef.data, c.msgtype))
+        by_rosbags = Counter(c.topic for c, _, _ in r.messages())
+        conns = {c.topic: c for c in r.connections}
+        js = [store.deserialize_cdr(raw, c.msgtype) for c, _, raw in r.messages()
+              if c.topic == "/joint_states"]
+    assert {t: by_rosbags.get(t, 0) for t in by_meta} == by_meta
+    for topic, msgtype in PLANT_TOPICS.items():
+        assert conns[topic].msgtype == msgtype
+        assert conns[topic].digest.startswith("RIHS01_") and conns[topic].ext.offered_qos_profiles
+    assert all(list(m.name) == ["top_drive_joint", "bit_joint"] for m in js)
+    stamps = [stamp(m) for m in js]
+    # The plant stamps every 10 ms of sim time (node.publish_rate 100 Hz): none may be missing.
+    steps = [b - a for a, b in zip(stamps, stamps[1:])]
+    assert all(abs(d - 0.01) < 1e-6 for d in steps), (min(steps), max(steps))
+
+    from_mcap = mcap_messages(mcap)
+    assert "error" not in {t for t, *_ in from_mcap}, from_mcap[-1]
+    assert {t: n for t, n in Counter(t for t, *_ in from_mcap).items()} == {t: n for t, n in by_meta.items() if n}
+    assert {t: s for t, s, *_ in from_mcap} == {t: s for t, s in PLANT_TOPICS.items()}
+    tob = [m for t, _, _, m in from_mcap if t == "/drill/torque_on_bit"]
+    assert [stamp(m) for m in tob] == sorted(stamp(m) for m in tob) and tob[-1].weight_on_bit >= 0
+    assert info(bag)[2] == by_meta
+
+
+def test_kill_9_of_the_recorder_leaves_a_bag_readable_to_its_last_second(graph, node, tmp_path):
+    bag = tmp_path / "killed"
+    rec, mcap = record_from_plant(graph, node, bag, "/joint_states", "/drill/torque_on_bit",
+                                  joint_states=500)
+    killed_at = time.time()
+    rec.send_signal(signal.SIGKILL)
+    rec.wait(10)
+    assert not (bag / "metadata.yaml").exists()
+
+    msgs = mcap_messages(mcap, finished=False)
+    assert msgs[-1][0] == "error", "an unfinished file ends in its open chunk"
+    ok = [(t, ns, m) for t, _, ns, m in msgs[:-1]]
+    js = [(ns, m) for t, ns, m in ok if t == "/joint_states"]
+    assert len(js) >= 500
+    # At most the last second is lost: the recorder closes a chunk every 0.5 s.
+    assert max(ns for _, ns, _ in ok) / 1e9 > killed_at - 1.0, (killed_at, max(ns for _, ns, _ in ok) / 1e9)
+    stamps = [stamp(m) for _, m in js]
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))
+
+    code, text, counts = info(bag)
+    assert code == 0, text
+    assert counts == dict(Counter(t for t, _, _ in ok)), text
+    assert "was not finished" in text
