@@ -97,10 +97,13 @@ impl Recorded for Clock {
 impl Recorded for Float64 {}
 impl Recorded for RosString {}
 
-/// One subscription, typed inside: `take` gives the next message as (CDR, stamp), if any.
+/// The next message of a subscription as (CDR, header stamp in ns), if one is waiting.
+type Take = Box<dyn FnMut() -> Option<(Vec<u8>, Option<u64>)>>;
+
+/// One subscription, typed inside, and the bag channel it goes to.
 struct Tap {
     channel: usize,
-    take: Box<dyn FnMut() -> Option<(Vec<u8>, Option<u64>)>>,
+    take: Take,
 }
 
 fn tap<T: Recorded>(
