@@ -38,7 +38,9 @@ INSTALL = ROOT / "ros_ws" / "install"
 PKG = "drill_nodes"
 PREFIX = INSTALL / PKG
 NODES = ["drill_plant", "drill_controller", "drill_spectrum"]
-EXECUTABLES = NODES + ["drill_sim"]
+# Every binary of the crate (Cargo finds them as src/bin/*.rs; drill_nodes/Cargo.toml names only
+# drill_sim), so that one added later is checked too.
+EXECUTABLES = sorted(p.stem for p in (ROOT / PKG / "src" / "bin").glob("*.rs"))
 RESOURCE_INDEX = PREFIX / "share" / "ament_index" / "resource_index"
 
 
@@ -80,6 +82,10 @@ def ros2_run_executable(package: str, executable: str, env: dict[str, str]) -> P
     if not (candidate.is_file() and os.access(candidate, os.X_OK)):
         raise LookupError(f"No executable found: {candidate}")
     return candidate
+
+
+def test_the_crate_has_the_nodes_and_drill_sim():
+    assert set(NODES) | {"drill_sim"} <= set(EXECUTABLES), EXECUTABLES
 
 
 @pytest.mark.parametrize("exe", EXECUTABLES)
