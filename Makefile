@@ -71,7 +71,7 @@ $(ROS_BUILT): $(ROS_STAMP) $(ROS_SOURCES)
 	touch $@
 
 # The Rust nodes as a ROS package, next to setup-ros' two: colcon-ros-cargo (cargo ament-build)
-# installs drill_plant, drill_controller, drill_spectrum and drill_sim to
+# installs drill_plant, drill_controller, drill_spectrum, drill_sim (every binary of the crate) to
 # $(ROS_WS)/install/drill_nodes/lib/drill_nodes/ with their ament index entries, so after
 # `source $(ROS_WS)/install/setup.bash` `ros2 run drill_nodes drill_plant` finds them. colcon hands
 # cargo `--target-dir build/drill_nodes` (so CARGO_TARGET_DIR is ignored); that is a symlink to
