@@ -130,3 +130,23 @@ def test_kill_9_of_the_recorder_leaves_a_bag_readable_to_its_last_second(graph, 
     assert code == 0, text
     assert counts == dict(Counter(t for t, _, _ in ok)), text
     assert "was not finished" in text
+
+
+def test_max_bag_duration_splits_the_bag_into_files_that_read_as_one(graph, node, tmp_path):
+    bag = tmp_path / "split"
+    rec, _ = record_from_plant(graph, node, bag, "/joint_states", "--max-bag-duration", "1.0",
+                               joint_states=1200)  # > 2 s at 500 Hz wall: at least 3 files
+    assert graph.stop(rec, signal.SIGINT) == 0, graph.log(1)
+    import yaml
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    files = meta["files"]
+    assert len(files) >= 3 and [f["path"] for f in files] == meta["relative_file_paths"]
+    assert [f["path"] for f in files] == [f"split_{i}.mcap" for i in range(len(files))]
+    assert all(f["duration"]["nanoseconds"] < 1_000_000_000 for f in files)
+    for f in files:
+        assert len(mcap_messages(bag / f["path"])) == f["message_count"] > 0
+    from rosbags.rosbag2 import Reader
+    with Reader(bag) as r:
+        js = [t for _, t, _ in r.messages()]
+    assert len(js) == sum(f["message_count"] for f in files) == meta["message_count"]
+    assert js == sorted(js)

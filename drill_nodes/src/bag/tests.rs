@@ -29,7 +29,10 @@ fn joint_state(i: u32) -> JointState {
 
 /// Three JointStates and two Float64s, 10 ms apart in log time.
 fn write_bag(dir: &Path) -> BagWriter {
-    let mut w = BagWriter::create(dir).unwrap();
+    fill(BagWriter::create(dir).unwrap())
+}
+
+fn fill(mut w: BagWriter) -> BagWriter {
     let js = w
         .add_topic(TopicInfo::of::<JointState>(
             "/joint_states",
@@ -208,4 +211,35 @@ fn damaged_files_are_errors_that_name_the_file() {
     std::fs::write(dir.join("metadata.yaml"), "rosbag2_bagfile_information: [").unwrap();
     let e = info(&dir).unwrap_err();
     assert!(e.0.contains("metadata.yaml"), "{e}");
+}
+
+#[test]
+fn a_bag_split_by_duration_lists_every_file_and_reads_whole() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("s");
+    // Messages at 0, 10, 20, 30 and 40 ms after T0; a new file every 25 ms of log time.
+    let w = fill(
+        BagWriter::create(&dir)
+            .unwrap()
+            .split_every(std::time::Duration::from_millis(25)),
+    );
+    let m = w.finish().unwrap().rosbag2_bagfile_information;
+    assert_eq!(m.relative_file_paths, ["s_0.mcap", "s_1.mcap"]);
+    let per_file: Vec<u64> = m.files.iter().map(|f| f.message_count).collect();
+    assert_eq!(per_file, [3, 2]);
+    assert_eq!(
+        m.files[1].starting_time.nanoseconds_since_epoch,
+        T0 + 30_000_000
+    );
+    assert_eq!(m.message_count, 5);
+    let in_files: usize = m
+        .relative_file_paths
+        .iter()
+        .map(|f| read_mcap(&dir.join(f)).unwrap().messages.len())
+        .sum();
+    assert_eq!(in_files, 5);
+    let i = info(&dir).unwrap();
+    assert_eq!(i.files.len(), 2);
+    std::fs::remove_file(dir.join("metadata.yaml")).unwrap();
+    assert_eq!(info(&dir).unwrap().message_count, 5);
 }

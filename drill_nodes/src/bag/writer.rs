@@ -1,5 +1,5 @@
-//! Writes one rosbag2 bag directory: `NAME_0.mcap` with the `ros2` profile, then `metadata.yaml`
-//! on [`BagWriter::finish`]. Chunks are closed by [`BagWriter::flush_if_due`] at least every
+//! Writes one rosbag2 bag directory: `NAME_0.mcap` (then `NAME_1.mcap`... when split by
+//! duration) with the `ros2` profile, then `metadata.yaml` on [`BagWriter::finish`]. Chunks are closed by [`BagWriter::flush_if_due`] at least every
 //! [`FLUSH_PERIOD`], so a recorder killed without finishing loses at most that much.
 
 use super::metadata::{
@@ -50,15 +50,74 @@ struct Channel {
     sequence: u32,
 }
 
-pub struct BagWriter {
-    dir: PathBuf,
-    file_name: String,
-    mcap: Writer<BufWriter<File>>,
-    channels: Vec<Channel>,
+/// What one file of the bag holds, for its `files` entry in metadata.yaml.
+struct FileStats {
+    name: String,
     first_ns: Option<u64>,
     last_ns: u64,
+    count: u64,
+}
+
+impl FileStats {
+    fn new(name: String) -> Self {
+        Self {
+            name,
+            first_ns: None,
+            last_ns: 0,
+            count: 0,
+        }
+    }
+}
+
+pub struct BagWriter {
+    dir: PathBuf,
+    base: String,
+    /// Every file so far; the last is the one open in `mcap`.
+    files: Vec<FileStats>,
+    mcap: Writer<BufWriter<File>>,
+    channels: Vec<Channel>,
+    /// `--max-bag-duration`: a new file once the open one spans this much log time.
+    split_ns: Option<u64>,
     last_flush: Instant,
     unflushed: bool,
+}
+
+fn open_mcap(path: &Path) -> Result<Writer<BufWriter<File>>, BagError> {
+    let file = File::create(path).map_err(|e| BagError::at(path, e))?;
+    WriteOptions::new()
+        .profile("ros2")
+        .library(concat!("drill_bag ", env!("CARGO_PKG_VERSION")))
+        .compression(Some(Compression::Zstd))
+        // One thread: the recorder shares two cores with the graph it records.
+        .compression_threads(0)
+        .create(BufWriter::new(file))
+        .map_err(|e| BagError::at(path, e))
+}
+
+/// Ends an MCAP file and hands it to the OS (mcap's finish leaves the summary in the BufWriter).
+fn close_mcap(mut w: Writer<BufWriter<File>>, path: &Path) -> Result<(), BagError> {
+    w.finish().map_err(|e| BagError::at(path, e))?;
+    w.into_inner()
+        .into_inner()
+        .map_err(|e| BagError::at(path, e.into_error()))?
+        .sync_all()
+        .map_err(|e| BagError::at(path, e))
+}
+
+fn add_channel(
+    w: &mut Writer<BufWriter<File>>,
+    path: &Path,
+    topic: &TopicInfo,
+) -> Result<u16, BagError> {
+    let schema = w
+        .add_schema(&topic.type_name, "ros2msg", topic.definition.as_bytes())
+        .map_err(|e| BagError::at(path, e))?;
+    let metadata = BTreeMap::from([
+        ("offered_qos_profiles".to_string(), qos_yaml(&topic.qos)),
+        ("topic_type_hash".to_string(), topic.type_hash.clone()),
+    ]);
+    w.add_channel(schema, &topic.name, "cdr", &metadata)
+        .map_err(|e| BagError::at(path, e))
 }
 
 impl BagWriter {
@@ -73,48 +132,34 @@ impl BagWriter {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "bag".into());
-        let file_name = format!("{base}_0.mcap");
-        let path = dir.join(&file_name);
-        let file = File::create(&path).map_err(|e| BagError::at(&path, e))?;
-        let mcap = WriteOptions::new()
-            .profile("ros2")
-            .library(concat!("drill_bag ", env!("CARGO_PKG_VERSION")))
-            .compression(Some(Compression::Zstd))
-            // One thread: the recorder shares two cores with the graph it records.
-            .compression_threads(0)
-            .create(BufWriter::new(file))
-            .map_err(|e| BagError::at(&path, e))?;
+        let name = format!("{base}_0.mcap");
+        let mcap = open_mcap(&dir.join(&name))?;
         Ok(Self {
             dir: dir.to_path_buf(),
-            file_name,
+            base,
+            files: vec![FileStats::new(name)],
             mcap,
             channels: Vec::new(),
-            first_ns: None,
-            last_ns: 0,
+            split_ns: None,
             last_flush: Instant::now(),
             unflushed: false,
         })
     }
 
+    /// Starts a new file whenever the open one spans `max` of log time (`--max-bag-duration`).
+    pub fn split_every(mut self, max: Duration) -> Self {
+        self.split_ns = Some(max.as_nanos() as u64).filter(|&n| n > 0);
+        self
+    }
+
     pub fn file_path(&self) -> PathBuf {
-        self.dir.join(&self.file_name)
+        self.dir.join(&self.files[self.files.len() - 1].name)
     }
 
     /// Adds a topic; the returned index goes to [`Self::write`].
     pub fn add_topic(&mut self, topic: TopicInfo) -> Result<usize, BagError> {
         let path = self.file_path();
-        let schema = self
-            .mcap
-            .add_schema(&topic.type_name, "ros2msg", topic.definition.as_bytes())
-            .map_err(|e| BagError::at(&path, e))?;
-        let metadata = BTreeMap::from([
-            ("offered_qos_profiles".to_string(), qos_yaml(&topic.qos)),
-            ("topic_type_hash".to_string(), topic.type_hash.clone()),
-        ]);
-        let id = self
-            .mcap
-            .add_channel(schema, &topic.name, "cdr", &metadata)
-            .map_err(|e| BagError::at(&path, e))?;
+        let id = add_channel(&mut self.mcap, &path, &topic)?;
         self.channels.push(Channel {
             id,
             topic,
@@ -122,6 +167,20 @@ impl BagWriter {
             sequence: 0,
         });
         Ok(self.channels.len() - 1)
+    }
+
+    /// Closes the open file and continues in `<base>_<n>.mcap`, with every channel again.
+    fn next_file(&mut self) -> Result<(), BagError> {
+        let name = format!("{}_{}.mcap", self.base, self.files.len());
+        let path = self.dir.join(&name);
+        let mut next = open_mcap(&path)?;
+        for ch in &mut self.channels {
+            ch.id = add_channel(&mut next, &path, &ch.topic)?;
+        }
+        let old = std::mem::replace(&mut self.mcap, next);
+        close_mcap(old, &self.file_path())?;
+        self.files.push(FileStats::new(name));
+        Ok(())
     }
 
     /// Writes one CDR message. `log_ns` is the receive time since the epoch.
@@ -132,6 +191,12 @@ impl BagWriter {
         publish_ns: u64,
         cdr: &[u8],
     ) -> Result<(), BagError> {
+        let open = &self.files[self.files.len() - 1];
+        if let (Some(max), Some(first)) = (self.split_ns, open.first_ns) {
+            if log_ns.saturating_sub(first) >= max {
+                self.next_file()?;
+            }
+        }
         let path = self.file_path();
         let ch = &mut self.channels[topic];
         ch.sequence = ch.sequence.wrapping_add(1);
@@ -145,8 +210,10 @@ impl BagWriter {
             .write_to_known_channel(&header, cdr)
             .map_err(|e| BagError::at(&path, e))?;
         ch.count += 1;
-        self.first_ns = Some(self.first_ns.map_or(log_ns, |f| f.min(log_ns)));
-        self.last_ns = self.last_ns.max(log_ns);
+        let file = self.files.last_mut().expect("a bag has an open file");
+        file.first_ns = Some(file.first_ns.map_or(log_ns, |f| f.min(log_ns)));
+        file.last_ns = file.last_ns.max(log_ns);
+        file.count += 1;
         self.unflushed = true;
         Ok(())
     }
@@ -169,13 +236,20 @@ impl BagWriter {
 
     /// The metadata of what has been written so far.
     pub fn metadata(&self) -> MetadataFile {
-        let start = self.first_ns.unwrap_or(0);
-        let duration = Nanos {
-            nanoseconds: self.last_ns.saturating_sub(start),
+        let span = |first: Option<u64>, last: u64| {
+            let start = first.unwrap_or(0);
+            (
+                SinceEpoch {
+                    nanoseconds_since_epoch: start,
+                },
+                Nanos {
+                    nanoseconds: last.saturating_sub(start),
+                },
+            )
         };
-        let starting_time = SinceEpoch {
-            nanoseconds_since_epoch: start,
-        };
+        let first = self.files.iter().filter_map(|f| f.first_ns).min();
+        let last = self.files.iter().map(|f| f.last_ns).max().unwrap_or(0);
+        let (starting_time, duration) = span(first, last);
         let count = self.message_count();
         MetadataFile {
             rosbag2_bagfile_information: BagMetadata {
@@ -200,21 +274,28 @@ impl BagWriter {
                     .collect(),
                 compression_format: String::new(),
                 compression_mode: String::new(),
-                relative_file_paths: vec![self.file_name.clone()],
-                files: vec![FileInfo {
-                    path: self.file_name.clone(),
-                    starting_time,
-                    duration,
-                    message_count: count,
-                }],
+                relative_file_paths: self.files.iter().map(|f| f.name.clone()).collect(),
+                files: self
+                    .files
+                    .iter()
+                    .map(|f| {
+                        let (starting_time, duration) = span(f.first_ns, f.last_ns);
+                        FileInfo {
+                            path: f.name.clone(),
+                            starting_time,
+                            duration,
+                            message_count: f.count,
+                        }
+                    })
+                    .collect(),
                 custom_data: None,
                 ros_distro: "jazzy".into(),
             },
         }
     }
 
-    /// Ends the MCAP file (summary, footer), stores the metadata in it as rosbag2 does (so
-    /// `ros2 bag reindex` can rebuild it) and writes `metadata.yaml`.
+    /// Ends the open MCAP file, storing the metadata in it as rosbag2 does (so `ros2 bag
+    /// reindex` can rebuild it), and writes `metadata.yaml`.
     pub fn finish(mut self) -> Result<MetadataFile, BagError> {
         let path = self.file_path();
         let meta = self.metadata();
@@ -224,15 +305,8 @@ impl BagWriter {
                 name: "rosbag2".into(),
                 metadata: BTreeMap::from([("serialized_metadata".to_string(), yaml.clone())]),
             })
-            .and_then(|()| self.mcap.finish().map(drop))
             .map_err(|e| BagError::at(&path, e))?;
-        // The summary is still in the BufWriter: mcap's finish does not flush it.
-        self.mcap
-            .into_inner()
-            .into_inner()
-            .map_err(|e| BagError::at(&path, e.into_error()))?
-            .sync_all()
-            .map_err(|e| BagError::at(&path, e))?;
+        close_mcap(self.mcap, &path)?;
         let yaml_path = self.dir.join("metadata.yaml");
         std::fs::write(&yaml_path, yaml).map_err(|e| BagError::at(&yaml_path, e))?;
         Ok(meta)

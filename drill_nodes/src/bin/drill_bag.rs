@@ -7,6 +7,7 @@ use drill_core::ros::bag_node;
 use drill_core::ros::RosArgs;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Duration;
 
 #[derive(Parser)]
 #[command(
@@ -27,6 +28,9 @@ enum Command {
         output: PathBuf,
         /// Topics to record (default: every drill stream and /joint_states).
         topics: Vec<String>,
+        /// Start a new .mcap file every this many seconds of recording (as `ros2 bag record -d`).
+        #[arg(short = 'd', long, value_parser = positive_seconds)]
+        max_bag_duration: Option<f64>,
     },
     /// Print what `ros2 bag info` prints; works on a bag whose recorder was killed, too.
     Info { bag: PathBuf },
@@ -41,7 +45,11 @@ fn main() -> ExitCode {
     };
     let cli = Cli::parse_from(std::iter::once("drill_bag".to_string()).chain(ros.other));
     let result = match cli.command {
-        Command::Record { output, topics } => {
+        Command::Record {
+            output,
+            topics,
+            max_bag_duration,
+        } => {
             let topics = if topics.is_empty() {
                 bag_node::DEFAULT_TOPICS
                     .iter()
@@ -50,7 +58,8 @@ fn main() -> ExitCode {
             } else {
                 topics
             };
-            bag_node::record(argv, &output, &topics).map_err(|e| e.to_string())
+            let split = max_bag_duration.map(Duration::from_secs_f64);
+            bag_node::record(argv, &output, &topics, split).map_err(|e| e.to_string())
         }
         Command::Info { bag } => drill_core::bag::info(&bag)
             .map(|i| print!("{}", drill_core::bag::format::info_text(&i)))
@@ -59,6 +68,13 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => fail(&e),
+    }
+}
+
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("'{s}' is not a positive number of seconds")),
     }
 }
 

@@ -185,15 +185,20 @@ fn now_ns() -> u64 {
         .map_or(0, |d| d.as_nanos() as u64)
 }
 
-/// Records `topics` into a new bag at `out` until SIGINT/SIGTERM.
+/// Records `topics` into a new bag at `out` until SIGINT/SIGTERM, in a new file every
+/// `split` of receive time if given.
 pub fn record(
     argv: impl IntoIterator<Item = String>,
     out: &Path,
     topics: &[String],
+    split: Option<Duration>,
 ) -> Result<(), StartError> {
     check_topics(topics)?;
     let mut n = RosNode::start(NODE_NAME, argv, ParamSet::new(&[]), &[])?;
     let mut bag = BagWriter::create(out).map_err(|e| StartError(e.to_string()))?;
+    if let Some(d) = split {
+        bag = bag.split_every(d);
+    }
     let mut taps = Vec::new();
     for t in topics {
         taps.push(open_tap(&mut n, &mut bag, t)?);
