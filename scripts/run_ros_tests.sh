@@ -6,8 +6,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 domain=${ROS_DOMAIN_ID_FOR_TESTS:-$(( (RANDOM % 100) + 100 ))}
+args=$(printf '%q ' "$@")  # pytest arguments, quoted for the inner shell
 inner="set -e; . ./env.sh; export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_DOMAIN_ID=$domain; \
-  exec .venv/bin/python -m pytest -q tests/ros $*"
+  exec .venv/bin/python -m pytest -q tests/ros $args"
 if unshare -n true 2>/dev/null; then
   echo "test-ros: own network namespace (loopback only), ROS_DOMAIN_ID=$domain"
   exec unshare -n bash -c "ip link set lo up && ip link set lo multicast on && $inner"

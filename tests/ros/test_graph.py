@@ -96,6 +96,9 @@ def test_parameters_have_descriptors_and_refused_sets_keep_the_old_value(graph, 
     wrong_type = call(node, setp, SetParameters.Request(parameters=[Parameter(
         name="schedule.kp", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="x"))]))
     assert not wrong_type.results[0].successful
+    out_of_range = call(node, setp, SetParameters.Request(parameters=[Parameter(
+        name="wob_regulation.threshold", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=5.0))]))
+    assert not out_of_range.results[0].successful and "outside" in out_of_range.results[0].reason, out_of_range
     assert list(call(node, get, GetParameters.Request(names=["schedule.kp"])).values[0].double_array_value) == list(before)
 
     good = call(node, setp, SetParameters.Request(parameters=[arr("schedule.kp", [1.0, 2.0, 3.0, 4.0])]))
@@ -319,3 +322,29 @@ def test_make_up_runs_the_three_nodes_until_ctrl_c(node, tmp_path):
     out = (tmp_path / "up.log").read_text()
     assert rc in (0, 2, 130, -signal.SIGINT), out  # make may die of the SIGINT itself
     assert out.count("shutting down") == 3, out
+
+
+def test_node_name_namespace_and_topic_remaps_and_rosout(graph, node):
+    """`-r __node:=` and `-r __ns:=` rename and move the node, relative topics follow the
+    namespace, `-r FROM:=TO` remaps one; the node's log lines reach /rosout."""
+    from rcl_interfaces.msg import Log
+    from rcl_interfaces.srv import ListParameters, SetParameters
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from drill_msgs.msg import TorqueOnBit
+    from sensor_msgs.msg import JointState
+    graph.start("drill_plant", "--params-file", FIELD, "-r", "__node:=plant_b", "-r", "__ns:=/rig",
+                "-r", "drill/torque_on_bit:=/tob_remapped")
+    js = latest(node, JointState, "/rig/joint_states")
+    tob = latest(node, TorqueOnBit, "/tob_remapped")
+    logs = latest(node, Log, "/rosout", QoSProfile(depth=100, durability=DurabilityPolicy.VOLATILE,
+                                                   reliability=ReliabilityPolicy.RELIABLE))
+    assert spin_until(node, lambda: js["msgs"] and tob["msgs"], 20), graph.log(0)
+    listed = call(node, node.create_client(ListParameters, "/rig/plant_b/list_parameters"), ListParameters.Request())
+    assert "string.stiffness" in listed.result.names
+    # A parameter change is logged; the log line must arrive on /rosout from the node.
+    r = call(node, node.create_client(SetParameters, "/rig/plant_b/set_parameters"), SetParameters.Request(
+        parameters=[Parameter(name="node.publish_rate", value=ParameterValue(
+            type=ParameterType.PARAMETER_DOUBLE, double_value=50.0))]))
+    assert r.results[0].successful, r.results[0].reason
+    assert spin_until(node, lambda: any("node.publish_rate" in m.msg and m.name.endswith("plant_b")
+                                        for m in logs["msgs"]), 10), [m.msg for m in logs["msgs"]]
