@@ -150,3 +150,54 @@ def test_max_bag_duration_splits_the_bag_into_files_that_read_as_one(graph, node
         js = [t for _, t, _ in r.messages()]
     assert len(js) == sum(f["message_count"] for f in files) == meta["message_count"]
     assert js == sorted(js)
+
+
+def test_play_replays_the_bag_into_the_spectrum_node_and_gives_the_same_spectra(graph, node, tmp_path):
+    """Record plant and live spectra; replay only /joint_states into a fresh drill_spectrum: every
+    spectrum whose window lies inside the bag comes out the same, at the same stamp."""
+    from drill_msgs.msg import Spectrum
+    from rclpy.qos import QoSProfile
+    bag = tmp_path / "bag"
+    spec_args = ["-p", "spectrum.window_length:=256", "-p", "spectrum.period:=0.5"]
+    graph.start("drill_spectrum", *spec_args)
+    rec, _ = record_from_plant(graph, node, bag, joint_states=2000)
+    assert graph.stop(rec, signal.SIGINT) == 0, graph.log(2)
+    for _, p in graph.procs[:2]:
+        graph.stop(p)
+    from mcap_ros2.reader import read_ros2_messages
+    recorded = {}
+    first_js = None
+    for m in read_ros2_messages(str(bag / "bag_0.mcap")):
+        if m.channel.topic == "/joint_states" and first_js is None:
+            first_js = stamp(m.ros_msg)
+        if m.channel.topic == "/drill/spectrum/bit_speed":
+            recorded[stamp(m.ros_msg)] = m.ros_msg
+    # Windows of 256 samples at 100 Hz: those that start after the bag's first sample.
+    inside = {t: s for t, s in recorded.items() if t - 2.55 > first_js + 0.02}
+    assert len(inside) >= 3, (first_js, sorted(recorded))
+
+    graph.start("drill_spectrum", *spec_args)
+    replayed = {}
+    node.create_subscription(Spectrum, "/drill/spectrum/bit_speed",
+                             lambda s: replayed.__setitem__(stamp(s), s), QoSProfile(depth=100))
+    player = graph.start_cmd("drill_bag", "play", str(bag), "--topics", "/joint_states",
+                             "--rate", "2", "--wait-for-subscribers", "20")
+    assert spin_until(node, lambda: player.poll() is not None, 60), graph.log(len(graph.procs) - 1)
+    assert player.returncode == 0
+    spin_until(node, lambda: max(replayed, default=0) >= max(inside), 10)
+    # The first samples can reach the fresh spectrum node before it has discovered the player
+    # (RustDDS drops them, as any DDS reader does before matching; `ros2 bag play` has the same
+    # start-up loss). Every window it did receive whole must give the live spectrum exactly.
+    common = sorted(set(inside) & set(replayed))
+    assert len(common) >= 3 and common[-1] == max(inside), (sorted(inside), sorted(replayed))
+    for t in common:
+        live, again = inside[t], replayed[t]
+        assert again.peak_frequency == live.peak_frequency and again.stick_slip_severity == live.stick_slip_severity
+        assert list(again.magnitudes) == list(live.magnitudes)
+
+
+def test_play_refuses_a_missing_bag_and_bad_options(tmp_path):
+    for args, expect in [(["play", str(tmp_path / "nope")], "nope"),
+                         (["play", str(tmp_path), "--rate", "0"], "rate")]:
+        r = subprocess.run([str(BIN / "drill_bag"), *args], capture_output=True, text=True, timeout=30)
+        assert r.returncode == 2 and expect in r.stderr, (args, r.stderr)

@@ -1,6 +1,7 @@
 //! `drill_bag`: rosbag2 bags of the drill graph. `drill_bag record -o DIR [TOPIC...]
 //! [--ros-args ...]` (see [`drill_core::ros::bag_node`]) and `drill_bag info DIR`
-//! (see [`drill_core::bag`]). Errors exit with status 2.
+//! (see [`drill_core::bag`]), `drill_bag play DIR [--rate R] [--loop] [--topics T...] [--clock]`.
+//! Errors exit with status 2.
 
 use clap::{Parser, Subcommand};
 use drill_core::ros::bag_node;
@@ -34,6 +35,25 @@ enum Command {
     },
     /// Print what `ros2 bag info` prints; works on a bag whose recorder was killed, too.
     Info { bag: PathBuf },
+    /// Republish a bag with its recorded timing (as `ros2 bag play`).
+    Play {
+        bag: PathBuf,
+        /// Replay speed factor (2 = twice as fast as recorded).
+        #[arg(short, long, default_value_t = 1.0, value_parser = positive_rate)]
+        rate: f64,
+        /// Start again from the beginning when the bag ends, until Ctrl-C.
+        #[arg(short, long = "loop")]
+        looped: bool,
+        /// Only these topics (default: every topic in the bag).
+        #[arg(long, num_args = 1..)]
+        topics: Vec<String>,
+        /// Publish /clock (rosgraph_msgs/Clock) with each message's recorded publish time.
+        #[arg(long)]
+        clock: bool,
+        /// Before the first message, wait up to this many seconds for a subscriber on every topic.
+        #[arg(long, value_name = "SECONDS", value_parser = positive_seconds)]
+        wait_for_subscribers: Option<f64>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -61,6 +81,23 @@ fn main() -> ExitCode {
             let split = max_bag_duration.map(Duration::from_secs_f64);
             bag_node::record(argv, &output, &topics, split).map_err(|e| e.to_string())
         }
+        Command::Play {
+            bag,
+            rate,
+            looped,
+            topics,
+            clock,
+            wait_for_subscribers,
+        } => {
+            let o = bag_node::PlayOptions {
+                rate,
+                looped,
+                topics,
+                clock,
+                wait_for_subscribers: wait_for_subscribers.map(Duration::from_secs_f64),
+            };
+            bag_node::play(argv, &bag, &o).map_err(|e| e.to_string())
+        }
         Command::Info { bag } => drill_core::bag::info(&bag)
             .map(|i| print!("{}", drill_core::bag::format::info_text(&i)))
             .map_err(|e| e.to_string()),
@@ -75,6 +112,13 @@ fn positive_seconds(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
         _ => Err(format!("'{s}' is not a positive number of seconds")),
+    }
+}
+
+fn positive_rate(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 1000.0 => Ok(v),
+        _ => Err(format!("'{s}' is not a rate in (0, 1000]")),
     }
 }
 

@@ -238,3 +238,163 @@ pub fn record(
     );
     Ok(())
 }
+
+/// One replayed topic: decodes a stored CDR message into its type and publishes it.
+type Emit = Box<dyn Fn(&[u8]) -> Result<(), String>>;
+
+struct Outlet {
+    emit: Emit,
+    /// Matched subscribers now (for `--wait-for-subscribers`).
+    matched: Box<dyn Fn(&ros2_client::Node) -> usize>,
+}
+
+fn outlet<T>(n: &mut RosNode, name: &str, latched: bool) -> Result<Outlet, StartError>
+where
+    T: drill_msgs::RosMessage + ros2_client::Message + serde::de::DeserializeOwned + 'static,
+{
+    // A deep history: a subscriber that this writer has matched may not yet have matched the
+    // writer (RustDDS drops data from writers it has not discovered) and asks for the early
+    // samples again once it has; they must still be there to resend.
+    let profile = if latched {
+        qos::latched()
+    } else {
+        qos::stream().history(ros2_client::qos::History::KeepLast { depth: 10_000 })
+    };
+    let topic = n.topic(name, type_name::<T>(), &profile)?;
+    let publisher: std::sync::Arc<ros2_client::Publisher<T>> = std::sync::Arc::new(
+        n.node
+            .create_publisher(&topic, None)
+            .map_err(|e| StartError(format!("publishing {name}: {e:?}")))?,
+    );
+    let p2 = std::sync::Arc::clone(&publisher);
+    let name = name.to_string();
+    Ok(Outlet {
+        emit: Box::new(move |cdr| {
+            let m: T = drill_msgs::from_cdr(cdr)
+                .map_err(|e| format!("{name}: stored message does not decode: {e}"))?;
+            publisher
+                .publish(m)
+                .map_err(|e| format!("{name}: publish failed: {e:?}"))
+        }),
+        matched: Box::new(move |node| p2.get_subscription_count(node)),
+    })
+}
+
+fn open_outlet(n: &mut RosNode, name: &str) -> Result<Outlet, StartError> {
+    let Some(&(_, kind, latched)) = KNOWN.iter().find(|(t, _, _)| *t == name) else {
+        return Err(unknown(name));
+    };
+    match kind {
+        Kind::JointState => outlet::<JointState>(n, name, latched),
+        Kind::TorqueOnBit => outlet::<TorqueOnBit>(n, name, latched),
+        Kind::StringTorsion => outlet::<StringTorsion>(n, name, latched),
+        Kind::Spectrum => outlet::<Spectrum>(n, name, latched),
+        Kind::Float64 => outlet::<Float64>(n, name, latched),
+        Kind::String => outlet::<RosString>(n, name, latched),
+        Kind::Clock => outlet::<Clock>(n, name, latched),
+    }
+}
+
+/// How `drill_bag play` replays.
+#[derive(Debug, Clone)]
+pub struct PlayOptions {
+    /// Replay speed: 2 = twice as fast as recorded.
+    pub rate: f64,
+    pub looped: bool,
+    /// Only these topics (empty: all in the bag).
+    pub topics: Vec<String>,
+    /// Publish /clock with each message's publish time (the plant's sim time).
+    pub clock: bool,
+    /// Before the first message, wait (up to this long) until every topic has a subscriber.
+    pub wait_for_subscribers: Option<Duration>,
+}
+
+/// Replays the bag at `dir` with the recorded timing (log times) scaled by `rate`.
+pub fn play(
+    argv: impl IntoIterator<Item = String>,
+    dir: &Path,
+    o: &PlayOptions,
+) -> Result<(), StartError> {
+    let info = crate::bag::info(dir).map_err(|e| StartError(e.to_string()))?;
+    let mut messages = Vec::new();
+    for (file, _) in &info.files {
+        let c = crate::bag::read_mcap(&dir.join(file)).map_err(|e| StartError(e.to_string()))?;
+        messages.extend(c.messages);
+    }
+    if !o.topics.is_empty() {
+        check_topics(&o.topics)?;
+        messages.retain(|m| o.topics.contains(&m.topic));
+    }
+    messages.sort_by_key(|m| m.log_ns);
+    let mut n = RosNode::start(NODE_NAME, argv, ParamSet::new(&[]), &[])?;
+    let mut names: Vec<String> = messages.iter().map(|m| m.topic.clone()).collect();
+    names.sort();
+    names.dedup();
+    let mut outlets = std::collections::BTreeMap::new();
+    for t in &names {
+        outlets.insert(t.clone(), open_outlet(&mut n, t)?);
+    }
+    let clock = if o.clock {
+        Some(open_outlet(&mut n, "/clock")?)
+    } else {
+        None
+    };
+    if let Some(limit) = o.wait_for_subscribers {
+        let end = std::time::Instant::now() + limit;
+        while n.running()
+            && std::time::Instant::now() < end
+            && outlets.values().any(|w| (w.matched)(&n.node) == 0)
+        {
+            std::thread::sleep(Duration::from_millis(10)); // polling the match state, not a fixed wait
+        }
+    }
+    n.log(
+        LogLevel::Info,
+        &format!(
+            "playing {} messages on {} topics from {} at {}x",
+            messages.len(),
+            names.len(),
+            dir.display(),
+            o.rate
+        ),
+    );
+    let Some(first) = messages.first().map(|m| m.log_ns) else {
+        n.log(LogLevel::Warn, "nothing to play");
+        return Ok(());
+    };
+    let mut played = 0u64;
+    'outer: loop {
+        let start = std::time::Instant::now();
+        for m in &messages {
+            let due = start + Duration::from_secs_f64((m.log_ns - first) as f64 * 1e-9 / o.rate);
+            while std::time::Instant::now() < due {
+                if !n.running() {
+                    break 'outer;
+                }
+                n.poll_params();
+                let left = due.saturating_duration_since(std::time::Instant::now());
+                std::thread::sleep(left.min(Duration::from_millis(5)));
+            }
+            if let Some(c) = &clock {
+                let ns = m.publish_ns;
+                let cdr = drill_msgs::to_cdr(&Clock {
+                    clock: drill_msgs::builtin_interfaces::msg::Time {
+                        sec: (ns / 1_000_000_000) as i32,
+                        nanosec: (ns % 1_000_000_000) as u32,
+                    },
+                });
+                (c.emit)(&cdr).map_err(StartError)?;
+            }
+            if let Err(e) = (outlets[&m.topic].emit)(&m.data) {
+                n.log(LogLevel::Warn, &format!("{e}; skipped"));
+                continue;
+            }
+            played += 1;
+        }
+        if !o.looped {
+            break;
+        }
+    }
+    n.log(LogLevel::Info, &format!("played {played} messages"));
+    Ok(())
+}

@@ -45,6 +45,7 @@ declare_params! {
 pub struct Window1 {
     samples: VecDeque<(f64, f64)>,
     capacity: usize,
+    /// The last published slot, floor(stamp / period).
     next_publish: Option<f64>,
 }
 
@@ -89,18 +90,21 @@ impl Window1 {
         Ok(())
     }
 
-    /// The spectrum if the window is full and a publish is due at the newest stamp.
+    /// The spectrum if the window is full and the newest stamp has crossed a multiple of
+    /// `period` since the last one published: the instants are fixed in stamp time, so a bag
+    /// replayed into the node (from any point, at any speed) gives the spectra of the live run.
     pub fn due(
         &mut self,
         period: f64,
         window: Window,
     ) -> Option<(f64, crate::spectra::Spectrum, f64)> {
         let &(t, _) = self.samples.back()?;
-        let next = *self.next_publish.get_or_insert(t);
-        if self.samples.len() < self.capacity || t < next {
+        let slot = (t / period).floor();
+        if self.samples.len() < self.capacity || self.next_publish.is_some_and(|last| slot <= last)
+        {
             return None;
         }
-        self.next_publish = Some(next + period * ((t - next) / period).floor().max(0.0) + period);
+        self.next_publish = Some(slot);
         let t0 = self.samples.front().expect("full").0;
         let fs = (self.samples.len() - 1) as f64 / (t - t0);
         let x: Vec<f64> = self.samples.iter().map(|s| s.1).collect();
@@ -147,7 +151,9 @@ fn err<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> StartError {
 pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     let mut n = RosNode::start(NODE_NAME, argv, ParamSet::new(SpectrumParams::SPECS), &[])?;
     let mut sp = SpectrumParams::from_set(&n.params);
-    let s = qos::stream();
+    // Deep reader queues: a spectrum needs every sample, and a burst (a replay at speed, or a
+    // writer's resend of the samples sent before this reader matched it) must not overflow.
+    let s = qos::stream().history(ros2_client::qos::History::KeepLast { depth: 10_000 });
     let t = n.topic("joint_states", type_name::<JointState>(), &s)?;
     let js: Subscription<JointState> = n
         .node
@@ -158,6 +164,7 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
         .node
         .create_subscription(&t, None)
         .map_err(err("string_torsion"))?;
+    let s = qos::stream();
     let t = n.topic("drill/spectrum/bit_speed", type_name::<Spectrum>(), &s)?;
     let out_bit: Publisher<Spectrum> = n
         .node
@@ -261,8 +268,8 @@ mod tests {
                 out.push((t, s.peak().0, ssi));
             }
         }
-        // First full at sample 1023 (t = 10.23 s), then on the 2 s grid of stamps from the first
-        // sample (12, 14, ... s): the same instants whatever speed a bag is replayed at.
+        // First full at sample 1023 (t = 10.23 s), then on the 2 s grid of stamp time (12, 14,
+        // ... s): the same instants whatever speed or start a bag is replayed at.
         assert_eq!(out.len(), 10, "{out:?}");
         assert!(
             (out[1].0 - 12.0).abs() < 0.011 && (out[2].0 - out[1].0 - 2.0).abs() < 0.011,
