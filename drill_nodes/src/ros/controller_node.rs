@@ -15,7 +15,7 @@
 //! the loop needs (inertias, stiffness, motor constants, for the observer and the baselines) is
 //! read once from the params files' `model.plant_node` section (default `drill_plant`).
 
-use super::node::{type_name, RosNode, StartError};
+use super::node::{RosNode, StartError};
 use super::qos;
 use crate::control::{ControlStack, ControllerParams, Sensors};
 use crate::declare_params;
@@ -47,10 +47,6 @@ pub fn param_set() -> ParamSet {
     let mut set = ControllerParams::param_set();
     set.extend(ControllerNodeParams::SPECS);
     set
-}
-
-fn err<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> StartError {
-    move |e| StartError(format!("creating {what}: {e:?}"))
 }
 
 /// The active schedule as the latched topic carries it (YAML, one key per line).
@@ -118,40 +114,15 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     let mut stack = ControlStack::new(&cp, &plant);
 
     let s = qos::stream();
-    let t = n.topic("joint_states", type_name::<JointState>(), &s)?;
-    let joint_states: Subscription<JointState> = n
-        .node
-        .create_subscription(&t, None)
-        .map_err(err("joint_states"))?;
-    let t = n.topic("drill/speed_setpoint", type_name::<Float64>(), &s)?;
-    let setpoint_in: Subscription<Float64> = n
-        .node
-        .create_subscription(&t, None)
-        .map_err(err("speed_setpoint"))?;
-    let t = n.topic("drill/wob_command", type_name::<Float64>(), &s)?;
-    let wob_in: Subscription<Float64> = n
-        .node
-        .create_subscription(&t, None)
-        .map_err(err("wob_command"))?;
-    let t = n.topic("drill/armature_voltage", type_name::<Float64>(), &s)?;
-    let voltage_out: Publisher<Float64> = n
-        .node
-        .create_publisher(&t, None)
-        .map_err(err("armature_voltage"))?;
-    let t = n.topic("drill/wob_applied", type_name::<Float64>(), &s)?;
-    let wob_out: Publisher<Float64> = n
-        .node
-        .create_publisher(&t, None)
-        .map_err(err("wob_applied"))?;
-    let t = n.topic(
-        "drill/active_schedule",
-        type_name::<RosString>(),
-        &qos::latched(),
-    )?;
-    let schedule_out: Publisher<RosString> = n
-        .node
-        .create_publisher(&t, None)
-        .map_err(err("active_schedule"))?;
+    let joint_states: Subscription<JointState> =
+        n.subscription::<JointState>("joint_states", &s)?;
+    let setpoint_in: Subscription<Float64> =
+        n.subscription::<Float64>("drill/speed_setpoint", &s)?;
+    let wob_in: Subscription<Float64> = n.subscription::<Float64>("drill/wob_command", &s)?;
+    let voltage_out: Publisher<Float64> = n.publisher::<Float64>("drill/armature_voltage", &s)?;
+    let wob_out: Publisher<Float64> = n.publisher::<Float64>("drill/wob_applied", &s)?;
+    let schedule_out: Publisher<RosString> =
+        n.publisher("drill/active_schedule", &qos::latched())?;
     let _ = schedule_out.publish(RosString {
         data: describe(&cp, &stack),
     });

@@ -180,6 +180,38 @@ impl RosNode {
     }
 }
 
+impl RosNode {
+    /// A publisher of `T` on `name` (remapped, resolved in the namespace).
+    pub fn publisher<T>(
+        &mut self,
+        name: &str,
+        qos: &QosProfile,
+    ) -> Result<ros2_client::Publisher<T>, StartError>
+    where
+        T: drill_msgs::RosMessage + serde::Serialize,
+    {
+        let t = self.topic(name, type_name::<T>(), qos)?;
+        self.node
+            .create_publisher(&t, None)
+            .map_err(|e| StartError(format!("publishing {name}: {e:?}")))
+    }
+
+    /// A subscription to `T` on `name` (remapped, resolved in the namespace).
+    pub fn subscription<T>(
+        &mut self,
+        name: &str,
+        qos: &QosProfile,
+    ) -> Result<ros2_client::Subscription<T>, StartError>
+    where
+        T: drill_msgs::RosMessage + serde::de::DeserializeOwned + 'static,
+    {
+        let t = self.topic(name, type_name::<T>(), qos)?;
+        self.node
+            .create_subscription(&t, None)
+            .map_err(|e| StartError(format!("subscribing to {name}: {e:?}")))
+    }
+}
+
 /// Our message types' ROS names, from the generated `TYPE_NAME` ("pkg/msg/Type").
 pub fn type_name<T: drill_msgs::RosMessage>() -> MessageTypeName {
     let mut parts = T::TYPE_NAME.split('/');

@@ -15,7 +15,7 @@
 //! | sub | `drill/wob_applied` | std_msgs/Float64 [N], from the controller (after WOB regulation) |
 //! | srv | `drill/trigger_brake` | drill_msgs/TriggerBrake |
 
-use super::node::{type_name, RosNode, StartError};
+use super::node::{RosNode, StartError};
 use super::qos;
 use crate::declare_params;
 use crate::model::{BrakeCommand, PlantParams};
@@ -67,42 +67,17 @@ struct Io {
 
 fn open(n: &mut RosNode, clock: bool) -> Result<Io, StartError> {
     let s = qos::stream();
-    let t = n.topic("joint_states", type_name::<JointState>(), &s)?;
-    let joint_states = n
-        .node
-        .create_publisher(&t, None)
-        .map_err(err("joint_states"))?;
-    let t = n.topic("drill/torque_on_bit", type_name::<TorqueOnBit>(), &s)?;
-    let tob = n
-        .node
-        .create_publisher(&t, None)
-        .map_err(err("torque_on_bit"))?;
-    let t = n.topic("drill/string_torsion", type_name::<StringTorsion>(), &s)?;
-    let torsion = n
-        .node
-        .create_publisher(&t, None)
-        .map_err(err("string_torsion"))?;
-    let t = n.topic("drill/weight_on_bit", type_name::<Float64>(), &s)?;
-    let wob = n
-        .node
-        .create_publisher(&t, None)
-        .map_err(err("weight_on_bit"))?;
+    let joint_states = n.publisher::<JointState>("joint_states", &s)?;
+    let tob = n.publisher::<TorqueOnBit>("drill/torque_on_bit", &s)?;
+    let torsion = n.publisher::<StringTorsion>("drill/string_torsion", &s)?;
+    let wob = n.publisher::<Float64>("drill/weight_on_bit", &s)?;
     let clock = if clock {
-        let t = n.topic("/clock", type_name::<Clock>(), &qos::clock())?;
-        Some(n.node.create_publisher(&t, None).map_err(err("/clock"))?)
+        Some(n.publisher::<Clock>("/clock", &qos::clock())?)
     } else {
         None
     };
-    let t = n.topic("drill/armature_voltage", type_name::<Float64>(), &s)?;
-    let voltage = n
-        .node
-        .create_subscription(&t, None)
-        .map_err(err("armature_voltage"))?;
-    let t = n.topic("drill/wob_applied", type_name::<Float64>(), &s)?;
-    let wob_in = n
-        .node
-        .create_subscription(&t, None)
-        .map_err(err("wob_applied"))?;
+    let voltage = n.subscription::<Float64>("drill/armature_voltage", &s)?;
+    let wob_in = n.subscription::<Float64>("drill/wob_applied", &s)?;
     let srv = n.resolve("drill/trigger_brake");
     let brake = n
         .node

@@ -13,7 +13,7 @@
 //! (every `spectrum.period` simulated seconds), so a bag replayed at any speed gives the same
 //! spectra.
 
-use super::node::{type_name, RosNode, StartError};
+use super::node::{RosNode, StartError};
 use super::qos;
 use crate::declare_params;
 use crate::params::{ParamSet, Range};
@@ -144,37 +144,19 @@ fn msg(
     }
 }
 
-fn err<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> StartError {
-    move |e| StartError(format!("creating {what}: {e:?}"))
-}
-
 pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     let mut n = RosNode::start(NODE_NAME, argv, ParamSet::new(SpectrumParams::SPECS), &[])?;
     let mut sp = SpectrumParams::from_set(&n.params);
     // Deep reader queues: a spectrum needs every sample, and a burst (a replay at speed, or a
     // writer's resend of the samples sent before this reader matched it) must not overflow.
     let s = qos::stream().history(ros2_client::qos::History::KeepLast { depth: 10_000 });
-    let t = n.topic("joint_states", type_name::<JointState>(), &s)?;
-    let js: Subscription<JointState> = n
-        .node
-        .create_subscription(&t, None)
-        .map_err(err("joint_states"))?;
-    let t = n.topic("drill/string_torsion", type_name::<StringTorsion>(), &s)?;
-    let tor: Subscription<StringTorsion> = n
-        .node
-        .create_subscription(&t, None)
-        .map_err(err("string_torsion"))?;
+    let js: Subscription<JointState> = n.subscription::<JointState>("joint_states", &s)?;
+    let tor: Subscription<StringTorsion> =
+        n.subscription::<StringTorsion>("drill/string_torsion", &s)?;
     let s = qos::stream();
-    let t = n.topic("drill/spectrum/bit_speed", type_name::<Spectrum>(), &s)?;
-    let out_bit: Publisher<Spectrum> = n
-        .node
-        .create_publisher(&t, None)
-        .map_err(err("spectrum/bit_speed"))?;
-    let t = n.topic("drill/spectrum/string_torsion", type_name::<Spectrum>(), &s)?;
-    let out_tor: Publisher<Spectrum> = n
-        .node
-        .create_publisher(&t, None)
-        .map_err(err("spectrum/string_torsion"))?;
+    let out_bit: Publisher<Spectrum> = n.publisher::<Spectrum>("drill/spectrum/bit_speed", &s)?;
+    let out_tor: Publisher<Spectrum> =
+        n.publisher::<Spectrum>("drill/spectrum/string_torsion", &s)?;
     let len = |p: &SpectrumParams| p.window_length as usize;
     let win = |p: &SpectrumParams| {
         if p.window == "hann" {
