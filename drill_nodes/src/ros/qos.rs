@@ -7,14 +7,20 @@ const RELIABLE: Reliability = Reliability::Reliable {
     when_full: WhenFull::DEFAULT,
 };
 
-/// Streams (`/joint_states`, TOB, torsion, commands): rclcpp's default, reliable keep-last 10,
-/// which both reliable and best-effort subscribers match.
+/// Streams (`/joint_states`, TOB, torsion, commands): reliable keep-last, which both reliable
+/// and best-effort subscribers match, as rclcpp's default does, but 1000 deep instead of 10.
+/// A RustDDS reliable writer admits at most `depth` unacknowledged samples and then blocks its
+/// caller (up to 100 ms per write): with 10, one reader acknowledging a few ms late at the
+/// graph's kHz rates stalled the plant's loop. 1000 is a second at 1 kHz of slack.
 pub fn stream() -> QosProfile {
     QosProfile::publisher_default()
         .reliability(RELIABLE)
         .durability(Durability::Volatile)
-        .history(History::KeepLast { depth: 10 })
+        .history(History::KeepLast { depth: STREAM_DEPTH })
 }
+
+/// History depth of [`stream`].
+pub const STREAM_DEPTH: usize = 1000;
 
 /// Latched state (the active gain schedule, the plant's status): transient-local depth 1, so a
 /// late subscriber gets the current value (stack pitfall 6).
