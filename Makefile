@@ -15,7 +15,8 @@ COLCON_PKGS := $(ROS_PKGS) drill_nodes
 # colcon identifies it by package.xml as ament_cmake and never looks at its Cargo.toml).
 ROS_SOURCES := drill_msgs/package.xml drill_msgs/CMakeLists.txt \
   $(wildcard drill_msgs/msg/*.msg drill_msgs/srv/*.srv) \
-  $(ROS_WS)/src/drill_experiments/package.xml $(ROS_WS)/src/drill_experiments/setup.py
+  $(ROS_WS)/src/drill_experiments/package.xml $(ROS_WS)/src/drill_experiments/setup.py \
+  $(ROS_WS)/src/drill_experiments/setup.cfg
 # colcon and CMake see the venv as the one ROS prefix, whatever the calling shell has sourced.
 # Blocking colcon-ros' AMENT_PREFIX_PATH scan keeps the venv (which has no local_setup.*)
 # out of install/setup.* and quiets the warning about it; CMake still finds everything there.

@@ -10,8 +10,13 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
     ],
-    install_requires=["setuptools", "numpy", "matplotlib"],
+    install_requires=["setuptools", "numpy", "scipy", "matplotlib", "pyyaml", "rosbags", "tqdm"],
     zip_safe=True,
     license="Apache-2.0",
-    entry_points={"console_scripts": ["plot_run = drill_experiments.plot_run:main"]},
+    entry_points={"console_scripts": [
+        "plot_run = drill_experiments.plot_run:main",
+        "run_scenario = drill_experiments.run_scenario:main",
+        "speed_sweep = drill_experiments.speed_sweep:main",
+        "analyze = drill_experiments.analyze:main",
+    ]},
 )
