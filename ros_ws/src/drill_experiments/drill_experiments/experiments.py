@@ -155,7 +155,9 @@ def run_case(g: DrillGraph, case: Case, out: Path, params_file: str | None = Non
             brake["applied_at"] = float(m.group(1)) if m else g.state.t
             events.append({"t": g.state.t, "what": f"brake: {msg}"})
             t_last = g.state.t + case.ramp_time
-        w0 = t_last + case.transient
+        # Undisturbed start-ups are judged from settling on, as `drill_sim scenario` does.
+        disturbed = case.load_plan != "none" or case.brake_mode != "none"
+        w0 = t_last + case.transient if disturbed else t_settled
         g.wait_until(w0 + case.window)
         t_end = g.state.t
         if case.brake_mode != "none":
