@@ -131,6 +131,38 @@ def test_kill_9_of_the_recorder_leaves_a_bag_readable_to_its_last_second(graph, 
     assert counts == dict(Counter(t for t, _, _ in ok)), text
     assert "was not finished" in text
 
+    # The documented repair: `drill_bag reindex` finishes the files and writes metadata.yaml,
+    # after which a third-party reader (rosbags) reads every message that survived the kill.
+    r = subprocess.run([str(BIN / "drill_bag"), "reindex", str(bag)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert (bag / "metadata.yaml").exists() and (bag / "killed_0.mcap.unfinished").exists()
+    from rosbags.highlevel import AnyReader
+    with AnyReader([bag]) as reader:
+        got = Counter(c.topic for c, _, _ in reader.messages())
+        first_js = next(reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()
+                        if c.topic == "/joint_states")
+    assert got == Counter(t for t, _, _ in ok)
+    assert stamp(first_js) == stamps[0]
+    assert info(bag)[2] == dict(got)
+    r = subprocess.run([str(BIN / "drill_bag"), "reindex", str(bag)], capture_output=True, text=True)
+    assert r.returncode == 2 and "nothing to reindex" in r.stderr, r.stderr
+
+
+def test_max_bag_size_splits_the_bag_by_bytes(graph, node, tmp_path):
+    bag = tmp_path / "sized"
+    rec, _ = record_from_plant(graph, node, bag, "/joint_states", "--max-bag-size", "20000",
+                               joint_states=2000)
+    assert graph.stop(rec, signal.SIGINT) == 0, graph.log(1)
+    import yaml
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    sizes = [(bag / f).stat().st_size for f in meta["relative_file_paths"]]
+    assert len(sizes) >= 2, sizes
+    # Every file but the last was closed at the first flush that found it past the limit.
+    assert all(s >= 20000 for s in sizes[:-1]), sizes
+    from rosbags.rosbag2 import Reader
+    with Reader(bag) as r:
+        assert sum(1 for _ in r.messages()) == meta["message_count"] >= 2000
+
 
 def test_max_bag_duration_splits_the_bag_into_files_that_read_as_one(graph, node, tmp_path):
     bag = tmp_path / "split"

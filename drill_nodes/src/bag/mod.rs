@@ -5,9 +5,11 @@
 pub mod format;
 pub mod metadata;
 pub mod reader;
+pub mod reindex;
 pub mod writer;
 
 pub use reader::{info, read_mcap, BagInfo, StoredMessage};
+pub use reindex::{reindex, Reindexed};
 pub use writer::{BagWriter, TopicInfo};
 
 /// A bag failure; the message names the file (or folder) it concerns.

@@ -3,8 +3,8 @@
 //! an MCAP file without summary, whose closed chunks still hold every message up to the last
 //! flush), and the messages themselves.
 
-use super::metadata::MetadataFile;
-use super::BagError;
+use super::metadata::{MetadataFile, Qos};
+use super::{BagError, TopicInfo};
 use mcap::read::{MessageStream, Options, Summary};
 use mcap::McapError;
 use std::collections::BTreeMap;
@@ -89,13 +89,23 @@ fn from_metadata(dir: &Path, yaml: &Path) -> Result<BagInfo, BagError> {
     })
 }
 
-fn mcap_files(dir: &Path) -> Result<Vec<PathBuf>, BagError> {
+pub(super) fn mcap_files(dir: &Path) -> Result<Vec<PathBuf>, BagError> {
     let mut out: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(|e| BagError::at(dir, e))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
         .collect();
-    out.sort();
+    // rosbag2's order: NAME_2.mcap before NAME_10.mcap.
+    out.sort_by_key(|p| {
+        let stem = p
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let index = stem
+            .rsplit_once('_')
+            .and_then(|(_, n)| n.parse::<u64>().ok());
+        (index.is_none(), index, stem)
+    });
     if out.is_empty() {
         return Err(BagError::at(
             dir,
@@ -157,6 +167,9 @@ fn from_mcap_files(dir: &Path) -> Result<BagInfo, BagError> {
 /// The messages of one MCAP file, in file order.
 pub struct McapContents {
     pub messages: Vec<StoredMessage>,
+    /// Each topic's channel as the file describes it (schema, QoS, type hash), in order of its
+    /// first message: what a rewrite of the file needs.
+    pub topics: Vec<TopicInfo>,
     /// False when the file ends in the middle of a record (no footer): a writer that was killed.
     pub complete: bool,
     pub size: u64,
@@ -180,20 +193,26 @@ pub fn read_mcap(path: &Path) -> Result<McapContents, BagError> {
     let stream = MessageStream::new_with_options(&bytes[..end], Options::ValidateChunkCrcs.into())
         .map_err(|e| BagError::at(path, format!("not an MCAP file: {e}")))?;
     let mut messages = Vec::new();
+    let mut topics: Vec<TopicInfo> = Vec::new();
     for m in stream {
         match m {
-            Ok(m) => messages.push(StoredMessage {
-                topic: m.channel.topic.clone(),
-                type_name: m
-                    .channel
-                    .schema
-                    .as_ref()
-                    .map(|s| s.name.clone())
-                    .unwrap_or_default(),
-                log_ns: m.log_time,
-                publish_ns: m.publish_time,
-                data: m.data.into_owned(),
-            }),
+            Ok(m) => {
+                if !topics.iter().any(|t| t.name == m.channel.topic) {
+                    topics.push(topic_info(&m.channel));
+                }
+                messages.push(StoredMessage {
+                    topic: m.channel.topic.clone(),
+                    type_name: m
+                        .channel
+                        .schema
+                        .as_ref()
+                        .map(|s| s.name.clone())
+                        .unwrap_or_default(),
+                    log_ns: m.log_time,
+                    publish_ns: m.publish_time,
+                    data: m.data.into_owned(),
+                })
+            }
             Err(McapError::UnexpectedEof) if !finished => break,
             Err(McapError::BadMagic) if messages.is_empty() => {
                 return Err(BagError::at(path, "not an MCAP file (bad magic)"))
@@ -208,9 +227,38 @@ pub fn read_mcap(path: &Path) -> Result<McapContents, BagError> {
     }
     Ok(McapContents {
         messages,
+        topics,
         complete: finished,
         size: bytes.len() as u64,
     })
+}
+
+/// A channel of ours read back: the `ros2` profile's schema and channel metadata.
+fn topic_info(c: &mcap::Channel) -> TopicInfo {
+    let (type_name, definition) = c.schema.as_ref().map_or_else(Default::default, |s| {
+        (
+            s.name.clone(),
+            String::from_utf8_lossy(&s.data).into_owned(),
+        )
+    });
+    // A channel without readable QoS gets what our stream endpoints offer (ros::qos::stream),
+    // so a replay still matches them.
+    let qos = c
+        .metadata
+        .get("offered_qos_profiles")
+        .and_then(|y| serde_yaml::from_str::<Vec<Qos>>(y).ok())
+        .unwrap_or_else(|| vec![Qos::reliable(1000, false)]);
+    TopicInfo {
+        name: c.topic.clone(),
+        type_name,
+        type_hash: c
+            .metadata
+            .get("topic_type_hash")
+            .cloned()
+            .unwrap_or_default(),
+        definition,
+        qos,
+    }
 }
 
 /// Offset of the last chunk record whose length is still the writer's placeholder.

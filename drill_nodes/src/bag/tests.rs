@@ -243,3 +243,123 @@ fn a_bag_split_by_duration_lists_every_file_and_reads_whole() {
     std::fs::remove_file(dir.join("metadata.yaml")).unwrap();
     assert_eq!(info(&dir).unwrap().message_count, 5);
 }
+
+/// A bag as a kill -9 leaves it: closed chunks up to the last flush, then an open one.
+fn killed_bag(dir: &Path, split: Option<std::time::Duration>) -> Vec<Vec<u8>> {
+    let mut w = BagWriter::create(dir).unwrap();
+    if let Some(d) = split {
+        w = w.split_every(d);
+    }
+    let mut w = fill(w);
+    std::thread::sleep(writer::FLUSH_PERIOD);
+    w.flush_if_due().unwrap();
+    w.write(
+        0,
+        T0 + 1_000_000_000,
+        0,
+        &drill_msgs::to_cdr(&joint_state(9)),
+    )
+    .unwrap();
+    let files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    let on_disk: Vec<_> = files.iter().map(|p| std::fs::read(p).unwrap()).collect();
+    std::mem::forget(w);
+    for (p, b) in files.iter().zip(&on_disk) {
+        std::fs::write(p, b).unwrap();
+    }
+    on_disk
+}
+
+#[test]
+fn reindex_finishes_a_killed_bag_and_keeps_the_original() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("killed");
+    let original = killed_bag(&dir, None);
+    let r = reindex(&dir).unwrap();
+    assert_eq!(r.files, [("killed_0.mcap".to_string(), 5)]);
+    assert_eq!(r.messages, 5);
+    // The original bytes are kept, untouched.
+    assert_eq!(
+        std::fs::read(dir.join("killed_0.mcap.unfinished")).unwrap(),
+        original[0]
+    );
+    // Now a finished bag: metadata.yaml, a complete file with its summary, same messages.
+    let i = info(&dir).unwrap();
+    assert!(i.recovered.is_none());
+    assert_eq!(i.message_count, 5);
+    let c = read_mcap(&dir.join("killed_0.mcap")).unwrap();
+    assert!(c.complete);
+    assert_eq!(c.messages.len(), 5);
+    assert_eq!(
+        c.messages[0].data,
+        drill_msgs::to_cdr(&joint_state(0)),
+        "message bytes survive the rewrite"
+    );
+    assert_eq!(c.topics[0].type_name, "sensor_msgs/msg/JointState");
+    assert_eq!(c.topics[0].qos, vec![Qos::reliable(10, false)]);
+    assert_eq!(c.topics[0].type_hash, JointState::TYPE_HASH);
+    assert!(!dir.join(".reindex").exists());
+    // A second reindex refuses and changes nothing.
+    let e = reindex(&dir).unwrap_err();
+    assert!(e.0.contains("nothing to reindex"), "{e}");
+}
+
+#[test]
+fn reindex_keeps_the_files_of_a_split_bag_in_order() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("s");
+    killed_bag(&dir, Some(std::time::Duration::from_millis(25)));
+    let r = reindex(&dir).unwrap();
+    let names: Vec<_> = r.files.iter().map(|(n, _)| n.as_str()).collect();
+    // s_0 and s_1 were finished at their splits; the message 1 s later opened s_2 and was
+    // still in its open chunk at the kill, so s_2 comes back empty.
+    assert_eq!(names, ["s_0.mcap", "s_1.mcap", "s_2.mcap"]);
+    let counts: Vec<_> = r.files.iter().map(|(_, n)| *n).collect();
+    assert_eq!(counts, [3, 2, 0]);
+    assert_eq!(r.messages, 5);
+    let m = info(&dir).unwrap();
+    assert_eq!(m.files.len(), 3);
+}
+
+#[test]
+fn reindex_of_a_damaged_bag_is_an_error_that_moves_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("d");
+    killed_bag(&dir, None);
+    std::fs::write(dir.join("d_0.mcap"), b"not a bag at all").unwrap();
+    let e = reindex(&dir).unwrap_err();
+    assert!(e.0.contains("d_0.mcap"), "{e}");
+    assert!(dir.join("d_0.mcap").exists() && !dir.join("metadata.yaml").exists());
+}
+
+#[test]
+fn a_bag_split_by_size_starts_a_new_file_after_a_flush_past_the_limit() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("b");
+    let mut w = BagWriter::create(&dir).unwrap().split_at_size(1);
+    let js = w
+        .add_topic(TopicInfo::of::<JointState>(
+            "/joint_states",
+            vec![Qos::reliable(10, false)],
+        ))
+        .unwrap();
+    for i in 0..2u32 {
+        w.write(
+            js,
+            T0 + u64::from(i),
+            0,
+            &drill_msgs::to_cdr(&joint_state(i)),
+        )
+        .unwrap();
+        std::thread::sleep(writer::FLUSH_PERIOD);
+        w.flush_if_due().unwrap();
+    }
+    let m = w.finish().unwrap().rosbag2_bagfile_information;
+    // Each flush found the file past 1 byte, so each message has a file of its own, and the
+    // file opened by the last flush is listed though empty, as rosbag2 does.
+    assert_eq!(m.relative_file_paths, ["b_0.mcap", "b_1.mcap", "b_2.mcap"]);
+    let per_file: Vec<u64> = m.files.iter().map(|f| f.message_count).collect();
+    assert_eq!(per_file, [1, 1, 0]);
+}

@@ -78,6 +78,8 @@ pub struct BagWriter {
     channels: Vec<Channel>,
     /// `--max-bag-duration`: a new file once the open one spans this much log time.
     split_ns: Option<u64>,
+    /// `--max-bag-size`: a new file once the open one holds this many bytes on disk.
+    split_bytes: Option<u64>,
     last_flush: Instant,
     unflushed: bool,
 }
@@ -141,6 +143,7 @@ impl BagWriter {
             mcap,
             channels: Vec::new(),
             split_ns: None,
+            split_bytes: None,
             last_flush: Instant::now(),
             unflushed: false,
         })
@@ -149,6 +152,14 @@ impl BagWriter {
     /// Starts a new file whenever the open one spans `max` of log time (`--max-bag-duration`).
     pub fn split_every(mut self, max: Duration) -> Self {
         self.split_ns = Some(max.as_nanos() as u64).filter(|&n| n > 0);
+        self
+    }
+
+    /// Starts a new file once the open one holds `max` bytes (`--max-bag-size`). The size is
+    /// checked when a chunk is flushed (every [`FLUSH_PERIOD`]), so a file ends at most one
+    /// chunk past `max`; rosbag2's MCAP storage is chunk-granular the same way.
+    pub fn split_at_size(mut self, max: u64) -> Self {
+        self.split_bytes = Some(max).filter(|&n| n > 0);
         self
     }
 
@@ -170,7 +181,7 @@ impl BagWriter {
     }
 
     /// Closes the open file and continues in `<base>_<n>.mcap`, with every channel again.
-    fn next_file(&mut self) -> Result<(), BagError> {
+    pub fn next_file(&mut self) -> Result<(), BagError> {
         let name = format!("{}_{}.mcap", self.base, self.files.len());
         let path = self.dir.join(&name);
         let mut next = open_mcap(&path)?;
@@ -226,6 +237,14 @@ impl BagWriter {
             self.mcap.flush().map_err(|e| BagError::at(&path, e))?;
             self.unflushed = false;
             self.last_flush = Instant::now();
+            if let Some(max) = self.split_bytes {
+                let size = std::fs::metadata(&path)
+                    .map_err(|e| BagError::at(&path, e))?
+                    .len();
+                if size >= max {
+                    self.next_file()?;
+                }
+            }
         }
         Ok(())
     }

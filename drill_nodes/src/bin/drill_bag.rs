@@ -1,5 +1,5 @@
 //! `drill_bag`: rosbag2 bags of the drill graph. `drill_bag record -o DIR [TOPIC...]
-//! [--ros-args ...]` (see [`drill_core::ros::bag_node`]) and `drill_bag info DIR`
+//! [--ros-args ...]` (see [`drill_core::ros::bag_node`]), `drill_bag info DIR` and `drill_bag reindex DIR`
 //! (see [`drill_core::bag`]), `drill_bag play DIR [--rate R] [--loop] [--topics T...] [--clock]`.
 //! Errors exit with status 2.
 
@@ -32,7 +32,14 @@ enum Command {
         /// Start a new .mcap file every this many seconds of recording (as `ros2 bag record -d`).
         #[arg(short = 'd', long, value_parser = positive_seconds)]
         max_bag_duration: Option<f64>,
+        /// Start a new .mcap file once the open one holds this many bytes (as `ros2 bag record
+        /// -b`); checked at each chunk flush (every 0.5 s), so a file may end one chunk past it.
+        #[arg(short = 'b', long, value_name = "BYTES", value_parser = clap::value_parser!(u64).range(1..))]
+        max_bag_size: Option<u64>,
     },
+    /// Make a bag whose recorder was killed readable by every rosbag2 reader (as `ros2 bag
+    /// reindex`): finished MCAP files and metadata.yaml; the originals are kept as *.unfinished.
+    Reindex { bag: PathBuf },
     /// Print what `ros2 bag info` prints; works on a bag whose recorder was killed, too.
     Info { bag: PathBuf },
     /// Republish a bag with its recorded timing (as `ros2 bag play`).
@@ -69,6 +76,7 @@ fn main() -> ExitCode {
             output,
             topics,
             max_bag_duration,
+            max_bag_size,
         } => {
             let topics = if topics.is_empty() {
                 bag_node::DEFAULT_TOPICS
@@ -78,7 +86,10 @@ fn main() -> ExitCode {
             } else {
                 topics
             };
-            let split = max_bag_duration.map(Duration::from_secs_f64);
+            let split = bag_node::Split {
+                duration: max_bag_duration.map(Duration::from_secs_f64),
+                bytes: max_bag_size,
+            };
             bag_node::record(argv, &output, &topics, split).map_err(|e| e.to_string())
         }
         Command::Play {
@@ -98,6 +109,17 @@ fn main() -> ExitCode {
             };
             bag_node::play(argv, &bag, &o).map_err(|e| e.to_string())
         }
+        Command::Reindex { bag } => drill_core::bag::reindex(&bag)
+            .map(|r| {
+                for (f, n) in &r.files {
+                    println!("{f}: {n} messages");
+                }
+                for k in &r.kept {
+                    println!("kept the original as {}", k.display());
+                }
+                println!("{}: reindexed, {} messages", bag.display(), r.messages);
+            })
+            .map_err(|e| e.to_string()),
         Command::Info { bag } => drill_core::bag::info(&bag)
             .map(|i| print!("{}", drill_core::bag::format::info_text(&i)))
             .map_err(|e| e.to_string()),

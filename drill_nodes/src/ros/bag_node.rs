@@ -185,19 +185,30 @@ fn now_ns() -> u64 {
         .map_or(0, |d| d.as_nanos() as u64)
 }
 
-/// Records `topics` into a new bag at `out` until SIGINT/SIGTERM, in a new file every
-/// `split` of receive time if given.
+/// When `drill_bag record` starts a new file.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Split {
+    /// Every this much receive time (`--max-bag-duration`).
+    pub duration: Option<Duration>,
+    /// Once the open file holds this many bytes (`--max-bag-size`).
+    pub bytes: Option<u64>,
+}
+
+/// Records `topics` into a new bag at `out` until SIGINT/SIGTERM, in new files as `split` says.
 pub fn record(
     argv: impl IntoIterator<Item = String>,
     out: &Path,
     topics: &[String],
-    split: Option<Duration>,
+    split: Split,
 ) -> Result<(), StartError> {
     check_topics(topics)?;
     let mut n = RosNode::start(NODE_NAME, argv, ParamSet::new(&[]), &[])?;
     let mut bag = BagWriter::create(out).map_err(|e| StartError(e.to_string()))?;
-    if let Some(d) = split {
+    if let Some(d) = split.duration {
         bag = bag.split_every(d);
+    }
+    if let Some(b) = split.bytes {
+        bag = bag.split_at_size(b);
     }
     let mut taps = Vec::new();
     for t in topics {
