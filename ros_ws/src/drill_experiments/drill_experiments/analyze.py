@@ -180,8 +180,9 @@ def rig_mode(results: list[BagResult]) -> tuple[float, str] | None:
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog=PROG, formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EPILOG,
-        description="Spectra (thesis method at 30 Hz and Welch), the thesis's Table 4.6, rig "
-                    "and scenario comparisons, PNG plots and a Markdown report from drill bags.")
+        description="Spectra of bit speed and string torque (the thesis's 30 Hz method and\n"
+                    "Welch), the thesis's Table 4.6, rig and scenario comparisons, PNG plots\n"
+                    "and a Markdown report, from recorded drill bags.")
     ap.add_argument("bags", nargs="+", type=Path, metavar="BAG",
                     help="bag directory, or a run directory holding bag directories")
     ap.add_argument("--out", "-o", type=Path, metavar="DIR",

@@ -269,7 +269,7 @@ def _sources(bag_dir: Path, notes: list[str]) -> list[tuple[str, Any]]:
     files = _mcap_files(bag_dir)
     if not meta.exists():
         if not files:
-            raise BagError("no metadata.yaml and no .mcap file")
+            raise BagError("no metadata.yaml and no .mcap file: not a bag, and no bag under it")
         notes.append("no metadata.yaml (recorder killed?): read the MCAP records directly")
         return [("mcap", lambda: _messages_stream(files, notes))]
     doc = _load_yaml(meta)
