@@ -108,6 +108,10 @@ pub struct RunArgs {
     /// or 20 s without load).
     #[arg(long, value_name = "SECONDS", value_parser = non_negative)]
     pub metrics_from: Option<f64>,
+    /// Print one `timing:` line on standard error: the wall time of the simulation alone (no
+    /// process start, parameter loading or file output) and its work, for benchmarks.
+    #[arg(long)]
+    pub timing: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

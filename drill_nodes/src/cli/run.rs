@@ -111,6 +111,16 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
         );
     }
     eprintln!("{summary}");
+    if a.timing {
+        let periods = (spec.duration / spec.dt).round() as u64;
+        let evaluations = run
+            .integrator_stats
+            .map_or(4 * periods, |st| st.evaluations);
+        eprintln!(
+            "timing: simulate_wall_s={wall:.9} simulated_s={} periods={periods} rhs_evaluations={evaluations}",
+            spec.duration
+        );
+    }
     Ok(())
 }
 
