@@ -19,6 +19,8 @@ pub enum Command {
     Scenario(super::scenario::ScenarioArgs),
     /// Stick-slip map over setpoint x mu (or brake force) [x WOB]: CSV and PNG heatmap.
     Map(super::map::MapArgs),
+    /// The rig's speed sweep (Table 4.4): speeds x {no brake, sudden, ramped brake}, one CSV row each.
+    Sweep(super::sweep::SweepArgs),
     /// Design the gain schedule from the linearised string and check it by simulation.
     Tune(TuneArgs),
 }

@@ -153,7 +153,7 @@ fn parse_grid(s: &str, min_exclusive: Option<f64>) -> Result<Grid, String> {
     Ok(Grid(values))
 }
 
-fn setpoint_grid(s: &str) -> Result<Grid, String> {
+pub(crate) fn setpoint_grid(s: &str) -> Result<Grid, String> {
     parse_grid(s, Some(0.0))
 }
 

@@ -7,12 +7,14 @@ mod params_cmd;
 mod plot;
 mod run;
 mod scenario;
+mod sweep;
 mod tune;
 
 pub use args::{Cli, Command, ControllerArgs, ModelArgs};
 pub use map::MapArgs;
 pub use model::{Model, CONTROLLER_NODE, PLANT_NODE};
 pub use scenario::ScenarioArgs;
+pub use sweep::SweepArgs;
 
 use crate::params::ParamsFileError;
 use crate::sim::SimError;
@@ -46,6 +48,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Params(a) => params_cmd::params_cmd(a),
         Command::Scenario(a) => scenario::scenario_cmd(a),
         Command::Map(a) => map::map_cmd(a),
+        Command::Sweep(a) => sweep::sweep_cmd(a),
         Command::Tune(a) => tune::tune_cmd(a),
     }
 }
