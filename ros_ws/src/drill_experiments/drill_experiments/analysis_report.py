@@ -239,8 +239,9 @@ def _scenarios(results: list[BagResult], figures: Figures) -> list[str]:
     scen = [r for r in results if r.bag.experiment.kind == "scenario"]
     lines = ["## Scenarios against Fig. 3.13", "",
              "Bit speed in the window. Torsion ratio = max |string torque| / |mean string torque| "
-             "in the window: the mean is the torque the string passes on average, i.e. what "
-             "drilling at the window's mean speed takes. Backward rotation = the lowest bit speed "
+             "in the window: the mean is the average torque the string transmits over the window, "
+             "our stand-in for what steady drilling needs (the thesis compares with a smooth run "
+             "instead). Welch peak flags \\* and ↓ as in the method. Backward rotation = the lowest bit speed "
              "if below zero. The thesis's claims (open loop, with load, Figs. 3.13 and 3.15): "
              "stick-slip at about 0.2 Hz, bit peak more than 4 × motor speed, backwards about "
              "0.12 rad/s, torsion about 5 × steady.", ""]
@@ -249,7 +250,7 @@ def _scenarios(results: list[BagResult], figures: Figures) -> list[str]:
         m = scenario_metrics(r)
         body.append([r.name, r.bag.experiment.controller or "?", fmt(m["bit_mean"]),
                      fmt(m["bit_min"]), fmt(m["bit_max"]), fmt(m["severity"], 2),
-                     fmt(m["cycle_frequency_hz"]), fmt(m["welch_peak_hz"]),
+                     fmt(m["cycle_frequency_hz"]), fmt(m["welch_peak_hz"]) + _flag(r, "welch"),
                      fmt(m["bit_peak_over_motor"]), fmt(m["torsion_over_steady"]),
                      fmt(m["backward_rad_s"])])
     body.append(["**thesis, Fig. 3.13** (open loop, load)", "open loop", "6 (setpoint)", "",
