@@ -1,0 +1,334 @@
+#!/usr/bin/env python3
+"""`make bench`: how fast the simulator is, as one Markdown table (also bags/bench/bench.md).
+
+1. Simulation speed at equal accuracy: the open-loop stick-slip run of thesis Fig. 3.13 (field
+   set, setpoint 6 rad/s, mu 0.4, load at 2 s, 100 s) by drill_sim and by scipy's solve_ivp on
+   the same model (scipy_model.py, the same params file). Every candidate setting of each tool
+   is measured against one tight reference on a 10 ms grid (max |omega_bit error|); for each
+   error target the fastest drill_sim setting that meets it is compared with the fastest
+   setting of each scipy method that meets it. drill_sim's time is the simulation alone (its
+   `--timing` line: no process start, no file output); scipy's is the solve_ivp calls alone.
+   Also the simulated seconds per wall second of the default rk4 and dopri5 runs.
+2. The whole programme: `drill_sim sweep` (Table 4.4: 6 speeds x 3 brake modes x 60 s on the
+   lab rig) and `drill_sim scenario all` (Table 3.2), process wall time.
+3. Map throughput in cells per second with --jobs 1 and 2, and the peak RSS of the map process.
+4. Criterion estimates of the hot paths (drill_nodes/benches/hot_paths.rs).
+
+Every figure is measured in this run; ratios compare figures of this run. Times are the best
+of a few repeats (a busy machine only ever slows a run down).
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import os
+import platform
+import shlex
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import scipy  # noqa: E402
+from scipy_model import Plant, load_plant_params, simulate_open_loop  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+DRILL_SIM = ROOT / "target" / "release" / "drill_sim"
+FIELD = "params/field.yaml"
+RIG = "params/lab_rig.yaml"
+
+# The Fig. 3.13 run and the grid its error is measured on.
+SETPOINT, MU, LOAD_AT, DURATION, GRID = 6.0, 0.4, 2.0, 100.0, 0.01
+FIG_ARGS = ["--params", FIELD, "--controller", "open_loop", "--setpoint", str(SETPOINT),
+            "--mu", str(MU), "--load-at", str(LOAD_AT), "--duration", str(DURATION)]
+REF_TOL = 1e-13
+TARGETS = [1e-3, 1e-5]
+DRILL_RK4_DT = [0.005, 0.0025, 0.002, 0.001, 0.0005, 0.00025]
+DRILL_DOPRI_TOL = [1e-4, 1e-6, 1e-8, 1e-10, 1e-12]
+SCIPY = {"LSODA": [1e-6, 1e-8, 1e-10, 1e-12], "RK45": [1e-6, 1e-8, 1e-10], "DOP853": [1e-6, 1e-8, 1e-10]}
+MAP_GRID = ["--setpoints", "3:15:7", "--mu", "0.09,0.2,0.3,0.4"]
+
+
+def sh(cmd: list[str]) -> str:
+    return " ".join(shlex.quote(c) for c in cmd)
+
+
+def machine() -> dict[str, str]:
+    cpu = "unknown"
+    for line in Path("/proc/cpuinfo").read_text().splitlines():
+        if line.startswith("model name"):
+            cpu = line.split(":", 1)[1].strip()
+            break
+    osname = platform.system()
+    try:
+        for line in Path("/etc/os-release").read_text().splitlines():
+            if line.startswith("PRETTY_NAME="):
+                osname = line.split("=", 1)[1].strip('"')
+    except OSError:
+        pass
+    try:
+        rustc = subprocess.run(["rustc", "--version"], capture_output=True, text=True).stdout.strip()
+    except OSError:
+        rustc = "rustc not found"
+    return {
+        "cpu": cpu,
+        "cores": f"{os.cpu_count()} logical ({len(os.sched_getaffinity(0))} usable)",
+        "os": f"{osname}, Linux {platform.release()}",
+        "tools": f"{rustc}; Python {platform.python_version()}, NumPy {np.__version__}, SciPy {scipy.__version__}",
+    }
+
+
+@dataclass
+class Measured:
+    label: str
+    wall: float  # [s]
+    error: float  # max |omega_bit - reference| on the grid [rad/s]
+    evaluations: int
+
+
+def run_with_rusage(cmd: list[str]) -> tuple[str, float, int | None]:
+    """Runs `cmd` from the repo root; returns its stdout, wall time [s] and peak RSS [KiB].
+
+    The RSS comes from GNU time, which forks the command from its own small image: a process
+    forked from this Python (hundreds of MiB with NumPy and SciPy) would report Python's
+    resident set as its own peak, since Linux carries the peak across exec. None without it.
+    """
+    gnu_time = Path("/usr/bin/time")
+    with tempfile.TemporaryDirectory() as tmp:
+        rss_file = Path(tmp) / "rss"
+        full = [str(gnu_time), "-f", "%M", "-o", str(rss_file), *cmd] if gnu_time.exists() else cmd
+        started = time.perf_counter()
+        r = subprocess.run(full, cwd=ROOT, capture_output=True, text=True)
+        wall = time.perf_counter() - started
+        if r.returncode != 0:
+            raise RuntimeError(f"{sh(cmd)} failed ({r.returncode}):\n{r.stderr}")
+        rss = int(rss_file.read_text().split()[-1]) if gnu_time.exists() else None
+        return r.stdout, wall, rss
+
+
+def drill_run(extra: list[str], dt: float, repeats: int, tmp: Path) -> tuple[np.ndarray, float, int]:
+    """A Fig. 3.13 run by drill_sim recorded on the grid: (omega_bit, best simulate wall, evals)."""
+    every = round(GRID / dt)
+    assert abs(every * dt - GRID) < 1e-12, f"dt {dt} does not divide the grid"
+    csv = tmp / "run.csv"
+    cmd = [str(DRILL_SIM), "run", *FIG_ARGS, "--dt", str(dt), "--record-every", str(every),
+           *extra, "--csv", str(csv), "--timing"]
+    best, evals = float("inf"), 0
+    for _ in range(repeats):
+        r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True)
+        line = next(ln for ln in r.stderr.splitlines() if ln.startswith("timing: "))
+        fields = dict(kv.split("=") for kv in line.removeprefix("timing: ").split())
+        best = min(best, float(fields["simulate_wall_s"]))
+        evals = int(fields["rhs_evaluations"])
+    data = np.genfromtxt(csv, delimiter=",", names=True)
+    grid = np.arange(len(data)) * GRID
+    assert np.allclose(data["t"], grid), "drill_sim's samples are not on the grid"
+    return data["omega_bit"], best, evals
+
+
+def dopri_args(tol: float) -> list[str]:
+    return ["--integrator", "dopri5", "-p", f"sim.rel_tol={tol:g}", "-p", f"sim.abs_tol={tol:g}"]
+
+
+def simulation_speed(repeats: int, tmp: Path) -> tuple[list[list[str]], dict]:
+    ref, _, _ = drill_run(dopri_args(REF_TOL), GRID, 1, tmp)
+    t_eval = np.round(np.arange(len(ref)) * GRID, 10)
+    p = load_plant_params(ROOT / FIELD)
+    plant = Plant(p)
+    wob = float(p["bit_rock.weight_on_bit"])
+
+    def scipy_run(method: str, tol: float) -> tuple[np.ndarray, float, int]:
+        best, res = float("inf"), None
+        for _ in range(2 if repeats > 1 else 1):
+            res = simulate_open_loop(plant, SETPOINT, DURATION, t_eval, mu=MU, wob=wob, load_at=LOAD_AT,
+                                     method=method, rtol=tol, atol=tol)
+            best = min(best, res.wall)
+            if res.wall > 2.0:  # long enough that one run is a fair figure
+                break
+        assert np.allclose(res.t, t_eval)
+        return res.x[2], best, res.nfev
+
+    # The two references, independent solvers of the same model: their difference bounds the
+    # error measurement itself.
+    sc_ref, sc_ref_wall, _ = scipy_run("DOP853", 1e-12)
+    ref_gap = float(np.max(np.abs(sc_ref - ref)))
+
+    drill: list[Measured] = []
+    for dt in DRILL_RK4_DT:
+        w, wall, ev = drill_run(["--integrator", "rk4"], dt, repeats, tmp)
+        drill.append(Measured(f"rk4 dt {dt * 1e3:g} ms", wall, float(np.max(np.abs(w - ref))), ev))
+    for tol in DRILL_DOPRI_TOL:
+        w, wall, ev = drill_run(dopri_args(tol), GRID, repeats, tmp)
+        drill.append(Measured(f"dopri5 tol {tol:g}", wall, float(np.max(np.abs(w - ref))), ev))
+    scipys: dict[str, list[Measured]] = {}
+    for method, tols in SCIPY.items():
+        scipys[method] = []
+        for tol in tols:
+            w, wall, ev = scipy_run(method, tol)
+            scipys[method].append(Measured(f"{method} tol {tol:g}", wall, float(np.max(np.abs(w - ref))), ev))
+
+    def fastest(ms: list[Measured], target: float) -> Measured | None:
+        ok = [m for m in ms if m.error <= target]
+        return min(ok, key=lambda m: m.wall) if ok else None
+
+    def fmt(m: Measured) -> str:
+        return f"{m.label}: {m.wall * 1e3:.1f} ms, error {m.error:.1e}, {m.evaluations:.2e} evaluations"
+
+    rows = []
+    for target in TARGETS:
+        d = fastest(drill, target)
+        best_scipy = [(meth, fastest(ms, target)) for meth, ms in scipys.items()]
+        reached = [(meth, m) for meth, m in best_scipy if m is not None]
+        for meth, m in best_scipy:
+            name = f"Fig. 3.13 run, max error <= {target:g} rad/s: drill_sim vs scipy {meth}"
+            if d is None or m is None:
+                who = "drill_sim" if d is None else f"scipy {meth}"
+                rows.append([name, "n/a", ">= 100x", f"{who} reaches no candidate at this error"])
+                continue
+            best_mark = " (fastest scipy)" if m is min((x for _, x in reached), key=lambda x: x.wall) else ""
+            rows.append([name, f"{m.wall / d.wall:.0f}x{best_mark}", ">= 100x",
+                         f"drill_sim {fmt(d)}; scipy {fmt(m)}"])
+    defaults = []
+    for label, extra in [("rk4, dt 1 ms", ["--integrator", "rk4"]),
+                         ("dopri5, rtol 1e-8, atol 1e-10, dt 1 ms", ["--integrator", "dopri5"])]:
+        cmd = [str(DRILL_SIM), "run", *FIG_ARGS, *extra, "--timing"]
+        best = float("inf")
+        for _ in range(repeats):
+            r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True)
+            line = next(ln for ln in r.stderr.splitlines() if ln.startswith("timing: "))
+            best = min(best, float(line.split("simulate_wall_s=")[1].split()[0]))
+        defaults.append([f"Fig. 3.13 run, drill_sim {label} (recording every period)",
+                         f"{DURATION / best:,.0f} simulated s per wall s", "-",
+                         f"{DURATION:g} s in {best * 1e3:.1f} ms, one core"])
+    rows += defaults
+    rows.append(["Reference check: drill_sim dopri5 tol 1e-13 vs scipy DOP853 tol 1e-12",
+                 f"{ref_gap:.1e} rad/s", "<< smallest target",
+                 f"max |omega_bit difference| over {len(ref)} grid points; scipy took {sc_ref_wall:.1f} s"])
+    detail = {"drill_sim": [m.__dict__ for m in drill], "scipy": {k: [m.__dict__ for m in v] for k, v in scipys.items()},
+              "reference_gap": ref_gap}
+    return rows, detail
+
+
+def programme(repeats: int) -> tuple[list[list[str]], list[str]]:
+    out = ROOT / "bags" / "bench"
+    sweep = [str(DRILL_SIM), "sweep", "--params", RIG, "--out", str(out / "sweep")]
+    scen = [str(DRILL_SIM), "scenario", "all", "--params", FIELD, "--no-png", "--out", str(out / "scenarios")]
+    sweeps, scens, inner = [], [], []
+    for _ in range(repeats):
+        text, wall, _ = run_with_rusage(sweep)
+        sweeps.append(wall)
+        inner.append(float(text.split(" s wall")[0].split(" in ")[-1]))
+        scens.append(run_with_rusage(scen)[1])
+    total = [a + b for a, b in zip(sweeps, scens)]
+    best = min(range(repeats), key=lambda i: total[i])
+    rows = [["Whole programme: sweep (18 cases x 60 s, lab rig) + scenario all (5, field)",
+             f"{total[best]:.2f} s", "well under 1 s",
+             f"sweep {sweeps[best]:.2f} s (its cases {inner[best]:.2f} s, on all cores), scenario all "
+             f"{scens[best]:.2f} s (one core, writes 5 full-rate CSVs); process wall, best of {repeats}, "
+             f"median total {statistics.median(total):.2f} s"]]
+    return rows, [sh(sweep), sh(scen)]
+
+
+def maps() -> tuple[list[list[str]], list[str]]:
+    out = ROOT / "bags" / "bench" / "maps"
+    rates, rss, cmds = {}, {}, []
+    for jobs in (1, 2):
+        cmd = [str(DRILL_SIM), "map", "--params", FIELD, *MAP_GRID, "--no-png", "--jobs", str(jobs), "--out", str(out)]
+        text, _, rss[jobs] = run_with_rusage(cmd)
+        head = text.splitlines()[0]  # "map ...: N cells in X s wall on J thread(s); ..."
+        cells = int(head.split(": ", 1)[1].split(" cells")[0])
+        wall = float(head.split(" cells in ")[1].split(" s wall")[0])
+        rates[jobs] = (cells / wall, cells, wall)
+        cmds.append(sh(cmd))
+    r1, r2 = rates[1], rates[2]
+    rows = [
+        ["Map throughput, --jobs 1", f"{r1[0]:.1f} cells/s", "-", f"{r1[1]} cells (field, gain_scheduled, 7 setpoints x 4 mu) in {r1[2]:.2f} s"],
+        ["Map throughput, --jobs 2", f"{r2[0]:.1f} cells/s", "-", f"{r2[1]} cells in {r2[2]:.2f} s"],
+        ["Map scaling, 2 threads over 1", f"{r2[0] / r1[0]:.2f}x", "2x on 2 cores", "same grid, same run"],
+        ["Peak RSS of drill_sim map",
+         "n/a (no /usr/bin/time)" if rss[2] is None else f"{rss[2] / 1024:.0f} MiB (--jobs 2), {rss[1] / 1024:.0f} MiB (--jobs 1)",
+         "-", "maximum resident set size of the process (GNU time %M)"],
+    ]
+    return rows, cmds
+
+
+def criterion() -> tuple[list[list[str]], list[str]]:
+    cargo = shlex.split(os.environ.get("BENCH_CARGO", "cargo"))
+    cmd = [*cargo, "bench", "--quiet", "-p", "drill_nodes", "--bench", "hot_paths"]
+    subprocess.run(cmd, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    rows = []
+    for bench in sorted((target / "criterion").glob("*/*/new/benchmark.json")):
+        meta = json.loads(bench.read_text())
+        est = json.loads((bench.parent / "estimates.json").read_text())
+        mean = est["mean"]["point_estimate"]
+        lo, hi = (est["mean"]["confidence_interval"][k] for k in ("lower_bound", "upper_bound"))
+        unit, scale = next((u, s) for u, s in (("s", 1e9), ("ms", 1e6), ("us", 1e3), ("ns", 1.0)) if mean >= s)
+        rows.append([f"Criterion: {meta['full_id']}", f"{mean / scale:.3g} {unit}", "-",
+                     f"mean, 95 % CI {lo / scale:.3g}..{hi / scale:.3g} {unit} (benches/hot_paths.rs)"])
+    return rows, [sh(cmd)]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--repeats", type=int, default=5, help="repeats of each drill_sim timing (best is kept)")
+    ap.add_argument("--no-criterion", action="store_true", help="skip cargo bench")
+    ap.add_argument("--out", type=Path, default=ROOT / "bags" / "bench" / "bench.md")
+    a = ap.parse_args()
+    if not DRILL_SIM.exists():
+        print(f"bench: {DRILL_SIM} is missing; run `make setup` first", file=sys.stderr)
+        return 2
+    started = time.perf_counter()
+    load_before = Path("/proc/loadavg").read_text().split()[0]
+    m = machine()
+    with tempfile.TemporaryDirectory() as tmp:
+        print("bench: simulation speed against scipy (about a minute) ...", file=sys.stderr)
+        rows, detail = simulation_speed(a.repeats, Path(tmp))
+    print("bench: sweep and scenarios ...", file=sys.stderr)
+    prog_rows, prog_cmds = programme(min(a.repeats, 3))
+    print("bench: maps ...", file=sys.stderr)
+    map_rows, map_cmds = maps()
+    crit_rows, crit_cmds = ([], [])
+    if not a.no_criterion:
+        print("bench: criterion (cargo bench) ...", file=sys.stderr)
+        crit_rows, crit_cmds = criterion()
+    rows += prog_rows + map_rows + crit_rows
+    rel = lambda s: s.replace(str(ROOT) + "/", "")  # noqa: E731
+    lines = [
+        "# drill_sim benchmarks",
+        "",
+        f"Machine: {m['cpu']}, {m['cores']}; {m['os']}.  ",
+        f"Tools: {m['tools']}.  ",
+        f"Command: `make bench` (`{rel(sh([sys.executable, *sys.argv]))}`), {time.strftime('%Y-%m-%d %H:%M')}, "
+        f"{time.perf_counter() - started:.0f} s; 1-min load average {load_before} before, "
+        f"{Path('/proc/loadavg').read_text().split()[0]} after (other work on the machine slows the figures).  ",
+        f"Simulation-speed case: `drill_sim run {' '.join(FIG_ARGS)}` against `scripts/bench/scipy_model.py`; "
+        f"error = max |omega_bit - reference| on a {GRID * 1e3:g} ms grid, reference drill_sim dopri5 "
+        f"rel/abs tol {REF_TOL:g}.  ",
+        "Programme, maps: " + "; ".join(f"`{rel(c)}`" for c in prog_cmds + map_cmds) + ".  ",
+        *(["Criterion: " + "; ".join(f"`{c}`" for c in crit_cmds) + "."] if crit_cmds else []),
+        "",
+        "| measurement | result | goal | how |",
+        "|---|---|---|---|",
+        *("| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in rows),
+        "",
+    ]
+    text = "\n".join(lines)
+    print(text)
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    a.out.write_text(text)
+    (a.out.with_suffix(".json")).write_text(json.dumps(detail, indent=1))
+    print(f"bench: written {rel(str(a.out))} and {rel(str(a.out.with_suffix('.json')))}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
