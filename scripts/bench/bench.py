@@ -263,17 +263,21 @@ def maps() -> tuple[list[list[str]], list[str]]:
 def criterion() -> tuple[list[list[str]], list[str]]:
     cargo = shlex.split(os.environ.get("BENCH_CARGO", "cargo"))
     cmd = [*cargo, "bench", "--quiet", "-p", "drill_nodes", "--bench", "hot_paths"]
+    started = time.time()
     subprocess.run(cmd, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
     target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
     rows = []
     for bench in sorted((target / "criterion").glob("*/*/new/benchmark.json")):
+        if bench.stat().st_mtime < started:
+            continue  # a benchmark this run did not measure (renamed or removed)
         meta = json.loads(bench.read_text())
         est = json.loads((bench.parent / "estimates.json").read_text())
-        mean = est["mean"]["point_estimate"]
-        lo, hi = (est["mean"]["confidence_interval"][k] for k in ("lower_bound", "upper_bound"))
-        unit, scale = next((u, s) for u, s in (("s", 1e9), ("ms", 1e6), ("us", 1e3), ("ns", 1.0)) if mean >= s)
-        rows.append([f"Criterion: {meta['full_id']}", f"{mean / scale:.3g} {unit}", "-",
-                     f"mean, 95 % CI {lo / scale:.3g}..{hi / scale:.3g} {unit} (benches/hot_paths.rs)"])
+        # The median: a busy machine adds slow outliers, which move the mean more.
+        median = est["median"]["point_estimate"]
+        lo, hi = (est["median"]["confidence_interval"][k] for k in ("lower_bound", "upper_bound"))
+        unit, scale = next((u, s) for u, s in (("s", 1e9), ("ms", 1e6), ("µs", 1e3), ("ns", 1.0)) if median >= s)
+        rows.append([f"Criterion: {meta['full_id']}", f"{median / scale:.3g} {unit}", "-",
+                     f"median per call, 95 % CI {lo / scale:.3g}..{hi / scale:.3g} {unit} (benches/hot_paths.rs)"])
     return rows, [sh(cmd)]
 
 
