@@ -14,7 +14,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TorqueOnBit.msg"
   "msg/StringTorsion.msg"
   "msg/Spectrum.msg"
+  "msg/SafetyState.msg"
   "srv/TriggerBrake.srv"
+  "srv/ResetTrip.srv"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

@@ -51,6 +51,15 @@ drill_plant:
     sim.dt: 0.001                    # [s] 1 kHz; the fastest plant pole is ~1/(7 ms)
     sim.rel_tol: 1.0e-8
     sim.abs_tol: 1.0e-10
+    # Machine limits (not in the thesis; set them to your rig's). The string torque limit is
+    # chosen above the ~43 kN m peak torsion of Fig. 3.13's open-loop stick-slip, so that the
+    # thesis's reproduction runs untripped; a real string's make-up torque belongs here.
+    limits.max_string_torque: 60000.0   # [N m]
+    limits.max_top_drive_speed: 25.0    # [rad/s] 240 rpm, chosen: a top drive's usual top speed
+    limits.max_weight_on_bit: 300000.0  # [N] about three times Table 3.1's 97 kN
+    limits.trip_action: cut_drive       # a field rig has no brake on the bit
+    watchdog.timeout: 0.2               # [s] 20 control periods at the 100 Hz control rate
+    watchdog.ramp_time: 5.0             # [s] from the last command to 0 V
 
 # Controllers (node drill_controller). The gain schedule is the output of
 #   drill_sim tune --params params/field.yaml --setpoints 3,4,5,6,7,8,9,10,11,12,13,14,15 --refine 8

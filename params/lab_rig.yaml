@@ -52,6 +52,16 @@ drill_plant:
     sim.dt: 0.0001                   # [s] 10 kHz: the 22 Hz torsional mode and L/R = 0.26 ms
     sim.rel_tol: 1.0e-8
     sim.abs_tol: 1.0e-10
+    # Machine limits (not in the thesis). The string's shear yield: tau = Rp0.2/sqrt(3) (von
+    # Mises) with the 190 MPa minimum proof stress of EN 10088-3 1.4305 (AISI 303) bar, times
+    # pi d^3/16 for d = 6 mm: 110 MPa x 4.24e-8 m^3 = 4.6 N m, forty times what the motor can
+    # give, so only the stick-slip dynamics could ever reach it.
+    limits.max_string_torque: 4.6    # [N m]
+    limits.max_top_drive_speed: 50.0 # [rad/s] 477 rpm, chosen above Table 4.4's 340 rpm
+    limits.max_weight_on_bit: 0.0    # [N] the rig has no WOB; its contact is the brake
+    limits.trip_action: brake        # the rig has a brake: cut the motor and clamp the disc
+    watchdog.timeout: 0.2            # [s] 20 control periods at the 100 Hz control rate
+    watchdog.ramp_time: 2.0          # [s] from the last command to 0 V
 
 # Controllers (node drill_controller). NOT YET TUNED for the rig: the field gains scaled
 # dimensionally (kp ~ Z, ki ~ Z wn, kd ~ Z/wn with Z = sqrt(k J2) and wn the torsional natural

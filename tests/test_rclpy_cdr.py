@@ -69,8 +69,11 @@ DRILL_TYPES = [
     "drill_msgs/msg/TorqueOnBit",
     "drill_msgs/msg/StringTorsion",
     "drill_msgs/msg/Spectrum",
+    "drill_msgs/msg/SafetyState",
     "drill_msgs/srv/TriggerBrake_Request",
     "drill_msgs/srv/TriggerBrake_Response",
+    "drill_msgs/srv/ResetTrip_Request",
+    "drill_msgs/srv/ResetTrip_Response",
 ]
 # The standard types the fixtures also cover and the Rust nodes put on the wire; rclpy has them
 # from the Jazzy wheels. (drill_test_msgs, the Rust generator's test package, is not built.)
@@ -84,7 +87,7 @@ STD_TYPES = [
     "service_msgs/msg/ServiceEventInfo",
 ]
 MESSAGE_TYPES = DRILL_TYPES + STD_TYPES
-SERVICES = ["drill_msgs/srv/TriggerBrake"]
+SERVICES = ["drill_msgs/srv/TriggerBrake", "drill_msgs/srv/ResetTrip"]
 
 
 # rosidl_parser's lark 0.12 imports sre_parse; not ours to fix.

@@ -80,8 +80,11 @@ fn every_type_matches_rosbags_bytes_and_hash() {
         check::<msg::TorqueOnBit>(&fx),
         check::<msg::StringTorsion>(&fx),
         check::<msg::Spectrum>(&fx),
+        check::<msg::SafetyState>(&fx),
         check::<srv::TriggerBrakeRequest>(&fx),
         check::<srv::TriggerBrakeResponse>(&fx),
+        check::<srv::ResetTripRequest>(&fx),
+        check::<srv::ResetTripResponse>(&fx),
         check::<Time>(&fx),
         check::<Duration>(&fx),
         check::<Header>(&fx),
@@ -137,8 +140,9 @@ fn service_hashes_match_rosbags() {
         assert_eq!(S::Response::TYPE_NAME, format!("{}_Response", S::TYPE_NAME));
     }
     check_srv::<srv::TriggerBrake>(&fx);
+    check_srv::<srv::ResetTrip>(&fx);
     check_srv::<test_srv::Reset>(&fx);
-    assert_eq!(fx["services"].as_object().unwrap().len(), 2);
+    assert_eq!(fx["services"].as_object().unwrap().len(), 3);
 }
 
 #[test]

@@ -11,5 +11,6 @@ pub mod integrate;
 pub mod model;
 pub mod params;
 pub mod ros;
+pub mod safety;
 pub mod sim;
 pub mod spectra;

@@ -28,6 +28,7 @@ pub use speed_pid::{Feedback, SpeedPid};
 pub use wob::{WobRegulator, WobRegulatorConfig};
 
 use crate::model::DrillString;
+use crate::safety::SlewLimiter;
 
 /// What a controller may read at one control instant. `omega_bit` and `torque_on_bit` come
 /// from a downhole sensor (or the simulation) or from the observer, as configured.
@@ -182,6 +183,7 @@ pub struct ControlStack {
     use_observer: bool,
     wob: Option<WobRegulator>,
     kt: f64,
+    setpoint: SlewLimiter,
 }
 
 impl ControlStack {
@@ -208,6 +210,7 @@ impl ControlStack {
                 })
             }),
             kt: plant.kt,
+            setpoint: SlewLimiter::new(p.setpoint_rate),
         }
     }
 
@@ -249,6 +252,7 @@ impl ControlStack {
             self.controller = fresh.controller;
         }
         self.use_observer = fresh.use_observer;
+        self.setpoint.rate = p.setpoint_rate;
         self.drive = fresh.drive;
         // The WOB regulator keeps its filter state unless it was switched on or off.
         match (&mut self.wob, fresh.wob) {
@@ -260,6 +264,7 @@ impl ControlStack {
 
     pub fn reset(&mut self) {
         self.controller.reset();
+        self.setpoint.reset();
         self.observer.reset();
         if let Some(w) = self.wob.as_mut() {
             w.reset();
@@ -282,6 +287,7 @@ impl ControlStack {
             motor_torque,
             torque_on_bit: tob,
         };
+        let setpoint = self.setpoint.step(setpoint, s.omega_top, dt);
         let cmd = self.controller.update(&m, setpoint, dt);
         let torque_command = match cmd {
             Command::Torque(t) => Some(self.drive.limit(t)),

@@ -59,6 +59,8 @@ declare_params! {
         schedule_kd: DoubleArray = "schedule.kd", default [396.7001, 396.7001, 396.7001, 274.6385], unit "N m s^2/rad", range GAIN;
         /// Derivative filter bandwidth N of the scheduled PID.
         schedule_derivative_filter: f64 = "schedule.derivative_filter", default 20.0, unit "1/s", range POSITIVE;
+        /// Largest rate of change of the setpoint any controller acts on (0 = no limit); the gain schedule's start-up ramp is slower still.
+        setpoint_rate: f64 = "limits.setpoint_rate", default 0.0, unit "rad/s^2", range GAIN;
         /// Setpoint ramp rate for a smooth start-up (0 = step).
         startup_ramp_rate: f64 = "startup.ramp_rate", default 0.5, unit "rad/s^2", range GAIN;
         /// WOB regulation: auto (on for gain_scheduled only, as in the thesis), on or off.

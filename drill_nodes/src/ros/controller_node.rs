@@ -21,6 +21,7 @@ use crate::control::{ControlStack, ControllerParams, Sensors};
 use crate::declare_params;
 use crate::model::{DrillString, PlantParams};
 use crate::params::{apply_file, ParamSet, Range};
+use crate::safety::{check_setpoint, check_wob, Limits};
 use drill_msgs::sensor_msgs::msg::JointState;
 use drill_msgs::std_msgs::msg::{Float64, String as RosString};
 use ros2_client::log::LogLevel;
@@ -35,7 +36,7 @@ declare_params! {
         /// Params-file section whose plant parameters the loop's model uses.
         plant_node: String = "model.plant_node", default "drill_plant", unit "-", range Range::Any;
         /// Speed setpoint until one arrives on drill/speed_setpoint.
-        setpoint: f64 = "node.initial_setpoint", default 0.0, unit "rad/s", range Range::Float { min: -100.0, max: 100.0 };
+        setpoint: f64 = "node.initial_setpoint", default 0.0, unit "rad/s", range Range::Float { min: 0.0, max: 100.0 };
         /// Largest stamp gap taken as one control period; a longer gap (a paused or restarted plant) resets the loop.
         max_period: f64 = "node.max_period", default 0.5, unit "s", range Range::Float { min: 1e-4, max: 10.0 };
     }
@@ -103,13 +104,17 @@ pub fn sensors(js: &JointState, kt: f64) -> Result<Sensors, String> {
 pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     let mut n = RosNode::start(NODE_NAME, argv, param_set(), READ_ONLY)?;
     let np = ControllerNodeParams::from_set(&n.params);
+    // The plant's section of the params files: the model the loop needs and the machine's
+    // limits, which bound every setpoint and WOB command before the loop sees it.
     let mut plant_set = ParamSet::new(PlantParams::SPECS);
+    plant_set.extend(Limits::SPECS);
     let ns = n.args.namespace.clone().unwrap_or_else(|| "/".into());
     for f in n.args.params_files.clone() {
         apply_file(&mut plant_set, &f, &np.plant_node, &ns)
             .map_err(|e| StartError(e.to_string()))?;
     }
     let plant = DrillString::new(&PlantParams::from_set(&plant_set));
+    let limits = Limits::from_set(&plant_set);
     let mut cp = ControllerParams::from_set(&n.params);
     let mut stack = ControlStack::new(&cp, &plant);
 
@@ -127,7 +132,7 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
         data: describe(&cp, &stack),
     });
 
-    let mut setpoint = np.setpoint;
+    let mut setpoint = check_setpoint(np.setpoint, &limits).map_err(StartError)?;
     let mut wob_command = 0.0;
     let mut last_t: Option<f64> = None;
     n.log(
@@ -159,23 +164,21 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
             );
         }
         while let Ok(Some((m, _))) = setpoint_in.take() {
-            if m.data.is_finite() && m.data.abs() <= 100.0 {
-                setpoint = m.data;
-            } else {
-                n.log(LogLevel::Warn, &format!("speed setpoint {} rad/s refused: must be finite, |w| <= 100; keeping {setpoint}", m.data));
+            match check_setpoint(m.data, &limits) {
+                Ok(v) => setpoint = v,
+                Err(e) => n.log(
+                    LogLevel::Warn,
+                    &format!("{e}: refused, keeping {setpoint} rad/s"),
+                ),
             }
         }
         while let Ok(Some((m, _))) = wob_in.take() {
-            if m.data.is_finite() && m.data >= 0.0 {
-                wob_command = m.data;
-            } else {
-                n.log(
+            match check_wob(m.data, &limits) {
+                Ok(v) => wob_command = v,
+                Err(e) => n.log(
                     LogLevel::Warn,
-                    &format!(
-                        "WOB command {} N refused: must be finite and >= 0; keeping {wob_command}",
-                        m.data
-                    ),
-                );
+                    &format!("{e}: refused, keeping {wob_command} N"),
+                ),
             }
         }
         let mut got = false;

@@ -14,18 +14,26 @@
 //! | sub | `drill/armature_voltage` | std_msgs/Float64 [V], from the controller |
 //! | sub | `drill/wob_applied` | std_msgs/Float64 [N], from the controller (after WOB regulation) |
 //! | srv | `drill/trigger_brake` | drill_msgs/TriggerBrake |
+//! | pub | `drill/safety` | drill_msgs/SafetyState, latched: normal, watchdog or tripped, and why |
+//! | srv | `drill/reset_trip` | drill_msgs/ResetTrip: clears a latched trip once its cause has gone |
+//!
+//! Every step passes the [`Supervisor`]: the machine limits (`limits.*`) trip the drive, and a
+//! controller silent for `watchdog.timeout` has its last voltage ramped to 0.
 
 use super::node::{RosNode, StartError};
 use super::qos;
 use crate::declare_params;
 use crate::model::{BrakeCommand, PlantParams};
 use crate::params::{ParamSet, Range};
+use crate::safety::{check_wob, Limits, Protection, Supervisor};
 use crate::sim::live::{LivePlant, Snapshot};
 use drill_msgs::builtin_interfaces::msg::Time;
-use drill_msgs::msg::{StringTorsion, TorqueOnBit};
+use drill_msgs::msg::{SafetyState, StringTorsion, TorqueOnBit};
 use drill_msgs::rosgraph_msgs::msg::Clock;
 use drill_msgs::sensor_msgs::msg::JointState;
-use drill_msgs::srv::{TriggerBrakeRequest, TriggerBrakeResponse};
+use drill_msgs::srv::{
+    ResetTripRequest, ResetTripResponse, TriggerBrakeRequest, TriggerBrakeResponse,
+};
 use drill_msgs::std_msgs::msg::{Float64, Header};
 use ros2_client::log::LogLevel;
 use ros2_client::{Name, Publisher, ServiceMapping, ServiceTypeName, Subscription};
@@ -50,6 +58,7 @@ pub const READ_ONLY: &[&str] = &["sim.dt", "sim.integrator"];
 
 pub fn param_set() -> ParamSet {
     let mut set = ParamSet::new(PlantParams::SPECS);
+    set.extend(Limits::SPECS);
     set.extend(PlantNodeParams::SPECS);
     set
 }
@@ -63,6 +72,8 @@ struct Io {
     voltage: Subscription<Float64>,
     wob_in: Subscription<Float64>,
     brake: ros2_client::Server<TriggerBrakeRequest, TriggerBrakeResponse>,
+    safety: Publisher<SafetyState>,
+    reset: ros2_client::Server<ResetTripRequest, ResetTripResponse>,
 }
 
 fn open(n: &mut RosNode, clock: bool) -> Result<Io, StartError> {
@@ -89,6 +100,18 @@ fn open(n: &mut RosNode, clock: bool) -> Result<Io, StartError> {
             qos::services(),
         )
         .map_err(err("trigger_brake"))?;
+    let safety = n.publisher::<SafetyState>("drill/safety", &qos::latched())?;
+    let srv = n.resolve("drill/reset_trip");
+    let reset = n
+        .node
+        .create_server(
+            ServiceMapping::Enhanced,
+            &Name::parse(&srv).map_err(|e| StartError(format!("{srv}: {e:?}")))?,
+            &ServiceTypeName::new("drill_msgs", "ResetTrip"),
+            qos::services(),
+            qos::services(),
+        )
+        .map_err(err("reset_trip"))?;
     Ok(Io {
         joint_states,
         tob,
@@ -98,7 +121,31 @@ fn open(n: &mut RosNode, clock: bool) -> Result<Io, StartError> {
         voltage,
         wob_in,
         brake,
+        safety,
+        reset,
     })
+}
+
+fn publish_safety(io: &Io, sup: &Supervisor, t: f64, voltage: f64) {
+    let (state, reason) = match sup.state() {
+        Protection::Normal => (SafetyState::STATE_NORMAL, String::new()),
+        Protection::Watchdog { since, .. } => (
+            SafetyState::STATE_WATCHDOG,
+            format!(
+                "no command from the controller since t = {:.3} s",
+                since - sup.limits().watchdog_timeout
+            ),
+        ),
+        Protection::Tripped { reason } => (SafetyState::STATE_TRIPPED, reason.clone()),
+    };
+    let _ = io.safety.publish(SafetyState {
+        header: header(t),
+        state,
+        state_name: sup.state().name().into(),
+        reason,
+        command_age: sup.command_age(t).unwrap_or(-1.0),
+        armature_voltage: voltage,
+    });
 }
 
 fn err<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> StartError {
@@ -178,6 +225,10 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     let mut wall_origin = started;
     let mut sim_origin = 0.0;
     let mut warned_late = false;
+    let mut sup = Supervisor::new(Limits::from_set(&n.params), p.brake_max_force);
+    // The controller's latest command; the supervisor decides what is applied.
+    let mut commanded = live.armature_voltage;
+    publish_safety(&io, &sup, live.time(), live.armature_voltage);
     n.log(
         LogLevel::Info,
         &format!(
@@ -194,6 +245,7 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
             let old_rtf = np.real_time_factor;
             np = PlantNodeParams::from_set(&n.params);
             live.reconfigure(&p);
+            sup.reconfigure(Limits::from_set(&n.params), p.brake_max_force);
             publish_every = ((1.0 / np.publish_rate) / dt).round().max(1.0) as u64;
             if np.real_time_factor != old_rtf {
                 wall_origin = Instant::now();
@@ -206,29 +258,51 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
         }
         while let Ok(Some((m, _))) = io.voltage.take() {
             if m.data.is_finite() {
-                live.armature_voltage = m.data;
+                commanded = m.data;
+                if let Some(msg) = sup.command(live.time(), m.data) {
+                    n.log(LogLevel::Info, &msg);
+                    publish_safety(&io, &sup, live.time(), commanded);
+                }
             } else {
                 n.log(
                     LogLevel::Warn,
                     &format!(
-                        "armature voltage {} refused: not finite; keeping {}",
-                        m.data, live.armature_voltage
+                        "armature voltage {} refused: not finite; keeping {commanded}",
+                        m.data
                     ),
                 );
             }
         }
         while let Ok(Some((m, _))) = io.wob_in.take() {
-            if m.data.is_finite() && m.data >= 0.0 {
-                live.weight_on_bit = m.data;
-            } else {
-                n.log(
+            match check_wob(m.data, sup.limits()) {
+                Ok(w) => live.weight_on_bit = w,
+                Err(e) => n.log(
                     LogLevel::Warn,
-                    &format!(
-                        "WOB {} N refused: must be finite and >= 0; keeping {}",
-                        m.data, live.weight_on_bit
-                    ),
-                );
+                    &format!("{e}: refused, keeping {} N", live.weight_on_bit),
+                ),
             }
+        }
+        while let Ok(Some((id, req))) = io.reset.receive_request() {
+            let (omega_top, string_torque) = live.protected_state();
+            let t = live.time();
+            let resp = match sup.reset(t, omega_top, string_torque) {
+                Ok(msg) => {
+                    n.log(
+                        LogLevel::Warn,
+                        &format!("{msg}; operator's reason: '{}'", req.reason),
+                    );
+                    publish_safety(&io, &sup, t, live.armature_voltage);
+                    ResetTripResponse {
+                        success: true,
+                        message: msg,
+                    }
+                }
+                Err(reason) => ResetTripResponse {
+                    success: false,
+                    message: reason,
+                },
+            };
+            let _ = io.reset.send_response(id, resp);
         }
         while let Ok(Some((id, req))) = io.brake.receive_request() {
             let resp = match brake_command(&req).and_then(|c| live.brake(c).map(|()| c)) {
@@ -248,6 +322,18 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
                 },
             };
             let _ = io.brake.send_response(id, resp);
+        }
+        let (omega_top, string_torque) = live.protected_state();
+        let d = sup.step(live.time(), omega_top, string_torque, commanded);
+        live.armature_voltage = d.voltage;
+        if let Some(b) = d.brake {
+            if let Err(e) = live.brake(b) {
+                n.log(LogLevel::Error, &format!("trip brake refused: {e}"));
+            }
+        }
+        if let Some(msg) = d.changed {
+            n.log(LogLevel::Warn, &msg);
+            publish_safety(&io, &sup, live.time(), d.voltage);
         }
         if let Err(e) = live.step(dt) {
             // The state stays at its last finite value; say so once a second at most.

@@ -117,6 +117,12 @@ impl LivePlant {
         Ok(())
     }
 
+    /// Top-drive speed [rad/s] and string torque [N m] now: what the supervisor checks every
+    /// step, without the friction evaluation a full [`Self::snapshot`] costs.
+    pub fn protected_state(&self) -> (f64, f64) {
+        (self.x[idx::OMEGA_TOP], self.plant.k * self.x[idx::TWIST])
+    }
+
     pub fn snapshot(&self) -> Snapshot {
         let o = self.plant.outputs(self.t, &self.x, &self.inputs());
         Snapshot {

@@ -1,0 +1,149 @@
+"""Machine protection in the live graph: the plant's watchdog when the controller dies (kill -9)
+and comes back, the interlocks that trip the drive, the trip reset, and commands refused by
+the machine limits. Each is driven as an operator's rclpy script would."""
+
+from __future__ import annotations
+
+import math
+import signal
+
+import pytest
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from conftest import ROOT, call, spin_until
+
+FIELD = str(ROOT / "params/field.yaml")
+LAB = str(ROOT / "params/lab_rig.yaml")
+LATCHED = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def stamp(m):
+    return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+
+
+def subscribe(node, msg_type, topic, qos=10):
+    box = []
+    node.create_subscription(msg_type, topic, box.append, qos)
+    return box
+
+
+def set_params(node, target, **values):
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    params = [Parameter(name=k.replace("__", "."), value=ParameterValue(
+        type=ParameterType.PARAMETER_DOUBLE, double_value=float(v))) for k, v in values.items()]
+    r = call(node, node.create_client(SetParameters, f"/{target}/set_parameters"),
+             SetParameters.Request(parameters=params))
+    return [x.successful for x in r.results]
+
+
+def test_watchdog_ramps_the_drive_down_when_the_controller_is_killed_and_recovers(graph, node):
+    """kill -9 of the controller mid-run: within watchdog.timeout of plant time the plant reports
+    WATCHDOG on /drill/safety and ramps the top drive down; a restarted controller (nothing else
+    restarted) brings normal service and the setpoint back. No output carries NaN."""
+    from drill_msgs.msg import SafetyState
+    from sensor_msgs.msg import JointState
+    graph.start("drill_plant", "--params-file", FIELD, "-p", "node.real_time_factor:=5.0")
+    ctrl = graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
+    js = subscribe(node, JointState, "/joint_states")
+    safety = subscribe(node, SafetyState, "/drill/safety", LATCHED)
+    assert spin_until(node, lambda: js and stamp(js[-1]) > 25.0, 40), graph.log(0) + graph.log(1)
+    assert abs(js[-1].velocity[0] - 6.0) < 0.2 and safety and safety[-1].state == SafetyState.STATE_NORMAL
+    ctrl.send_signal(signal.SIGKILL)
+    ctrl.wait(10)
+    t_kill = stamp(js[-1])
+    assert spin_until(node, lambda: safety[-1].state == SafetyState.STATE_WATCHDOG, 10), graph.log(0)
+    w = safety[-1]
+    assert w.state_name == "watchdog" and "no command" in w.reason and w.command_age > 0.2
+    # The ramp (5 s in the field set) takes the top drive well below its setpoint.
+    assert spin_until(node, lambda: stamp(js[-1]) > t_kill + 8.0, 20)
+    assert min(m.velocity[0] for m in js if stamp(m) > t_kill) < 3.0
+    assert "WATCHDOG" in graph.log(0)
+
+    graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
+    assert spin_until(node, lambda: safety[-1].state == SafetyState.STATE_NORMAL, 20), graph.log(2)
+    t_back = stamp(js[-1])
+    assert spin_until(node, lambda: stamp(js[-1]) > t_back + 40.0, 40)
+    assert abs(js[-1].velocity[1] - 6.0) < 0.12, js[-1].velocity
+    assert all(math.isfinite(x) for m in js for x in (*m.position, *m.velocity, *m.effort))
+    assert "controller back" in graph.log(0)
+
+
+def test_overspeed_trips_the_rig_and_a_reset_is_refused_until_the_cause_has_gone(graph, node):
+    """Lab rig at 100 rpm, open loop: lowering limits.max_top_drive_speed below the running speed
+    trips the plant: drive cut and brake applied (the rig's trip_action), the reason on
+    /drill/safety. While the speed is still over the limit a reset is refused; once the limit is
+    back and the brake released, a reset restores the drive."""
+    from drill_msgs.msg import SafetyState
+    from drill_msgs.srv import ResetTrip, TriggerBrake
+    from sensor_msgs.msg import JointState
+    graph.start("drill_plant", "--params-file", LAB)
+    graph.start("drill_controller", "--params-file", LAB, "-p", "controller.mode:=open_loop",
+                "-p", "node.initial_setpoint:=10.472")
+    js = subscribe(node, JointState, "/joint_states")
+    safety = subscribe(node, SafetyState, "/drill/safety", LATCHED)
+    reset = node.create_client(ResetTrip, "/drill/reset_trip")
+    assert spin_until(node, lambda: js and stamp(js[-1]) > 4.0 and safety, 30), graph.log(0)
+    assert js[-1].velocity[0] > 10.0 and safety[-1].state == SafetyState.STATE_NORMAL
+    r = call(node, reset, ResetTrip.Request(reason="nothing tripped"))
+    assert r.success and "no trip" in r.message
+
+    assert set_params(node, "drill_plant", limits__max_top_drive_speed=5.0) == [True]
+    assert spin_until(node, lambda: safety[-1].state == SafetyState.STATE_TRIPPED, 10), graph.log(0)
+    assert "max_top_drive_speed" in safety[-1].reason and safety[-1].armature_voltage == 0.0
+    # Refused while a cause is there. With the limit at its 1e-9 rad/s minimum the top drive,
+    # cut and swinging on the braked string, stays beyond it for some ten seconds of decay
+    # (time constant about 0.4 s from 10 rad/s), against the milliseconds this call takes.
+    assert set_params(node, "drill_plant", limits__max_top_drive_speed=1e-9) == [True]
+    r = call(node, reset, ResetTrip.Request(reason="too early"))
+    assert not r.success and "trip stays" in r.message, r.message
+    assert safety[-1].state == SafetyState.STATE_TRIPPED
+    t_trip = stamp(js[-1])
+    assert spin_until(node, lambda: stamp(js[-1]) > t_trip + 2.0, 10)
+    assert abs(js[-1].velocity[0]) < 0.5, "drive cut and disc braked: the string stops"
+    assert "TRIP" in graph.log(0) and "brake applied" in graph.log(0)
+
+    assert set_params(node, "drill_plant", limits__max_top_drive_speed=50.0) == [True]
+    release = call(node, node.create_client(TriggerBrake, "/drill/trigger_brake"),
+                   TriggerBrake.Request(mode=TriggerBrake.Request.MODE_RELEASE))
+    assert release.success, release.message
+    r = call(node, reset, ResetTrip.Request(reason="limit restored, test"))
+    assert r.success and "cleared" in r.message, r.message
+    assert spin_until(node, lambda: safety[-1].state == SafetyState.STATE_NORMAL, 10)
+    t_reset = stamp(js[-1])
+    assert spin_until(node, lambda: stamp(js[-1]) > t_reset + 3.0, 10)
+    assert js[-1].velocity[0] > 9.0, js[-1].velocity
+
+
+BAD_SETPOINTS = [math.nan, math.inf, -math.inf, -1.0, 26.0, 1e300]
+BAD_WOB = [math.nan, math.inf, -5.0, 1e9]
+
+
+def test_bad_setpoints_and_wob_commands_are_refused_and_the_loop_keeps_its_values(graph, node):
+    """NaN, +-inf, negative and absurdly large setpoints and WOB commands: each refused with a
+    logged reason naming the limit; the loop keeps driving its old setpoint, nothing is NaN."""
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    graph.start("drill_plant", "--params-file", FIELD, "-p", "node.real_time_factor:=5.0")
+    graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
+    js = subscribe(node, JointState, "/joint_states")
+    volts = subscribe(node, Float64, "/drill/armature_voltage")
+    sp = node.create_publisher(Float64, "/drill/speed_setpoint", 10)
+    wob = node.create_publisher(Float64, "/drill/wob_command", 10)
+    assert spin_until(node, lambda: js and stamp(js[-1]) > 25.0 and sp.get_subscription_count()
+                      and wob.get_subscription_count(), 40), graph.log(1)
+    for v in BAD_SETPOINTS:
+        sp.publish(Float64(data=v))
+    for v in BAD_WOB:
+        wob.publish(Float64(data=v))
+    log = lambda: graph.log(1)  # noqa: E731
+    assert spin_until(node, lambda: log().count("refused, keeping 6 rad/s") == len(BAD_SETPOINTS)
+                      and log().count("refused, keeping 0 N") == len(BAD_WOB), 15), log()
+    assert "above limits.max_top_drive_speed 25 rad/s" in log() and "negative" in log()
+    assert "above limits.max_weight_on_bit 300000 N" in log()
+    t0 = stamp(js[-1])
+    assert spin_until(node, lambda: stamp(js[-1]) > t0 + 5.0, 10)
+    recent = [m for m in js if stamp(m) > t0]
+    assert all(abs(m.velocity[1] - 6.0) < 0.12 for m in recent)
+    assert all(math.isfinite(v.data) for v in volts)
