@@ -7,7 +7,7 @@ use super::qos;
 use crate::bag::metadata::Qos;
 use crate::bag::{BagWriter, TopicInfo};
 use crate::params::ParamSet;
-use drill_msgs::msg::{Spectrum, StringTorsion, TorqueOnBit};
+use drill_msgs::msg::{SafetyState, Spectrum, StringTorsion, TorqueOnBit};
 use drill_msgs::rosgraph_msgs::msg::Clock;
 use drill_msgs::sensor_msgs::msg::JointState;
 use drill_msgs::std_msgs::msg::{Float64, String as RosString};
@@ -25,6 +25,7 @@ enum Kind {
     TorqueOnBit,
     StringTorsion,
     Spectrum,
+    SafetyState,
     Float64,
     String,
     Clock,
@@ -44,6 +45,7 @@ const KNOWN: &[(&str, Kind, bool)] = &[
     ("/drill/armature_voltage", Kind::Float64, false),
     ("/drill/wob_applied", Kind::Float64, false),
     ("/drill/active_schedule", Kind::String, true),
+    ("/drill/safety", Kind::SafetyState, true),
     ("/clock", Kind::Clock, false),
 ];
 
@@ -89,6 +91,11 @@ impl Recorded for Spectrum {
         Some(self.header.stamp.as_nanos())
     }
 }
+impl Recorded for SafetyState {
+    fn stamp_ns(&self) -> Option<u64> {
+        Some(self.header.stamp.as_nanos())
+    }
+}
 impl Recorded for Clock {
     fn stamp_ns(&self) -> Option<u64> {
         Some(self.clock.as_nanos())
@@ -112,12 +119,12 @@ fn tap<T: Recorded>(
     name: &str,
     latched: bool,
 ) -> Result<Tap, StartError> {
-    // Deeper than the publishers' 10, so a recorder that falls behind for a moment (a chunk
-    // being compressed) still gets every sample of a reliable writer.
+    // qos::stream is 1000 deep, so a recorder that falls behind for a moment (a chunk being
+    // compressed) still gets every sample of a reliable writer.
     let profile = if latched {
         qos::latched()
     } else {
-        qos::stream().history(ros2_client::qos::History::KeepLast { depth: 1000 })
+        qos::stream()
     };
     let topic = n.topic(name, type_name::<T>(), &profile)?;
     let sub: Subscription<T> = n
@@ -154,6 +161,7 @@ fn open_tap(n: &mut RosNode, bag: &mut BagWriter, name: &str) -> Result<Tap, Sta
         Kind::TorqueOnBit => tap::<TorqueOnBit>(n, bag, name, latched),
         Kind::StringTorsion => tap::<StringTorsion>(n, bag, name, latched),
         Kind::Spectrum => tap::<Spectrum>(n, bag, name, latched),
+        Kind::SafetyState => tap::<SafetyState>(n, bag, name, latched),
         Kind::Float64 => tap::<Float64>(n, bag, name, latched),
         Kind::String => tap::<RosString>(n, bag, name, latched),
         Kind::Clock => tap::<Clock>(n, bag, name, latched),
@@ -300,6 +308,7 @@ fn open_outlet(n: &mut RosNode, name: &str) -> Result<Outlet, StartError> {
         Kind::TorqueOnBit => outlet::<TorqueOnBit>(n, name, latched),
         Kind::StringTorsion => outlet::<StringTorsion>(n, name, latched),
         Kind::Spectrum => outlet::<Spectrum>(n, name, latched),
+        Kind::SafetyState => outlet::<SafetyState>(n, name, latched),
         Kind::Float64 => outlet::<Float64>(n, name, latched),
         Kind::String => outlet::<RosString>(n, name, latched),
         Kind::Clock => outlet::<Clock>(n, name, latched),

@@ -23,6 +23,7 @@ pub struct RosNode {
     param_server: ParamServer,
     shutdown: Arc<AtomicBool>,
     namespace: String,
+    spinner: Option<std::thread::JoinHandle<()>>,
 }
 
 /// A start-up failure: the message says what and where; the binary exits with status 2.
@@ -89,7 +90,7 @@ impl RosNode {
         let spinner = node
             .spinner()
             .map_err(|e| StartError(format!("spinner: {e:?}")))?;
-        std::thread::Builder::new()
+        let spinner = std::thread::Builder::new()
             .name("ros-spinner".into())
             .spawn(move || {
                 let _ = futures::executor::block_on(spinner.spin());
@@ -111,6 +112,7 @@ impl RosNode {
             param_server,
             shutdown,
             namespace,
+            spinner: Some(spinner),
         };
         if me.env.range == DiscoveryRange::Off {
             me.log(
@@ -130,6 +132,7 @@ impl RosNode {
         Ok(me)
     }
 
+    /// Whether SIGINT/SIGTERM has not arrived yet.
     pub fn running(&self) -> bool {
         !self.shutdown.load(Ordering::Relaxed)
     }
@@ -218,4 +221,19 @@ pub fn type_name<T: drill_msgs::RosMessage>() -> MessageTypeName {
     let pkg = parts.next().unwrap_or_default();
     let ty = parts.last().unwrap_or_default();
     MessageTypeName::new(pkg, ty)
+}
+
+/// A clean exit tells the graph: the spinner stops and is joined here, on the main thread, so
+/// that the DDS participant is dropped before the process exits and announces that its readers
+/// and writers are gone. Otherwise the process ends while the spinner still holds the
+/// participant, nothing is announced, and every RustDDS reliable writer that matched one of
+/// our readers waits for its acknowledgements (blocking its publisher) until the participant's
+/// 50 s lease runs out.
+impl Drop for RosNode {
+    fn drop(&mut self) {
+        self.node.stop_spinner();
+        if let Some(h) = self.spinner.take() {
+            let _ = h.join();
+        }
+    }
 }

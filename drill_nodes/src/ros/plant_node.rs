@@ -182,33 +182,47 @@ pub fn brake_command(r: &TriggerBrakeRequest) -> Result<BrakeCommand, String> {
     }
 }
 
-fn publish(io: &Io, s: &Snapshot) {
+/// Publishes one sample on every stream; returns how many writes failed. A reliable writer fails
+/// (after blocking 100 ms) only when a matched subscriber has stopped acknowledging.
+fn publish(io: &Io, s: &Snapshot) -> usize {
     let h = header(s.t);
-    let _ = io.joint_states.publish(JointState {
-        header: h.clone(),
-        name: vec!["top_drive_joint".into(), "bit_joint".into()],
-        position: vec![s.theta_top, s.theta_bit],
-        velocity: vec![s.omega_top, s.omega_bit],
-        effort: vec![s.outputs.motor_torque, s.contact_torque()],
-    });
-    let _ = io.tob.publish(TorqueOnBit {
-        header: h.clone(),
-        torque_on_bit: s.contact_torque(),
-        weight_on_bit: s.weight_on_bit,
-        friction_coefficient: s.friction_coefficient,
-        bit_speed: s.omega_bit,
-    });
-    let _ = io.torsion.publish(StringTorsion {
-        header: h,
-        twist_angle: s.twist,
-        string_torque: s.outputs.string_torque,
-    });
-    let _ = io.wob.publish(Float64 {
-        data: s.weight_on_bit,
-    });
-    if let Some(c) = &io.clock {
-        let _ = c.publish(Clock { clock: stamp(s.t) });
-    }
+    let failed = [
+        io.joint_states
+            .publish(JointState {
+                header: h.clone(),
+                name: vec!["top_drive_joint".into(), "bit_joint".into()],
+                position: vec![s.theta_top, s.theta_bit],
+                velocity: vec![s.omega_top, s.omega_bit],
+                effort: vec![s.outputs.motor_torque, s.contact_torque()],
+            })
+            .is_err(),
+        io.tob
+            .publish(TorqueOnBit {
+                header: h.clone(),
+                torque_on_bit: s.contact_torque(),
+                weight_on_bit: s.weight_on_bit,
+                friction_coefficient: s.friction_coefficient,
+                bit_speed: s.omega_bit,
+            })
+            .is_err(),
+        io.torsion
+            .publish(StringTorsion {
+                header: h,
+                twist_angle: s.twist,
+                string_torque: s.outputs.string_torque,
+            })
+            .is_err(),
+        io.wob
+            .publish(Float64 {
+                data: s.weight_on_bit,
+            })
+            .is_err(),
+    ];
+    let clock = io
+        .clock
+        .as_ref()
+        .map(|c| c.publish(Clock { clock: stamp(s.t) }).is_err());
+    failed.iter().filter(|&&f| f).count() + usize::from(clock == Some(true))
 }
 
 /// Runs the node until SIGINT/SIGTERM. Returns the process exit code.
@@ -225,6 +239,8 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     let mut wall_origin = started;
     let mut sim_origin = 0.0;
     let mut warned_late = false;
+    let mut unpublished = 0usize;
+    let mut last_unpublished_log = Instant::now() - Duration::from_secs(5);
     let mut sup = Supervisor::new(Limits::from_set(&n.params), p.brake_max_force);
     // The controller's latest command; the supervisor decides what is applied.
     let mut commanded = live.armature_voltage;
@@ -349,7 +365,19 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
         }
         step += 1;
         if step % publish_every == 0 {
-            publish(&io, &live.snapshot());
+            unpublished += publish(&io, &live.snapshot());
+            if unpublished > 0 && last_unpublished_log.elapsed() >= Duration::from_secs(5) {
+                n.log(
+                    LogLevel::Warn,
+                    &format!(
+                        "{unpublished} samples could not be published: a subscriber stopped \
+                         acknowledging (a node killed without a clean exit is forgotten after \
+                         its DDS lease, 50 s for RustDDS)"
+                    ),
+                );
+                unpublished = 0;
+                last_unpublished_log = Instant::now();
+            }
         }
         // Pace: the simulated time may run ahead of the wall clock by at most one step.
         let due =

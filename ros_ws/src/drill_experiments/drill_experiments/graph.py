@@ -13,6 +13,7 @@ import math
 import os
 import signal
 import subprocess
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -166,9 +167,10 @@ class DrillGraph:
     def spin(self, seconds: float) -> None:
         spin_until(self.node, lambda: False, seconds)
 
-    def wait_until(self, t_sim: float, rtf_hint: float = 1.0, slack: float = 30.0) -> None:
-        """Spins until the plant's clock reaches `t_sim`; raises if it stops advancing."""
-        last, last_wall = self.state.t, time.monotonic()
+    def wait_until(self, t_sim: float, slack: float = 120.0) -> None:
+        """Spins until the plant's clock reaches `t_sim`; raises if it stops advancing for
+        `slack` wall seconds (a stopped or vanished plant), and says so after 5 s."""
+        last, last_wall, warned = self.state.t, time.monotonic(), False
         while self.state.t < t_sim:
             spin_until(self.node, lambda: self.state.t >= t_sim, 0.5)
             if self.state.t != last:
@@ -176,6 +178,10 @@ class DrillGraph:
             elif time.monotonic() - last_wall > slack:
                 raise GraphError(f"the plant's clock stopped at {self.state.t:.3f} s "
                                  f"(waiting for {t_sim:.3f} s)")
+            elif not warned and time.monotonic() - last_wall > 5.0:
+                warned = True
+                print(f"warning: no /joint_states for 5 s at plant time {self.state.t:.3f} s; "
+                      "waiting", file=sys.stderr)
 
     def wait_for(self, seconds: float) -> float:
         """Waits `seconds` of simulated time; returns the time reached."""
@@ -248,7 +254,7 @@ class Recorder:
                                   "drill/weight_on_bit", "drill/armature_voltage",
                                   "drill/speed_setpoint", "drill/wob_command", "drill/wob_applied",
                                   "drill/spectrum/bit_speed", "drill/spectrum/string_torsion",
-                                  "drill/active_schedule")]
+                                  "drill/active_schedule", "drill/safety")]
         self.binary = binary
         self.proc: subprocess.Popen | None = None
         self.log = out.parent / f"{out.name}.record.log"
