@@ -322,7 +322,10 @@ def _differences(results: list[BagResult], pairs: list[RigPair], settings: Setti
             text += (f" Change with control: frequency {pct(p.frequency_change_pct)}, amplitude "
                      f"{pct(p.amplitude_change_pct)} (thesis {pct(ch[0])}, {pct(ch[1])}).")
         lines.append(text)
-    for r in (r for r in results if r.bag.experiment.kind == "scenario"):
+    # Fig. 3.13's claims are about the open loop under load; the other scenarios are in the
+    # table above and have no published figure to compare with.
+    for r in (r for r in results if r.bag.experiment.kind == "scenario"
+              and r.bag.experiment.controlled is False and r.bag.experiment.load_wob):
         m = scenario_metrics(r)
         lines.append(
             f"- **Scenario {r.name}.** Cycle frequency {fmt(m['cycle_frequency_hz'])} Hz "
