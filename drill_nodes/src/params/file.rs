@@ -52,7 +52,12 @@ pub fn read_entries(path: &Path) -> Result<Vec<Entry>, ParamsFileError> {
         path: path.to_path_buf(),
         source,
     })?;
-    parse_entries(&text).map_err(|(line, message)| match line {
+    entries_of_text(&text, path)
+}
+
+/// [`read_entries`] on text already read; `path` only names the file in errors.
+fn entries_of_text(text: &str, path: &Path) -> Result<Vec<Entry>, ParamsFileError> {
+    parse_entries(text).map_err(|(line, message)| match line {
         Some(line) => ParamsFileError::At {
             path: path.to_path_buf(),
             line,
@@ -231,7 +236,23 @@ pub fn apply_file(
     node_name: &str,
     ns: &str,
 ) -> Result<(), ParamsFileError> {
-    let entries = read_entries(path)?;
+    let text = std::fs::read_to_string(path).map_err(|source| ParamsFileError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    apply_text(set, &text, path, node_name, ns)
+}
+
+/// [`apply_file`] on the file's text, read by the caller; `path` only names it in errors.
+/// The in-memory entry point of the loader, for the fuzz target `params_loader` (fuzz/).
+pub fn apply_text(
+    set: &mut ParamSet,
+    text: &str,
+    path: &Path,
+    node_name: &str,
+    ns: &str,
+) -> Result<(), ParamsFileError> {
+    let entries = entries_of_text(text, path)?;
     let at = |line: usize, message: String| ParamsFileError::At {
         path: path.to_path_buf(),
         line,

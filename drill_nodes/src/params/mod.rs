@@ -5,7 +5,7 @@ mod set;
 mod spec;
 
 pub use file::{
-    apply_file, parse_entries, parse_scalar, parse_value, read_entries, section_matches, Entry,
+    apply_file, apply_text, parse_entries, parse_scalar, parse_value, read_entries, section_matches, Entry,
     ParamsFileError,
 };
 pub use set::{CrossCheck, ParamError, ParamSet};
