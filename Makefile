@@ -32,14 +32,15 @@ CONTROLLERS := gain_scheduled pid_bit stiff_pi soft_torque ztorque pid_motor ope
 LAB_GRID := --setpoints 5:35:7 --brake-force 0,0.5,1,1.5,2
 export PYTHONPATH := $(CURDIR)/ros_ws/src/drill_experiments$(if $(PYTHONPATH),:$(PYTHONPATH))
 
-.PHONY: help setup setup-ros pin-ros test test-rust test-python test-ros up demo maps clean
+.PHONY: help setup setup-ros pin-ros test test-rust test-python test-ros up demo maps bench clean
 
 help:
 	@echo "make test   - set up, then run every test (cargo, pytest, then the ROS graph's)"
 	@echo "make test-ros - the ROS 2 graph end to end: Rust nodes and rclpy, DDS on loopback only"
-	@echo "make demo   - set up, then reproduce thesis Fig. 3.13 into $(DEMO_DIR)/"
+	@echo "make demo   - the thesis's programme: batch, then the ROS graph driven by rclpy, bags and $(DEMO_DIR)/report.md"
 	@echo "make up     - plant, controller and spectrum nodes with PARAMS=$(PARAMS) until Ctrl-C"
 	@echo "make maps   - stick-slip maps of every controller on both parameter sets, and their table"
+	@echo "make bench  - benchmarks: drill_sim vs SciPy, batch programme, maps, hot paths, the live graph at 1 kHz"
 	@echo "make setup  - Python venv ($(VENV)), ROS 2 setup and release build of the Rust binaries"
 	@echo "make setup-ros - Jazzy wheels into $(VENV), colcon build of $(ROS_PKGS) in $(ROS_WS)/"
 	@echo "make colcon-build - colcon build of $(COLCON_PKGS) in $(ROS_WS)/ (ros2 run drill_nodes ...)"
@@ -116,19 +117,23 @@ PARAMS ?= params/field.yaml
 up: setup
 	scripts/up.sh $(PARAMS)
 
+# make demo is the thesis's experimental programme end to end: the batch reproductions (Fig.
+# 3.13, the five Table 3.2 scenarios) with drill_sim, then the ROS 2 graph: the rclpy scripts
+# drive the real nodes (run_scenario all on the field set, speed_sweep on the lab rig) at
+# DEMO_RTF x real time on loopback, drill_bag records one bag per run, and analyze writes
+# $(DEMO_DIR)/report.md. DEMO_DIR is the demo's own output and is rewritten on each run.
+DEMO_RTF ?= 10
 demo: setup
-	@mkdir -p $(DEMO_DIR)
-	@echo "== Thesis Fig. 3.13: open loop, setpoint 6 rad/s, mu 0.4, load (WOB) at 2 s, 100 s =="
+	@rm -rf $(DEMO_DIR) && mkdir -p $(DEMO_DIR)/batch
+	@echo "== Thesis Fig. 3.13 in batch: open loop, setpoint 6 rad/s, mu 0.4, load (WOB) at 2 s, 100 s =="
 	$(BIN)/drill_sim run --params params/field.yaml --controller open_loop --setpoint 6 \
-	  --mu 0.4 --load-at 2 --duration 100 --csv $(DEMO_DIR)/fig_3_13.csv \
-	  2> >(tee $(DEMO_DIR)/fig_3_13.summary.txt >&2)
-	$(PY) -m drill_experiments.plot_run $(DEMO_DIR)/fig_3_13.csv -o $(DEMO_DIR)/fig_3_13.png \
+	  --mu 0.4 --load-at 2 --duration 100 --csv $(DEMO_DIR)/batch/fig_3_13.csv \
+	  2> >(tee $(DEMO_DIR)/batch/fig_3_13.summary.txt >&2)
+	$(PY) -m drill_experiments.plot_run $(DEMO_DIR)/batch/fig_3_13.csv -o $(DEMO_DIR)/batch/fig_3_13.png \
 	  --title "Open loop, μ = 0.4, load at 2 s (cf. thesis Fig. 3.13)" --max-motor-torque 12474 >/dev/null
-	@echo "== Thesis Table 3.2: the five scenarios, default controller (gain_scheduled) =="
-	$(BIN)/drill_sim scenario all --params params/field.yaml --out $(DEMO_DIR)/scenarios
-	@echo "time series: $(DEMO_DIR)/fig_3_13.csv"
-	@echo "summary:     $(DEMO_DIR)/fig_3_13.summary.txt"
-	@echo "plot:        $(DEMO_DIR)/fig_3_13.png"
+	@echo "== Thesis Table 3.2 in batch: the five scenarios, default controller (gain_scheduled) =="
+	$(BIN)/drill_sim scenario all --params params/field.yaml --out $(DEMO_DIR)/batch/scenarios
+	scripts/loopback.sh scripts/demo_graph.sh $(DEMO_DIR) $(DEMO_RTF)
 
 # One map per controller: field string loaded after settling and from rest, lab rig braked.
 maps: setup
@@ -144,3 +149,11 @@ maps: setup
 
 clean:
 	rm -rf $(VENV) $(DEMO_DIR) $(ROS_WS)/build $(ROS_WS)/install $(ROS_WS)/log $(ROS_WS)/.cargo
+
+# Benchmarks: scripts/bench/bench.py (drill_sim against SciPy's solve_ivp at equal accuracy, the
+# Table 4.4 sweep and Table 3.2 scenarios in batch, map throughput and memory, criterion hot
+# paths), then scripts/bench/graph_bench.py (the live graph at 1 kHz on loopback: jitter,
+# latency, loss, CPU and memory per node, the recorder). Tables in bags/bench/.
+bench: setup
+	$(PY) scripts/bench/bench.py
+	scripts/loopback.sh $(PY) scripts/bench/graph_bench.py

@@ -52,9 +52,10 @@ drill_plant:
     sim.rel_tol: 1.0e-8
     sim.abs_tol: 1.0e-10
     # Machine limits (not in the thesis; set them to your rig's). The string torque limit is
-    # chosen above the ~43 kN m peak torsion of Fig. 3.13's open-loop stick-slip, so that the
-    # thesis's reproduction runs untripped; a real string's make-up torque belongs here.
-    limits.max_string_torque: 60000.0   # [N m]
+    # chosen at twice the top drive's 12 474 N m, so only the string's own dynamics could reach
+    # it; Fig. 3.13's open-loop stick-slip peaks at 6.5 kN m and runs untripped. A real
+    # string's make-up torque belongs here.
+    limits.max_string_torque: 25000.0   # [N m]
     limits.max_top_drive_speed: 25.0    # [rad/s] 240 rpm, chosen: a top drive's usual top speed
     limits.max_weight_on_bit: 300000.0  # [N] about three times Table 3.1's 97 kN
     limits.trip_action: cut_drive       # a field rig has no brake on the bit
@@ -83,6 +84,8 @@ drill_controller:
     baseline.impedance: 0.0
     controller.bit_speed_source: measured
     controller.mode: gain_scheduled
+    # 0 = no extra limit: the gain schedule ramps its start-up at startup.ramp_rate already.
+    limits.setpoint_rate: 0.0
     drive.current_time_constant: 0.005
     observer.pole_scale: 3.0
     pid_bit.derivative_filter: 20.0

@@ -73,6 +73,8 @@ drill_controller:
     baseline.impedance: 0.0
     controller.bit_speed_source: measured
     controller.mode: gain_scheduled
+    # 0 = no extra limit: the gain schedule ramps its start-up at startup.ramp_rate already.
+    limits.setpoint_rate: 0.0
     drive.current_time_constant: 0.005
     observer.pole_scale: 3.0
     pid_bit.derivative_filter: 20.0

@@ -3,12 +3,12 @@
 
 use drill_core::control::ControlStack;
 use drill_core::model::{BrakeCommand, DrillString, PlantParams};
-use drill_core::params::{apply_file, ParamSet};
+use drill_core::params::apply_file;
 use drill_core::sim::{simulate, Integrator, RunSpec};
 use std::path::Path;
 
 fn params(file: &str) -> PlantParams {
-    let mut set = ParamSet::new(PlantParams::SPECS);
+    let mut set = drill_core::ros::plant_node::param_set(); // the whole drill_plant section
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../params")
         .join(file);

@@ -4,14 +4,14 @@
 use drill_core::control::ControlStack;
 use drill_core::control::ControllerParams;
 use drill_core::model::{DrillString, PlantParams};
-use drill_core::params::{apply_file, ParamSet};
+use drill_core::params::apply_file;
 use drill_core::sim::{simulate, RunSpec, Sample};
 use drill_core::spectra::stick_slip_severity;
 use std::path::Path;
 
 fn field() -> (PlantParams, ControllerParams) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../params/field.yaml");
-    let mut plant = ParamSet::new(PlantParams::SPECS);
+    let mut plant = drill_core::ros::plant_node::param_set(); // the whole drill_plant section
     apply_file(&mut plant, &path, "drill_plant", "").unwrap();
     let mut ctrl = ControllerParams::param_set();
     apply_file(&mut ctrl, &path, "drill_controller", "").unwrap();

@@ -4,14 +4,14 @@
 
 use drill_core::control::ControlStack;
 use drill_core::model::{DrillString, PlantParams};
-use drill_core::params::{apply_file, ParamSet};
+use drill_core::params::apply_file;
 use drill_core::sim::{simulate, Integrator, RunSpec};
 use drill_core::spectra::{amplitude_spectrum, Window};
 use std::path::Path;
 
 #[test]
 fn open_loop_with_load_sticks_and_slips_like_fig_3_13() {
-    let mut set = ParamSet::new(PlantParams::SPECS);
+    let mut set = drill_core::ros::plant_node::param_set(); // the whole drill_plant section
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../params/field.yaml");
     apply_file(&mut set, &path, "drill_plant", "").unwrap();
     let p = PlantParams::from_set(&set);

@@ -3,21 +3,25 @@
 
 use drill_core::control::{schedule_is_consistent, ControllerParams};
 use drill_core::model::{DrillString, PlantParams};
-use drill_core::params::{apply_file, read_entries, ParamSet};
+use drill_core::params::{apply_file, read_entries};
 use std::path::PathBuf;
 
 fn load(file: &str) -> PlantParams {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../params")
         .join(file);
-    let mut set = ParamSet::new(PlantParams::SPECS);
+    let mut set = drill_core::ros::plant_node::param_set(); // the whole drill_plant section
     apply_file(&mut set, &path, "drill_plant", "").unwrap();
     let mut ctrl = ControllerParams::param_set();
     apply_file(&mut ctrl, &path, "drill_controller", "").unwrap();
     schedule_is_consistent(&ctrl).unwrap();
     // Every declared parameter of both nodes is written out in the shipped files.
     let entries = read_entries(&path).unwrap();
-    for spec in PlantParams::SPECS.iter().chain(ControllerParams::SPECS) {
+    for spec in PlantParams::SPECS
+        .iter()
+        .chain(drill_core::safety::Limits::SPECS)
+        .chain(ControllerParams::SPECS)
+    {
         assert!(
             entries.iter().any(|e| e.name == spec.name),
             "{file} does not state {}",

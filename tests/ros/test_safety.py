@@ -147,3 +147,76 @@ def test_bad_setpoints_and_wob_commands_are_refused_and_the_loop_keeps_its_value
     recent = [m for m in js if stamp(m) > t0]
     assert all(abs(m.velocity[1] - 6.0) < 0.12 for m in recent)
     assert all(math.isfinite(v.data) for v in volts)
+
+
+def test_unsorted_breakpoints_are_refused_and_the_schedule_kept(graph, node):
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import GetParameters, SetParameters
+    graph.start("drill_controller", "--params-file", FIELD)
+    bad = Parameter(name="schedule.breakpoints", value=ParameterValue(
+        type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=[0.0, 400.0, 100.0, 1000.0]))
+    r = call(node, node.create_client(SetParameters, "/drill_controller/set_parameters"),
+             SetParameters.Request(parameters=[bad]))
+    assert not r.results[0].successful and "increase strictly" in r.results[0].reason
+    got = call(node, node.create_client(GetParameters, "/drill_controller/get_parameters"),
+               GetParameters.Request(names=["schedule.breakpoints"]))
+    assert list(got.values[0].double_array_value) == [0.0, 100.0, 400.0, 1000.0]
+
+
+def test_out_of_order_and_non_finite_joint_states_are_ignored_by_the_controller(graph, node):
+    """A lone controller fed by this script: a stamp that goes backwards (a /clock or bag
+    replayed backwards) and a sample with NaN are ignored with a warning; only good samples
+    produce commands, and no command is NaN."""
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
+    volts = subscribe(node, Float64, "/drill/armature_voltage")
+    js = node.create_publisher(JointState, "/joint_states", 10)
+    assert spin_until(node, lambda: js.get_subscription_count() > 0, 20), graph.log(0)
+
+    def sample(t, w_bit=6.0):
+        m = JointState(name=["top_drive_joint", "bit_joint"], position=[0.0, 0.0],
+                       velocity=[6.0, w_bit], effort=[1000.0, 500.0])
+        m.header.stamp.sec, m.header.stamp.nanosec = int(t), int(round((t % 1) * 1e9))
+        return m
+
+    # 10.00 starts the loop (no command yet), 10.01 and 10.02 are steps; 10.005 goes back in
+    # time and the NaN sample is unusable: two commands in all.
+    for t, w in [(10.0, 6.0), (10.01, 6.0), (10.005, 6.0), (10.02, math.nan), (10.02, 6.0)]:
+        js.publish(sample(t, w))
+    assert spin_until(node, lambda: "not after" in graph.log(0) and "not finite" in graph.log(0)
+                      and len(volts) >= 2, 15), graph.log(0)
+    spin_until(node, lambda: len(volts) > 2, 1.0)  # a third command would be a failure
+    assert len(volts) == 2 and all(math.isfinite(v.data) for v in volts), [v.data for v in volts]
+
+
+def test_a_non_finite_voltage_is_refused_by_the_plant(graph, node):
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    graph.start("drill_plant", "--params-file", FIELD)
+    js = subscribe(node, JointState, "/joint_states")
+    va = node.create_publisher(Float64, "/drill/armature_voltage", 10)
+    assert spin_until(node, lambda: js and va.get_subscription_count() > 0, 20), graph.log(0)
+    for v in (math.nan, math.inf):
+        va.publish(Float64(data=v))
+    assert spin_until(node, lambda: graph.log(0).count("refused: not finite") == 2, 10), graph.log(0)
+    n0 = len(js)
+    assert spin_until(node, lambda: len(js) > n0 + 50, 10)
+    assert all(math.isfinite(x) for m in js for x in (*m.velocity, *m.effort))
+
+
+def test_a_truncated_bag_is_refused_by_play_and_info_with_its_file_name(graph, node, tmp_path):
+    import subprocess
+    from conftest import BIN
+    bag = tmp_path / "cut"
+    graph.start("drill_plant", "--params-file", FIELD, "-p", "node.real_time_factor:=5.0")
+    rec = graph.start_cmd("drill_bag", "record", "-o", str(bag), "/joint_states")
+    mcap = bag / "cut_0.mcap"
+    assert spin_until(node, lambda: node.count_subscribers("/joint_states") >= 1, 20)
+    assert spin_until(node, lambda: mcap.exists() and mcap.stat().st_size > 20000, 30), graph.log(1)
+    assert graph.stop(rec) == 0, graph.log(1)
+    data = mcap.read_bytes()
+    mcap.write_bytes(data[: len(data) // 2])  # a finished bag damaged afterwards
+    for cmd in (["play", str(bag)], ["info", str(bag)]):
+        r = subprocess.run([str(BIN / "drill_bag"), *cmd], capture_output=True, text=True, timeout=30)
+        assert r.returncode == 2 and "cut_0.mcap" in r.stderr, (cmd, r.stderr)

@@ -123,6 +123,8 @@ fn tap<T: Recorded>(
     // compressed) still gets every sample of a reliable writer.
     let profile = if latched {
         qos::latched()
+    } else if T::TYPE_NAME == Spectrum::TYPE_NAME {
+        qos::spectra()
     } else {
         qos::stream()
     };
@@ -276,6 +278,8 @@ where
     // samples again once it has; they must still be there to resend.
     let profile = if latched {
         qos::latched()
+    } else if T::TYPE_NAME == Spectrum::TYPE_NAME {
+        qos::spectra()
     } else {
         qos::stream().history(ros2_client::qos::History::KeepLast { depth: 10_000 })
     };

@@ -106,8 +106,7 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     let np = ControllerNodeParams::from_set(&n.params);
     // The plant's section of the params files: the model the loop needs and the machine's
     // limits, which bound every setpoint and WOB command before the loop sees it.
-    let mut plant_set = ParamSet::new(PlantParams::SPECS);
-    plant_set.extend(Limits::SPECS);
+    let mut plant_set = super::plant_node::param_set();
     let ns = n.args.namespace.clone().unwrap_or_else(|| "/".into());
     for f in n.args.params_files.clone() {
         apply_file(&mut plant_set, &f, &np.plant_node, &ns)

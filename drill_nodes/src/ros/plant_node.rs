@@ -50,6 +50,8 @@ declare_params! {
         real_time_factor: f64 = "node.real_time_factor", default 1.0, unit "-", range Range::Float { min: 0.01, max: 1000.0 };
         /// Publish /clock (rosgraph_msgs/Clock) with the simulated time.
         publish_clock: bool = "node.publish_clock", default false, unit "-", range Range::Any;
+        /// Wait after each publish for the controller's answer before simulating on (deterministic at any real-time factor and machine load); off = free-running like a rig.
+        lockstep: bool = "node.lockstep", default false, unit "-", range Range::Any;
     }
 }
 
@@ -225,6 +227,25 @@ fn publish(io: &Io, s: &Snapshot) -> usize {
     failed.iter().filter(|&&f| f).count() + usize::from(clock == Some(true))
 }
 
+/// Wall time a lockstep plant waits for the controller's answer before it runs free.
+const LOCKSTEP_PATIENCE: Duration = Duration::from_millis(500);
+
+/// A voltage command from the controller: checked, then handed to the supervisor.
+fn on_voltage(n: &RosNode, io: &Io, sup: &mut Supervisor, commanded: &mut f64, t: f64, v: f64) {
+    if v.is_finite() {
+        *commanded = v;
+        if let Some(msg) = sup.command(t, v) {
+            n.log(LogLevel::Info, &msg);
+            publish_safety(io, sup, t, v);
+        }
+    } else {
+        n.log(
+            LogLevel::Warn,
+            &format!("armature voltage {v} refused: not finite; keeping {commanded}"),
+        );
+    }
+}
+
 /// Runs the node until SIGINT/SIGTERM. Returns the process exit code.
 pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     let mut n = RosNode::start(NODE_NAME, argv, param_set(), READ_ONLY)?;
@@ -240,6 +261,7 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     let mut sim_origin = 0.0;
     let mut warned_late = false;
     let mut unpublished = 0usize;
+    let mut free_running = false;
     let mut last_unpublished_log = Instant::now() - Duration::from_secs(5);
     let mut sup = Supervisor::new(Limits::from_set(&n.params), p.brake_max_force);
     // The controller's latest command; the supervisor decides what is applied.
@@ -273,20 +295,10 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
             );
         }
         while let Ok(Some((m, _))) = io.voltage.take() {
-            if m.data.is_finite() {
-                commanded = m.data;
-                if let Some(msg) = sup.command(live.time(), m.data) {
-                    n.log(LogLevel::Info, &msg);
-                    publish_safety(&io, &sup, live.time(), commanded);
-                }
-            } else {
-                n.log(
-                    LogLevel::Warn,
-                    &format!(
-                        "armature voltage {} refused: not finite; keeping {commanded}",
-                        m.data
-                    ),
-                );
+            on_voltage(&n, &io, &mut sup, &mut commanded, live.time(), m.data);
+            if free_running {
+                free_running = false;
+                n.log(LogLevel::Info, "controller answers again: lockstep resumed");
             }
         }
         while let Ok(Some((m, _))) = io.wob_in.take() {
@@ -366,6 +378,33 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
         step += 1;
         if step % publish_every == 0 {
             unpublished += publish(&io, &live.snapshot());
+            if np.lockstep && sup.command_age(live.time()).is_some() && !free_running {
+                // The controller answers each sample with one voltage; simulate on with it.
+                let asked = Instant::now();
+                loop {
+                    if let Ok(Some((m, _))) = io.voltage.take() {
+                        on_voltage(&n, &io, &mut sup, &mut commanded, live.time(), m.data);
+                        break;
+                    }
+                    if !n.running() {
+                        break;
+                    }
+                    if asked.elapsed() > LOCKSTEP_PATIENCE {
+                        free_running = true;
+                        n.log(
+                            LogLevel::Warn,
+                            &format!(
+                                "lockstep: no armature voltage within {LOCKSTEP_PATIENCE:?} of \
+                                 the sample at t = {:.3} s; running free until the controller \
+                                 answers (the watchdog judges its silence)",
+                                live.time()
+                            ),
+                        );
+                        break;
+                    }
+                    std::thread::sleep(Duration::from_micros(20));
+                }
+            }
             if unpublished > 0 && last_unpublished_log.elapsed() >= Duration::from_secs(5) {
                 n.log(
                     LogLevel::Warn,

@@ -16,7 +16,16 @@ pub fn stream() -> QosProfile {
     QosProfile::publisher_default()
         .reliability(RELIABLE)
         .durability(Durability::Volatile)
-        .history(History::KeepLast { depth: STREAM_DEPTH })
+        .history(History::KeepLast {
+            depth: STREAM_DEPTH,
+        })
+}
+
+/// Spectra (tens of kB each, about one a second): reliable keep-last 10. A thousand of them
+/// retained at the writer and at every reader held tens of MB per endpoint, growing for the
+/// first quarter hour of a run; ten seconds of slack is plenty at their rate.
+pub fn spectra() -> QosProfile {
+    stream().history(History::KeepLast { depth: 10 })
 }
 
 /// History depth of [`stream`].

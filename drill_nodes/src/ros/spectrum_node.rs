@@ -153,7 +153,7 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     let js: Subscription<JointState> = n.subscription::<JointState>("joint_states", &s)?;
     let tor: Subscription<StringTorsion> =
         n.subscription::<StringTorsion>("drill/string_torsion", &s)?;
-    let s = qos::stream();
+    let s = qos::spectra();
     let out_bit: Publisher<Spectrum> = n.publisher::<Spectrum>("drill/spectrum/bit_speed", &s)?;
     let out_tor: Publisher<Spectrum> =
         n.publisher::<Spectrum>("drill/spectrum/string_torsion", &s)?;

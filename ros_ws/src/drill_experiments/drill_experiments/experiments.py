@@ -119,6 +119,9 @@ def run_case(g: DrillGraph, case: Case, out: Path, params_file: str | None = Non
     ctrl = {"controller.mode": case.controller, **case.extra_params}
     if case.wob_regulation:
         ctrl["wob_regulation.mode"] = case.wob_regulation
+    # Rest is reached in open loop (0 V for setpoint 0): it always gets there, whatever the
+    # case's controller does at zero speed, and the case's loop then starts fresh from rest.
+    g.set_params(CONTROLLER, {"controller.mode": "open_loop"})
     g.come_to_rest()
     g.set_params(CONTROLLER, ctrl)
     plant = g.get_params(PLANT)

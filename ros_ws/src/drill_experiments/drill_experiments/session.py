@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from .experiments import Case, run_case
-from .graph import PLANT, DrillGraph, GraphError
+from .graph import CONTROLLER, PLANT, DrillGraph, GraphError
 
 
 def add_common_options(p: argparse.ArgumentParser, default_out: str) -> None:
@@ -20,6 +20,10 @@ def add_common_options(p: argparse.ArgumentParser, default_out: str) -> None:
     p.add_argument("--real-time-factor", type=float, default=None, metavar="X",
                    help="set the plant's node.real_time_factor first (simulated seconds per wall "
                         "second; the physics is the same at any factor). Default: leave it")
+    p.add_argument("--lockstep", action="store_true",
+                   help="set the plant's node.lockstep: it waits for the controller's answer to "
+                        "each sample, so a run faster than real time gives the same physics "
+                        "whatever the machine's load")
     p.add_argument("--params-file", default=None, metavar="FILE",
                    help="the params file the graph was started with, noted in each "
                         "experiment.yaml (the plant's live parameters are recorded anyway)")
@@ -38,8 +42,13 @@ def run_cases(cases: list[Case], args: argparse.Namespace, prog: str) -> int:
     try:
         g = DrillGraph(node, args.namespace)
         g.wait_ready()
+        plant_node = {}
         if args.real_time_factor is not None:
-            g.set_params(PLANT, {"node.real_time_factor": float(args.real_time_factor)})
+            plant_node["node.real_time_factor"] = float(args.real_time_factor)
+        if args.lockstep:
+            plant_node["node.lockstep"] = True
+        g.set_params(PLANT, plant_node)
+        mode = g.get_params(CONTROLLER, ["controller.mode"])["controller.mode"]
         args.out.mkdir(parents=True, exist_ok=True)
         bar = tqdm(cases, unit="run", disable=args.no_progress or len(cases) < 2,
                    file=sys.stderr, dynamic_ncols=True)
@@ -53,7 +62,9 @@ def run_cases(cases: list[Case], args: argparse.Namespace, prog: str) -> int:
             tqdm.write(f"{case.name}: recorded {out} (window {r['window'][0]:.1f}-"
                        f"{r['window'][1]:.1f} s, {'settled' if r['settled'] else 'NOT settled'} "
                        f"at {r['settled_at']:.1f} s)", file=sys.stderr)
+        g.set_params(CONTROLLER, {"controller.mode": "open_loop"})
         g.come_to_rest()
+        g.set_params(CONTROLLER, {"controller.mode": mode})  # as the user left it
         print(args.out)
         return 0
     except (GraphError, TimeoutError) as e:
