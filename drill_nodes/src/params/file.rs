@@ -79,7 +79,7 @@ pub fn parse_entries(text: &str) -> Result<Vec<Entry>, (Option<usize>, String)> 
     let options = marked_yaml::LoaderOptions::default().error_on_duplicate_keys(true);
     let root = marked_yaml::parse_yaml_with_options(0, text, options).map_err(|e| {
         let msg = e.to_string();
-        (yaml_error_line(&e), msg)
+        (yaml_error_line(&e).map(|l| within_text(l, text)), msg)
     })?;
     let root = root.as_mapping().ok_or((
         None,
@@ -110,9 +110,29 @@ pub fn parse_entries(text: &str) -> Result<Vec<Entry>, (Option<usize>, String)> 
                 ));
             }
         }
-        flatten(node_name.as_str(), "", params, &mut out)?;
+        let params_line = section
+            .iter()
+            .find(|(k, _)| k.as_str() == "ros__parameters")
+            .and_then(|(k, _)| line_of(k.span()));
+        flatten(node_name.as_str(), "", params, params_line, &mut out)?;
     }
     Ok(out)
+}
+
+/// The YAML scanner reports what it finds unfinished at the end of the input (an open `[`, a
+/// key without `:`) at the position after the last line break, which it adds when the file
+/// ends without one: a line past the end of the file (found by the fuzz target
+/// params_loader). Such an error names the last line with content instead, where the
+/// unfinished construct ends.
+fn within_text(line: usize, text: &str) -> usize {
+    if line <= text.lines().count() {
+        return line;
+    }
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .last()
+        .map_or(1, |(i, _)| i + 1)
 }
 
 fn yaml_error_line(e: &marked_yaml::LoadError) -> Option<usize> {
@@ -128,10 +148,15 @@ fn yaml_error_line(e: &marked_yaml::LoadError) -> Option<usize> {
     }
 }
 
+/// Flattens `value` into entries named `prefix...`. `key_line` is the line of the key that
+/// holds `value`: each entry is reported there, because an empty value (`name:` followed by
+/// nothing or a comment) is a node whose span starts at the next token, possibly on a later
+/// line or past the end of the file (found by the fuzz target params_loader).
 fn flatten(
     node: &str,
     prefix: &str,
     value: &Node,
+    key_line: Option<usize>,
     out: &mut Vec<Entry>,
 ) -> Result<(), (Option<usize>, String)> {
     match value {
@@ -142,7 +167,7 @@ fn flatten(
                 } else {
                     format!("{prefix}.{}", k.as_str())
                 };
-                flatten(node, &name, v, out)?;
+                flatten(node, &name, v, line_of(k.span()), out)?;
             }
             Ok(())
         }
@@ -151,14 +176,16 @@ fn flatten(
                 node: node.to_string(),
                 name: prefix.to_string(),
                 value: parse_scalar(s.as_str()),
-                line: line_of(value.span()).unwrap_or(0),
+                line: key_line.or(line_of(value.span())).unwrap_or(0),
             });
             Ok(())
         }
         Node::Sequence(seq) => {
             let mut items = Vec::with_capacity(seq.len());
             for item in seq.iter() {
-                let line = line_of(item.span()).or(line_of(value.span()));
+                // An empty item has the same problem as an empty value.
+                let empty = item.as_scalar().is_some_and(|s| s.as_str().is_empty());
+                let line = if empty { None } else { line_of(item.span()) }.or(key_line);
                 let x = match item.as_scalar().map(|s| parse_scalar(s.as_str())) {
                     Some(Value::Double(x)) => x,
                     Some(Value::Integer(i)) => i as f64,
@@ -170,7 +197,7 @@ fn flatten(
                 node: node.to_string(),
                 name: prefix.to_string(),
                 value: Value::DoubleArray(Cow::Owned(items)),
-                line: line_of(value.span()).unwrap_or(0),
+                line: key_line.or(line_of(value.span())).unwrap_or(0),
             });
             Ok(())
         }
@@ -322,6 +349,32 @@ mod tests {
         let text = "drill_plant:\n  ros__parameters:\n    bit.radius: 0.1\n    bit.radius: 0.2\n";
         let (line, msg) = parse_entries(text).unwrap_err();
         assert_eq!(line, Some(4), "{msg}");
+    }
+
+    #[test]
+    fn errors_at_the_end_of_the_input_name_a_line_with_content() {
+        // Regression (fuzz target params_loader): these were reported one line past the end.
+        for (text, last) in [
+            ("a:\n  ros__parameters:\n    x: 1\n    y", 4),
+            ("a:\n  ros__parameters:\n    x: 1\n    y\n", 4),
+            ("a: [1", 1),
+            ("a: [1\n\n", 1),
+        ] {
+            let (line, msg) = parse_entries(text).unwrap_err();
+            assert_eq!(line, Some(last), "{text:?}: {msg}");
+        }
+    }
+
+    #[test]
+    fn empty_values_are_reported_on_their_key_line() {
+        // Regression (fuzz target params_loader): an empty value took the line of the next
+        // token, here line 5 of a 4-line file, and the next key's line in the middle of one.
+        let e = parse_entries("a:\n  ros__parameters:\n    x: 1\n    y: # none\n").unwrap();
+        assert_eq!((e[1].name.as_str(), e[1].line), ("y", 4));
+        let e = parse_entries("a:\n  ros__parameters:\n    y:\n\n    x: 1\n").unwrap();
+        assert_eq!((e[0].name.as_str(), e[0].line), ("y", 3));
+        let (line, _) = parse_entries("a:\n  ros__parameters:\n    k:\n      -\n").unwrap_err();
+        assert_eq!(line, Some(3));
     }
 
     #[test]
