@@ -56,6 +56,15 @@ pub struct Karnopp {
 
 impl FrictionLaw for Karnopp {
     fn torque(&self, omega: f64, scale: f64, applied: f64) -> f64 {
+        if scale == 0.0 {
+            // No normal force (a released brake, no WOB): what the general case gives, without
+            // its exp; the braked rig's sweep spends most of its steps here.
+            return if omega.abs() < self.stick_velocity {
+                0.0
+            } else {
+                self.viscous * omega
+            };
+        }
         let stat = self.static_ratio * scale;
         if omega.abs() < self.stick_velocity {
             applied.clamp(-stat, stat)

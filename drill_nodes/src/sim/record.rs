@@ -1,3 +1,4 @@
+use std::fmt::Write as _;
 use std::io::Write;
 
 /// One recorded instant, in SI units.
@@ -96,12 +97,17 @@ impl Sample {
 pub fn write_csv<W: Write>(out: W, samples: &[Sample]) -> csv::Result<()> {
     let mut w = csv::Writer::from_writer(out);
     w.write_record(CSV_HEADER)?;
-    let mut cells: Vec<String> = Vec::with_capacity(CSV_HEADER.len());
+    // One reused buffer instead of a String per cell: writing the CSV was most of the time of
+    // `drill_sim scenario all`.
+    let mut cell = String::with_capacity(32);
     for s in samples {
-        cells.clear();
-        // Shortest round-trip representation: exact and compact.
-        cells.extend(s.row().iter().map(|v| format!("{v}")));
-        w.write_record(&cells)?;
+        for v in s.row() {
+            cell.clear();
+            // Shortest round-trip representation: exact and compact.
+            write!(cell, "{v}").expect("writing to a String cannot fail");
+            w.write_field(&cell)?;
+        }
+        w.write_record(std::iter::empty::<&[u8]>())?;
     }
     w.flush()?;
     Ok(())
