@@ -233,3 +233,37 @@ def test_play_refuses_a_missing_bag_and_bad_options(tmp_path):
                          (["play", str(tmp_path), "--rate", "0"], "rate")]:
         r = subprocess.run([str(BIN / "drill_bag"), *args], capture_output=True, text=True, timeout=30)
         assert r.returncode == 2 and expect in r.stderr, (args, r.stderr)
+
+
+def test_a_full_disk_stops_the_recorder_with_the_reason_and_keeps_what_was_written(graph, node, tmp_path):
+    """The recorder writes onto a 300 kB tmpfs (a mount namespace of its own) until the disk is
+    full: it stops with the OS's reason, and the chunks it closed before stay readable, to
+    `drill_bag info` and, after `drill_bag reindex`, to rosbags."""
+    if subprocess.run(["unshare", "-m", "true"], capture_output=True).returncode != 0:
+        import pytest
+        pytest.skip("unshare -m is not permitted here: no small disk to fill")
+    mnt, out = tmp_path / "tiny", tmp_path / "saved"
+    mnt.mkdir()
+    out.mkdir()
+    graph.start("drill_plant", "--params-file", FIELD, "-p", "node.real_time_factor:=5.0")
+    script = (f"mount -t tmpfs -o size=300k tmpfs {mnt} && {BIN / 'drill_bag'} record -o {mnt}/full "
+              f"/joint_states /drill/torque_on_bit; rc=$?; cp -r {mnt}/full {out}/; exit $rc")
+    log = tmp_path / "recorder.log"
+    with log.open("w") as f:
+        rec = subprocess.Popen(["unshare", "-m", "bash", "-c", script], stdout=f, stderr=subprocess.STDOUT)
+    try:
+        rc = rec.wait(90)  # ~300 kB of zstd chunks at 5x real time: well under a minute
+    finally:
+        if rec.poll() is None:
+            rec.kill()
+    text = log.read_text()
+    assert rc == 2 and "No space left on device" in text, text
+    bag = out / "full"
+    code, info_text, counts = info(bag)
+    assert code == 0 and counts.get("/joint_states", 0) > 1000, info_text
+    r = subprocess.run([str(BIN / "drill_bag"), "reindex", str(bag)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    from rosbags.rosbag2 import Reader
+    with Reader(bag) as reader:
+        stamps = [t for c, t, _ in reader.messages() if c.topic == "/joint_states"]
+    assert len(stamps) == counts["/joint_states"]

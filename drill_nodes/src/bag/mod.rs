@@ -21,6 +21,18 @@ impl BagError {
     pub fn at(path: &std::path::Path, e: impl std::fmt::Display) -> Self {
         Self(format!("{}: {e}", path.display()))
     }
+
+    /// Like [`Self::at`], with the error's causes: mcap's "I/O error from writing" says what
+    /// failed, its source says why ("No space left on device").
+    pub fn chain(path: &std::path::Path, e: &dyn std::error::Error) -> Self {
+        let mut msg = e.to_string();
+        let mut cause = e.source();
+        while let Some(c) = cause {
+            msg.push_str(&format!(": {c}"));
+            cause = c.source();
+        }
+        Self::at(path, msg)
+    }
 }
 
 #[cfg(test)]

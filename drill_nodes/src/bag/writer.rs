@@ -98,7 +98,7 @@ fn open_mcap(path: &Path) -> Result<Writer<BufWriter<File>>, BagError> {
 
 /// Ends an MCAP file and hands it to the OS (mcap's finish leaves the summary in the BufWriter).
 fn close_mcap(mut w: Writer<BufWriter<File>>, path: &Path) -> Result<(), BagError> {
-    w.finish().map_err(|e| BagError::at(path, e))?;
+    w.finish().map_err(|e| BagError::chain(path, &e))?;
     w.into_inner()
         .into_inner()
         .map_err(|e| BagError::at(path, e.into_error()))?
@@ -219,7 +219,7 @@ impl BagWriter {
         };
         self.mcap
             .write_to_known_channel(&header, cdr)
-            .map_err(|e| BagError::at(&path, e))?;
+            .map_err(|e| BagError::chain(&path, &e))?;
         ch.count += 1;
         let file = self.files.last_mut().expect("a bag has an open file");
         file.first_ns = Some(file.first_ns.map_or(log_ns, |f| f.min(log_ns)));
@@ -234,12 +234,12 @@ impl BagWriter {
     pub fn flush_if_due(&mut self) -> Result<(), BagError> {
         if self.unflushed && self.last_flush.elapsed() >= FLUSH_PERIOD {
             let path = self.file_path();
-            self.mcap.flush().map_err(|e| BagError::at(&path, e))?;
+            self.mcap.flush().map_err(|e| BagError::chain(&path, &e))?;
             self.unflushed = false;
             self.last_flush = Instant::now();
             if let Some(max) = self.split_bytes {
                 let size = std::fs::metadata(&path)
-                    .map_err(|e| BagError::at(&path, e))?
+                    .map_err(|e| BagError::chain(&path, &e))?
                     .len();
                 if size >= max {
                     self.next_file()?;
@@ -324,7 +324,7 @@ impl BagWriter {
                 name: "rosbag2".into(),
                 metadata: BTreeMap::from([("serialized_metadata".to_string(), yaml.clone())]),
             })
-            .map_err(|e| BagError::at(&path, e))?;
+            .map_err(|e| BagError::chain(&path, &e))?;
         close_mcap(self.mcap, &path)?;
         let yaml_path = self.dir.join("metadata.yaml");
         std::fs::write(&yaml_path, yaml).map_err(|e| BagError::at(&yaml_path, e))?;
