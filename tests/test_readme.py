@@ -103,6 +103,10 @@ def test_make_demo_writes_what_the_readme_shows(tmp_path: Path):
         assert heading in text, heading
     figures = re.findall(r"!\[[^\]]*\]\((figures/[^)]+\.png)\)", text)
     assert len(figures) >= 15 and all((out / f).read_bytes()[:4] == b"\x89PNG" for f in figures)
-    # The README shows the report's tables as one run printed them: the same rows and columns.
-    for heading in ("Speed sweep against Table 4.6", "Rig experiment (section 4.12)"):
-        assert heading in README, heading
+    # The README shows this report first: its sweep table has the report's Table 4.6 rows.
+    assert "## What `make demo` shows" in README and "bags/demo/report.md" in README
+    sweep = text[text.index("## Speed sweep against Table 4.6"):]
+    rpms = re.findall(r"^\| (\d+) \| (\d\.\d{3}) \|", sweep, re.M)[:6]
+    assert [r for r, _ in rpms] == ["47", "100", "170", "216", "260", "340"], rpms
+    for rpm, hz in rpms:
+        assert re.search(rf"^\| {rpm} \| {hz} \|", README, re.M), (rpm, hz)
