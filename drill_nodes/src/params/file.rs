@@ -125,14 +125,35 @@ pub fn parse_entries(text: &str) -> Result<Vec<Entry>, (Option<usize>, String)> 
 /// params_loader). Such an error names the last line with content instead, where the
 /// unfinished construct ends.
 fn within_text(line: usize, text: &str) -> usize {
-    if line <= text.lines().count() {
+    let lines = yaml_lines(text);
+    if line <= lines.len() {
         return line;
     }
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .last()
-        .map_or(1, |(i, _)| i + 1)
+    lines
+        .iter()
+        .rposition(|l| !l.trim().is_empty())
+        .map_or(1, |i| i + 1)
+}
+
+/// The lines of `text` as YAML counts them: `\n`, `\r\n` and a lone `\r` each end one (a lone
+/// `\r` does not for `str::lines`), and a final line break starts no further line.
+fn yaml_lines(text: &str) -> Vec<&str> {
+    let bytes = text.as_bytes();
+    let (mut lines, mut start, mut i) = (Vec::new(), 0, 0);
+    while i < bytes.len() {
+        if bytes[i] == b'\n' || bytes[i] == b'\r' {
+            lines.push(&text[start..i]);
+            if bytes[i] == b'\r' && bytes.get(i + 1) == Some(&b'\n') {
+                i += 1;
+            }
+            start = i + 1;
+        }
+        i += 1;
+    }
+    if start < bytes.len() {
+        lines.push(&text[start..]);
+    }
+    lines
 }
 
 fn yaml_error_line(e: &marked_yaml::LoadError) -> Option<usize> {
@@ -359,6 +380,9 @@ mod tests {
             ("a:\n  ros__parameters:\n    x: 1\n    y\n", 4),
             ("a: [1", 1),
             ("a: [1\n\n", 1),
+            // A lone CR ends a line for YAML (and its line numbers) too.
+            ("a: 1\rb: [1", 2),
+            ("a: 1\r\nb: [1\r\n", 2),
         ] {
             let (line, msg) = parse_entries(text).unwrap_err();
             assert_eq!(line, Some(last), "{text:?}: {msg}");
