@@ -76,6 +76,16 @@ fn line_of(span: &Span) -> Option<usize> {
 
 /// Parses params-file text; errors carry the 1-based line where known.
 pub fn parse_entries(text: &str) -> Result<Vec<Entry>, (Option<usize>, String)> {
+    // The YAML scanner takes a NUL for the end of the input and silently ignores the rest of
+    // the file (YAML does not allow the character at all); refuse it where it is.
+    if let Some(pos) = text.find('\0') {
+        let line =
+            yaml_lines(&text[..pos]).len() + usize::from(text[..pos].ends_with(['\n', '\r']));
+        return Err((
+            Some(line.max(1)),
+            "NUL character: a params file is text, and YAML would stop reading here".to_string(),
+        ));
+    }
     let options = marked_yaml::LoaderOptions::default().error_on_duplicate_keys(true);
     let root = marked_yaml::parse_yaml_with_options(0, text, options).map_err(|e| {
         let msg = e.to_string();
@@ -399,6 +409,20 @@ mod tests {
         assert_eq!((e[0].name.as_str(), e[0].line), ("y", 3));
         let (line, _) = parse_entries("a:\n  ros__parameters:\n    k:\n      -\n").unwrap_err();
         assert_eq!(line, Some(3));
+    }
+
+    #[test]
+    fn a_nul_character_is_refused_not_taken_for_the_end() {
+        // The YAML scanner stopped at the NUL and accepted the file up to it.
+        for (text, line) in [
+            ("a:\n  ros__parameters:\n    x: 1\n\0    y: [\n", 4),
+            ("a:\n  ros__parameters:\n    x: 1\0\n", 3),
+            ("\0", 1),
+        ] {
+            let (l, msg) = parse_entries(text).unwrap_err();
+            assert_eq!(l, Some(line), "{text:?}: {msg}");
+            assert!(msg.contains("NUL"), "{msg}");
+        }
     }
 
     #[test]
