@@ -76,6 +76,21 @@ fn line_of(span: &Span) -> Option<usize> {
 
 /// Parses params-file text; errors carry the 1-based line where known.
 pub fn parse_entries(text: &str) -> Result<Vec<Entry>, (Option<usize>, String)> {
+    // Every line reported stays within the file: see `within_text`. An empty node (a `? `
+    // key, a `name:` with nothing after it) has a span that starts at the next token, which
+    // may be past the end (found by the fuzz target params_loader).
+    match entries_of(text) {
+        Ok(mut entries) => {
+            for e in &mut entries {
+                e.line = within_text(e.line, text);
+            }
+            Ok(entries)
+        }
+        Err((line, message)) => Err((line.map(|l| within_text(l, text)), message)),
+    }
+}
+
+fn entries_of(text: &str) -> Result<Vec<Entry>, (Option<usize>, String)> {
     // The YAML scanner takes a NUL for the end of the input and silently ignores the rest of
     // the file (YAML does not allow the character at all); refuse it where it is.
     if let Some(pos) = text.find('\0') {
@@ -89,7 +104,7 @@ pub fn parse_entries(text: &str) -> Result<Vec<Entry>, (Option<usize>, String)> 
     let options = marked_yaml::LoaderOptions::default().error_on_duplicate_keys(true);
     let root = marked_yaml::parse_yaml_with_options(0, text, options).map_err(|e| {
         let msg = e.to_string();
-        (yaml_error_line(&e).map(|l| within_text(l, text)), msg)
+        (yaml_error_line(&e), msg)
     })?;
     let root = root.as_mapping().ok_or((
         None,
@@ -131,9 +146,9 @@ pub fn parse_entries(text: &str) -> Result<Vec<Entry>, (Option<usize>, String)> 
 
 /// The YAML scanner reports what it finds unfinished at the end of the input (an open `[`, a
 /// key without `:`) at the position after the last line break, which it adds when the file
-/// ends without one: a line past the end of the file (found by the fuzz target
-/// params_loader). Such an error names the last line with content instead, where the
-/// unfinished construct ends.
+/// ends without one, and an empty node at the end has its span there too: a line past the end
+/// of the file (found by the fuzz target params_loader). Such a line becomes the last line
+/// with content, where the unfinished construct ends.
 fn within_text(line: usize, text: &str) -> usize {
     let lines = yaml_lines(text);
     if line <= lines.len() {
@@ -409,6 +424,15 @@ mod tests {
         assert_eq!((e[0].name.as_str(), e[0].line), ("y", 3));
         let (line, _) = parse_entries("a:\n  ros__parameters:\n    k:\n      -\n").unwrap_err();
         assert_eq!(line, Some(3));
+    }
+
+    #[test]
+    fn an_empty_key_at_the_end_names_a_line_of_the_file() {
+        // Regression (fuzz target params_loader): reported on line 2 of a 1-line file.
+        let (line, msg) = parse_entries("? ").unwrap_err();
+        assert_eq!(line, Some(1), "{msg}");
+        let e = parse_entries("a:\n  ros__parameters:\n    ? ").unwrap();
+        assert!((1..=3).contains(&e[0].line), "{e:?}");
     }
 
     #[test]
