@@ -20,18 +20,35 @@ use libfuzzer_sys::fuzz_target;
 const FILE: &str = "fuzz.yaml";
 const TOP_LEVEL: &str = "top level must be a mapping of node names";
 
-/// The key an error of the loader itself (not of the YAML scanner) is about, as written on
-/// its line: the last part of a dotted parameter name, a node name, a stray key. `None` for
-/// other errors, and for array elements, which are reported on their own line.
-fn named_key(message: &str) -> Option<&str> {
-    let rest = ["unknown parameter '", "node '", "unexpected key '", "'"]
-        .iter()
-        .find_map(|p| message.strip_prefix(p))?;
+/// What the line of an error of the loader itself (not of the YAML scanner) must spell: the
+/// first word of some part of the dotted parameter name (nested maps put each part on a line
+/// of its own, a multi-line `? ` key starts on the line named), of the node name or of the
+/// stray key. `None` for other errors, and for array elements, which are reported on their
+/// own line.
+fn named_words(message: &str) -> Option<Vec<&str>> {
+    let (rest, dotted) = [
+        ("unknown parameter '", true),
+        ("node '", false),
+        ("unexpected key '", false),
+        ("'", true),
+    ]
+    .iter()
+    .find_map(|(p, dotted)| Some((message.strip_prefix(p)?, *dotted)))?;
     if message.contains("array elements") {
         return None;
     }
     let name = &rest[..rest.find('\'')?];
-    Some(name.rsplit('.').next().unwrap_or(name))
+    let parts: Vec<&str> = if dotted {
+        name.split('.').collect()
+    } else {
+        vec![name]
+    };
+    Some(
+        parts
+            .iter()
+            .map(|p| p.split_whitespace().next().unwrap_or(""))
+            .collect(),
+    )
 }
 
 fuzz_target!(|data: &[u8]| {
@@ -64,12 +81,14 @@ fuzz_target!(|data: &[u8]| {
                     (1..=n_lines).contains(line),
                     "line {line} of {n_lines}: {message}"
                 );
-                // And the right line: one that spells the name the error is about.
-                if let Some(key) = named_key(message) {
+                // And the right line: one that spells the name the error is about (quoted
+                // keys may spell it with escapes).
+                if let Some(words) = named_words(message) {
                     let on_line = lines[line - 1];
                     assert!(
-                        on_line.contains(key) || on_line.contains(['"', '\\', '\'']),
-                        "line {line} does not mention '{key}': {message}\n{on_line}"
+                        words.iter().any(|w| on_line.contains(w))
+                            || on_line.contains(['"', '\\', '\'']),
+                        "line {line} does not mention {words:?}: {message}\n{on_line}"
                     );
                 }
             }
