@@ -220,3 +220,98 @@ def test_a_truncated_bag_is_refused_by_play_and_info_with_its_file_name(graph, n
     for cmd in (["play", str(bag)], ["info", str(bag)]):
         r = subprocess.run([str(BIN / "drill_bag"), *cmd], capture_output=True, text=True, timeout=30)
         assert r.returncode == 2 and "cut_0.mcap" in r.stderr, (cmd, r.stderr)
+
+
+def finite(*values) -> bool:
+    return all(math.isfinite(x) for x in values)
+
+
+def test_plant_killed_and_restarted_the_others_carry_on_and_the_bag_keeps_both_runs(graph, node, tmp_path):
+    """kill -9 of the plant mid-run, with controller, spectrum node and recorder running: none of
+    them exits or emits NaN while it is gone; a restarted plant (nothing else restarted) starts
+    again from its own t = 0, the controller resets its loop on the new time base and brings the
+    bit back to the setpoint with the gains set before the fault, spectra resume on the new
+    stamps, and the recorder's bag holds both runs of the plant."""
+    from drill_msgs.msg import SafetyState, Spectrum
+    from rcl_interfaces.srv import GetParameters
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    from test_bag import mcap_messages
+    bag = tmp_path / "both"
+    # Lockstep, so that a loaded machine cannot starve the loop into the watchdog (that is
+    # another test's subject); the plant still runs alone when the controller is silent.
+    plant_args = ("--params-file", FIELD, "-p", "node.real_time_factor:=5.0", "-p", "node.lockstep:=true")
+    plant = graph.start("drill_plant", *plant_args)
+    ctrl = graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
+    spec = graph.start("drill_spectrum", "-p", "spectrum.window_length:=256", "-p", "spectrum.period:=1.0")
+    rec = graph.start_cmd("drill_bag", "record", "-o", str(bag), "/joint_states",
+                          "/drill/armature_voltage", "/drill/spectrum/bit_speed")
+    js = subscribe(node, JointState, "/joint_states")
+    volts = subscribe(node, Float64, "/drill/armature_voltage", 1000)
+    spectra = subscribe(node, Spectrum, "/drill/spectrum/bit_speed")
+    safety = subscribe(node, SafetyState, "/drill/safety", LATCHED)
+    # A gain changed live before the fault must survive it: only the plant restarts.
+    assert spin_until(node, lambda: node.count_subscribers("/joint_states") >= 3, 20), graph.log(3)
+    assert set_params(node, "drill_controller", pid_motor__kp=2100.0) == [True]
+    assert spin_until(node, lambda: js and stamp(js[-1]) > 25.0 and spectra, 40), graph.log(0) + graph.log(2)
+    assert abs(js[-1].velocity[1] - 6.0) < 0.2, js[-1].velocity
+    t_kill = stamp(js[-1])
+
+    plant.send_signal(signal.SIGKILL)
+    plant.wait(10)
+    n_js, n_volts, n_spec = len(js), len(volts), len(spectra)
+    # While the plant is gone: nothing reaches the controller, so it commands nothing; the
+    # others keep running. spin_until paces this 2 s observation; the condition is never true.
+    spin_until(node, lambda: len(js) > n_js + 5, 2.0)
+    assert len(js) <= n_js + 5 and len(volts) <= n_volts + 5
+    assert [p.poll() for p in (ctrl, spec, rec)] == [None, None, None], graph.log(1) + graph.log(2) + graph.log(3)
+
+    safety.clear()
+    graph.start("drill_plant", *plant_args)
+    # The new plant's clock starts again near 0: the controller logs the reset and tracks again.
+    assert spin_until(node, lambda: len(js) > n_js and stamp(js[-1]) < t_kill - 10.0, 20), graph.log(4)
+    assert spin_until(node, lambda: "clock reset" in graph.log(1), 10), graph.log(1)
+    assert spin_until(node, lambda: stamp(js[-1]) > 30.0 and any(
+        stamp(s) < t_kill - 5.0 for s in spectra[n_spec:]), 40), graph.log(4) + graph.log(2)
+    assert abs(js[-1].velocity[1] - 6.0) < 0.2, js[-1].velocity
+    assert safety and safety[-1].state == SafetyState.STATE_NORMAL, safety[-1:]
+    got = call(node, node.create_client(GetParameters, "/drill_controller/get_parameters"),
+               GetParameters.Request(names=["pid_motor.kp"]))
+    assert got.values[0].double_value == 2100.0
+    assert all(finite(*m.position, *m.velocity, *m.effort) for m in js)
+    assert all(finite(v.data) for v in volts)
+    assert all(finite(s.peak_frequency, s.stick_slip_severity, *s.magnitudes) for s in spectra)
+
+    assert graph.stop(rec) == 0, graph.log(3)
+    stamps = [stamp(m) for topic, _, _, m in mcap_messages(bag / "both_0.mcap") if topic == "/joint_states"]
+    restart = [i for i in range(1, len(stamps)) if stamps[i] < stamps[i - 1] - 10.0]
+    assert len(restart) == 1, restart
+    first, second = stamps[:restart[0]], stamps[restart[0]:]
+    assert first[-1] >= t_kill - 1.0 and second[0] < 1.0 and second[-1] > 30.0, (first[-1], second[:1], second[-1:])
+
+
+def test_spectrum_node_killed_and_restarted_the_loop_never_notices(graph, node):
+    """kill -9 of the spectrum node: the plant and controller keep the loop (safety stays NORMAL,
+    the bit stays on its setpoint); a restarted spectrum node publishes finite spectra again."""
+    from drill_msgs.msg import SafetyState, Spectrum
+    from sensor_msgs.msg import JointState
+    graph.start("drill_plant", "--params-file", FIELD, "-p", "node.real_time_factor:=5.0",
+                "-p", "node.lockstep:=true")
+    graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
+    spec_args = ("-p", "spectrum.window_length:=256", "-p", "spectrum.period:=1.0")
+    spec = graph.start("drill_spectrum", *spec_args)
+    js = subscribe(node, JointState, "/joint_states")
+    spectra = subscribe(node, Spectrum, "/drill/spectrum/bit_speed")
+    safety = subscribe(node, SafetyState, "/drill/safety", LATCHED)
+    assert spin_until(node, lambda: js and stamp(js[-1]) > 25.0 and len(spectra) >= 2, 40), graph.log(2)
+    spec.send_signal(signal.SIGKILL)
+    spec.wait(10)
+    t_kill, n_spec = stamp(js[-1]), len(spectra)
+    assert spin_until(node, lambda: stamp(js[-1]) > t_kill + 10.0, 20)
+    graph.start("drill_spectrum", *spec_args)
+    assert spin_until(node, lambda: len(spectra) >= n_spec + 3, 30), graph.log(3)
+    assert [s.state for s in safety] == [SafetyState.STATE_NORMAL] * len(safety) and safety
+    after = [m for m in js if stamp(m) > t_kill]
+    assert max(abs(m.velocity[1] - 6.0) for m in after) < 0.2
+    assert all(finite(s.peak_frequency, s.stick_slip_severity, *s.magnitudes) for s in spectra)
+    assert all(finite(*m.position, *m.velocity, *m.effort) for m in js)
