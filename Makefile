@@ -32,7 +32,7 @@ CONTROLLERS := gain_scheduled pid_bit stiff_pi soft_torque ztorque pid_motor ope
 LAB_GRID := --setpoints 5:35:7 --brake-force 0,0.5,1,1.5,2
 export PYTHONPATH := $(CURDIR)/ros_ws/src/drill_experiments$(if $(PYTHONPATH),:$(PYTHONPATH))
 
-.PHONY: help setup setup-ros pin-ros test test-rust test-python test-ros up demo maps bench clean
+.PHONY: help setup setup-ros pin-ros test test-rust test-python test-ros up demo maps bench soak clean
 
 help:
 	@echo "make test   - set up, then run every test (cargo, pytest, then the ROS graph's)"
@@ -41,6 +41,7 @@ help:
 	@echo "make up     - plant, controller and spectrum nodes with PARAMS=$(PARAMS) until Ctrl-C"
 	@echo "make maps   - stick-slip maps of every controller on both parameter sets, and their table"
 	@echo "make bench  - benchmarks: drill_sim vs SciPy, batch programme, maps, hot paths, the live graph at 1 kHz"
+	@echo "make soak   - the graph at 1 kHz for SOAK_HOURS=$(SOAK_HOURS) h of sim time; memory, rate, safety, bag checked"
 	@echo "make setup  - Python venv ($(VENV)), ROS 2 setup and release build of the Rust binaries"
 	@echo "make setup-ros - Jazzy wheels into $(VENV), colcon build of $(ROS_PKGS) in $(ROS_WS)/"
 	@echo "make colcon-build - colcon build of $(COLCON_PKGS) in $(ROS_WS)/ (ros2 run drill_nodes ...)"
@@ -157,3 +158,8 @@ clean:
 bench: setup
 	$(PY) scripts/bench/bench.py
 	scripts/loopback.sh $(PY) scripts/bench/graph_bench.py
+
+# Hours of simulated time at 1 kHz, then memory, rate, safety and the bag checked (scripts/soak.py).
+SOAK_HOURS ?= 2
+soak: setup
+	scripts/loopback.sh $(PY) scripts/soak.py --sim-hours $(SOAK_HOURS)

@@ -1,0 +1,26 @@
+"""scripts/soak.py (`make soak`) on a short run: it drives the real graph at 1 kHz, and each of
+its checks can fail on what it measures (a node that died, left normal service, grew, slowed,
+or a gap in the bag). The long run's figures are in the README."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+from conftest import ROOT
+
+
+def test_soak_script_runs_the_graph_and_passes_its_checks(tmp_path):
+    r = subprocess.run([sys.executable, str(ROOT / "scripts/soak.py"), "--sim-hours", "0.02",
+                        "--step-every", "20", "--out", str(tmp_path)],
+                       cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr[-3000:]
+    table = (tmp_path / "soak.md").read_text()
+    assert table.count("| pass |") == 9 and "FAIL" not in table, table
+    assert "0 off the 1 ms grid" in table and "1000.00-1000.00 Hz" in table, table
+
+
+def test_soak_script_refuses_bad_arguments():
+    r = subprocess.run([sys.executable, str(ROOT / "scripts/soak.py"), "--sim-hours", "-1"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "must be positive" in r.stderr
