@@ -1,7 +1,8 @@
 //! The model against answers known without it: linear natural frequency, steady-state twist,
-//! energy balance, and RK4's order of convergence on the plant itself.
+//! energy balance, and RK4's and RODAS4's orders of convergence on the plant itself; the
+//! plant's analytic Jacobian against differences of its right-hand side.
 
-use drill_core::integrate::{rk4_step, Dopri5, OdeSystem};
+use drill_core::integrate::{rk4_step, Dopri5, OdeSystem, Rosenbrock, RODAS3, RODAS4};
 use drill_core::model::{idx, DrillString, ForceProfile, HeldInputs, Inputs, PlantParams, State};
 use drill_core::params::apply_file;
 use nalgebra::SVector;
@@ -62,6 +63,50 @@ fn free_vibration_frequency(mut p: PlantParams) -> f64 {
     20.0 / (crossings[20] - crossings[0])
 }
 
+/// The same with RODAS4, continued across output instants (its answers between its own steps
+/// are interpolated), on the rig, whose armature circuit is the stiff part.
+fn free_vibration_frequency_rodas4(mut p: PlantParams) -> f64 {
+    p.top_drive_damping_low = 0.0;
+    p.top_drive_damping_high = 0.0;
+    p.bit_damping_low = 0.0;
+    p.bit_damping_high = 0.0;
+    p.motor_torque_constant = 1e-12;
+    let plant = DrillString::new(&p);
+    let f_expected = plant.natural_frequency_hz();
+    let sys = HeldInputs {
+        plant: &plant,
+        inputs: unloaded(0.0),
+    };
+    let mut r = Rosenbrock::new(&RODAS4, 1e-10, 1e-12);
+    let mut x = State::zeros();
+    x[idx::TWIST] = 0.1;
+    let h = 1.0 / (f_expected * 2000.0);
+    let mut crossings = Vec::new();
+    let mut n = 0;
+    while crossings.len() < 21 {
+        assert!(n < 200_000, "no oscillation: {x}");
+        let (t, t1) = (n as f64 * h, (n + 1) as f64 * h);
+        let next = r.advance(&sys, t, &x, t1, n > 0).unwrap();
+        if x[idx::TWIST] > 0.0 && next[idx::TWIST] <= 0.0 {
+            let frac = x[idx::TWIST] / (x[idx::TWIST] - next[idx::TWIST]);
+            crossings.push(t + frac * h);
+        }
+        x = next;
+        n += 1;
+    }
+    // Continuing, it took steps of its own, far fewer than the output instants.
+    assert!(r.stats.accepted * 2 < n as u64, "{:?} for {n} outputs", r.stats);
+    20.0 / (crossings[20] - crossings[0])
+}
+
+#[test]
+fn rodas4_free_vibration_is_at_the_linear_natural_frequency() {
+    let f = free_vibration_frequency_rodas4(params("lab_rig.yaml"));
+    assert!((f - 22.17).abs() < 0.01, "lab: {f} Hz");
+    let f = free_vibration_frequency_rodas4(params("field.yaml"));
+    assert!((f - 0.5351).abs() < 1e-4, "field: {f} Hz");
+}
+
 #[test]
 fn field_free_vibration_is_at_the_linear_natural_frequency() {
     let f = free_vibration_frequency(params("field.yaml"));
@@ -100,6 +145,12 @@ fn steady_state_twist_balances_bit_damping_and_friction() {
         (p.top_drive_damping_low + p.bit_damping_low) * 6.0 / p.motor_torque_constant;
     let mut d = Dopri5::new(1e-11, 1e-11);
     let x = d.integrate(&sys, 0.0, &x0, 300.0).unwrap();
+    let mut r = Rosenbrock::new(&RODAS4, 1e-11, 1e-11);
+    let xr = r.integrate(&sys, 0.0, &x0, 300.0).unwrap();
+    assert!(
+        (xr[idx::TWIST] - x[idx::TWIST]).abs() < 1e-9 * x[idx::TWIST].abs(),
+        "rodas4 {xr} vs dopri5 {x}"
+    );
     let w = x[idx::OMEGA_BIT];
     assert!((x[idx::OMEGA_TOP] - w).abs() < 1e-9, "not settled: {x}");
     let tf = plant.steady_string_torque(w, p.bit_rock_weight_on_bit, 0.09);
@@ -224,4 +275,99 @@ fn rk4_converges_at_fourth_order_on_the_plant() {
         (order - 4.0).abs() < 0.2,
         "observed order {order} ({e1:e}, {e2:e})"
     );
+}
+
+/// RODAS4 and RODAS3 on the plant (the field string's start-up, smooth) converge at their
+/// orders, 4 and 3, with fixed steps.
+#[test]
+fn rosenbrock_methods_converge_at_their_order_on_the_plant() {
+    let p = params("field.yaml");
+    let plant = DrillString::new(&p);
+    let sys = HeldInputs {
+        plant: &plant,
+        inputs: unloaded(plant.steady_voltage_unloaded(6.0)),
+    };
+    let t_end = 2.0;
+    let reference = Dopri5::new(1e-13, 1e-13)
+        .integrate(&sys, 0.0, &State::zeros(), t_end)
+        .unwrap();
+    for (tab, expected) in [(&RODAS4, 4.0), (&RODAS3, 3.0)] {
+        let error = |n: usize| {
+            let h = t_end / n as f64;
+            let mut r = Rosenbrock::new(tab, 1e30, 1e30);
+            r.h_max = h;
+            r.set_step(h);
+            let x = r.integrate(&sys, 0.0, &State::zeros(), t_end).unwrap();
+            assert_eq!(r.stats.accepted, n as u64);
+            (0..4)
+                .map(|k| ((x[k] - reference[k]) / reference[k].abs().max(1e-3)).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let (e1, e2) = (error(100), error(200));
+        let order = (e1 / e2).log2();
+        assert!(
+            (order - expected).abs() < 0.3,
+            "{}: observed order {order} ({e1:e}, {e2:e})",
+            tab.name
+        );
+    }
+}
+
+/// The Jacobian and ∂f/∂t the Rosenbrock steps use are the derivatives of the right-hand side:
+/// central differences on both sets, stuck and slipping, with the brake ramping.
+#[test]
+fn analytic_jacobian_matches_differences_of_the_right_hand_side() {
+    for (file, law) in [
+        ("field.yaml", "thesis_tob"),
+        ("field.yaml", "karnopp"),
+        ("lab_rig.yaml", "karnopp"),
+        ("lab_rig.yaml", "thesis_tob"),
+    ] {
+        let mut p = params(file);
+        p.bit_rock_friction_law = law.into();
+        p.brake_friction_law = law.into();
+        let plant = DrillString::new(&p);
+        let u = Inputs {
+            armature_voltage: plant.steady_voltage_unloaded(6.0),
+            weight_on_bit: 5e4,
+            friction_coefficient: 0.3,
+            brake: ForceProfile {
+                t0: 0.0,
+                t1: 2.0,
+                from: 0.0,
+                to: 2.0,
+            },
+        };
+        for (w1, phi, w2, i) in [
+            (6.0, -0.4, 0.2, 800.0),
+            (5.0, -0.4, 0.0, 600.0),
+            (3.0, -1.5, -2.5, 1500.0),
+            (9.0, 0.3, 12.0, 20.0),
+        ] {
+            let x = State::from([w1, phi, w2, i, 0.7]);
+            let t = 1.0;
+            let (f, jac, f_t) = plant.derivatives_jacobian(t, &x, &u);
+            assert_eq!(f, plant.derivatives(t, &x, &u), "{file} {law}");
+            for c in 0..5 {
+                let d = 1e-6 * (1.0 + x[c].abs());
+                let (mut up, mut dn) = (x, x);
+                up[c] += d;
+                dn[c] -= d;
+                let col = (plant.derivatives(t, &up, &u) - plant.derivatives(t, &dn, &u)) / (2.0 * d);
+                for r in 0..5 {
+                    let tol = 1e-5 * (1.0 + jac[(r, c)].abs());
+                    assert!(
+                        (jac[(r, c)] - col[r]).abs() < tol,
+                        "{file} {law} at {x:?}: J[{r},{c}] = {} vs {}",
+                        jac[(r, c)],
+                        col[r]
+                    );
+                }
+            }
+            let d = 1e-6;
+            let ft = (plant.derivatives(t + d, &x, &u) - plant.derivatives(t - d, &x, &u)) / (2.0 * d);
+            assert!((f_t - ft).norm() < 1e-5 * (1.0 + ft.norm()), "{file} {law}: {f_t} vs {ft}");
+        }
+    }
 }

@@ -49,6 +49,8 @@ pub struct StepStats {
     pub accepted: u64,
     pub rejected: u64,
     pub evaluations: u64,
+    /// Jacobians formed (Rosenbrock only; each came with one of the evaluations).
+    pub jacobians: u64,
 }
 
 /// Adaptive Dormand–Prince 5(4) with the standard step-size controller (Hairer, Nørsett &

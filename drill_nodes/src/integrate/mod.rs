@@ -1,15 +1,19 @@
 //! ODE integrators over fixed-size nalgebra vectors.
 //!
-//! Fixed-step RK4 for real time (constant cost per tick, no allocation) and adaptive
-//! Dormand–Prince 5(4) with error control for batch accuracy. The plant's friction laws switch
-//! at stick/slip; both methods simply restart at the next control period, where the inputs
-//! change anyway, which is the "restart after a discontinuity" pattern.
+//! Fixed-step RK4 for real time (constant cost per tick, no allocation), adaptive
+//! Dormand–Prince 5(4) with error control for batch accuracy, and adaptive Rosenbrock (RODAS)
+//! for the plant's stiff phases: a stuck bit and the rig's fast armature circuit bound an
+//! explicit method's step by stability, not accuracy. The plant's friction laws switch at
+//! stick/slip; dopri5 restarts at every control period, where the inputs may change; the
+//! Rosenbrock integrator restarts only when they did.
 
 mod dopri5;
 mod rk4;
+mod rosenbrock;
 
 pub use dopri5::{Dopri5, Dopri5Error, StepStats};
 pub use rk4::rk4_step;
+pub use rosenbrock::{Rosenbrock, RosenbrockError, StiffSystem, Tableau, RODAS3, RODAS4};
 
 use nalgebra::SVector;
 

@@ -60,6 +60,17 @@ impl ForceProfile {
             self.from + (self.to - self.from) * (t - self.t0) / (self.t1 - self.t0)
         }
     }
+
+    /// d(force)/dt [N/s] at time `t`: the ramp's slope inside it, zero elsewhere (the stiff
+    /// integrator's time derivative of the right-hand side).
+    #[inline]
+    pub fn rate_at(&self, t: f64) -> f64 {
+        if t > self.t0 && t < self.t1 {
+            (self.to - self.from) / (self.t1 - self.t0)
+        } else {
+            0.0
+        }
+    }
 }
 
 /// The brake actuator: turns commands into a force profile.

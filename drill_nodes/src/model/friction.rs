@@ -13,6 +13,19 @@ pub trait FrictionLaw: Send + Sync + Debug {
     fn torque(&self, omega: f64, scale: f64, applied: f64) -> f64;
     /// The name used in parameter files (`bit_rock.friction_law`).
     fn name(&self) -> &'static str;
+    /// The torque and its partial derivatives at one point, for the stiff integrator's
+    /// Jacobian. Where the law switches (stick band, saturation) they are those of the branch
+    /// `torque` takes there: the error control, not the Jacobian, has to handle the switch.
+    fn partials(&self, omega: f64, scale: f64, applied: f64) -> Partials;
+}
+
+/// A friction torque with its partial derivatives by speed, applied torque and scale.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Partials {
+    pub torque: f64,
+    pub d_omega: f64,
+    pub d_applied: f64,
+    pub d_scale: f64,
 }
 
 /// The thesis's velocity-weakening torque on bit (eqs. 3.6-3.7):
@@ -33,6 +46,17 @@ impl FrictionLaw for ThesisTob {
     }
     fn name(&self) -> &'static str {
         "thesis_tob"
+    }
+    fn partials(&self, omega: f64, scale: f64, _applied: f64) -> Partials {
+        let k = self.velocity_threshold;
+        let den = omega * omega + k * k;
+        let shape = 2.0 * k * omega / den;
+        Partials {
+            torque: self.torque(omega, scale, 0.0),
+            d_omega: scale * 2.0 * k * (k * k - omega * omega) / (den * den),
+            d_applied: 0.0,
+            d_scale: shape,
+        }
     }
 }
 
@@ -77,6 +101,36 @@ impl FrictionLaw for Karnopp {
     fn name(&self) -> &'static str {
         "karnopp"
     }
+    fn partials(&self, omega: f64, scale: f64, applied: f64) -> Partials {
+        let torque = self.torque(omega, scale, applied);
+        let r = self.static_ratio;
+        if omega.abs() < self.stick_velocity {
+            let stat = r * scale;
+            // Holding: friction follows the applied torque; saturated: it follows the scale.
+            return if scale == 0.0 {
+                Partials::default()
+            } else if applied.abs() < stat {
+                Partials {
+                    torque,
+                    d_applied: 1.0,
+                    ..Partials::default()
+                }
+            } else {
+                Partials {
+                    torque,
+                    d_scale: applied.signum() * r,
+                    ..Partials::default()
+                }
+            };
+        }
+        let decay = (-omega.abs() / self.stribeck_velocity).exp();
+        Partials {
+            torque,
+            d_omega: -scale * (r - 1.0) * decay / self.stribeck_velocity + self.viscous,
+            d_applied: 0.0,
+            d_scale: omega.signum() * (1.0 + (r - 1.0) * decay),
+        }
+    }
 }
 
 /// Coulomb plus viscous friction, with the same stick band as [`Karnopp`] but no Stribeck drop:
@@ -99,6 +153,15 @@ impl FrictionLaw for CoulombViscous {
     }
     fn name(&self) -> &'static str {
         "coulomb_viscous"
+    }
+    fn partials(&self, omega: f64, scale: f64, applied: f64) -> Partials {
+        Karnopp {
+            static_ratio: 1.0,
+            stribeck_velocity: 1.0,
+            stick_velocity: self.stick_velocity,
+            viscous: self.viscous,
+        }
+        .partials(omega, scale, applied)
     }
 }
 
@@ -139,6 +202,54 @@ mod tests {
         let mid = law.torque(1.0, 10.0, 0.0);
         assert!(mid > 10.0 && mid < 16.0);
         assert_eq!(law.torque(-50.0, 10.0, 0.0), -law.torque(50.0, 10.0, 0.0));
+    }
+
+    /// Central differences of `torque` away from the switches must match `partials`.
+    #[test]
+    fn partials_match_finite_differences_of_the_torque() {
+        let laws: [&dyn FrictionLaw; 3] = [
+            &ThesisTob {
+                velocity_threshold: 0.3,
+            },
+            &Karnopp {
+                static_ratio: 1.6,
+                stribeck_velocity: 1.1,
+                stick_velocity: 0.01,
+                viscous: 0.7,
+            },
+            &CoulombViscous {
+                stick_velocity: 0.01,
+                viscous: 2.0,
+            },
+        ];
+        // (omega, scale, applied): slipping both ways, near the peak, stuck below and at the
+        // static level.
+        let points = [
+            (0.2, 100.0, 0.0),
+            (-3.0, 50.0, 10.0),
+            (0.31, 7.0, -2.0),
+            (0.0, 10.0, 12.0),
+            (0.005, 10.0, -30.0),
+        ];
+        for law in laws {
+            for &(w, s, a) in &points {
+                let p = law.partials(w, s, a);
+                assert_eq!(p.torque, law.torque(w, s, a), "{}", law.name());
+                let d = 1e-6;
+                let fd = |f: &dyn Fn(f64) -> f64, x: f64| (f(x + d) - f(x - d)) / (2.0 * d);
+                let dw = fd(&|x| law.torque(x, s, a), w);
+                let da = fd(&|x| law.torque(w, s, x), a);
+                let ds = fd(&|x| law.torque(w, x, a), s);
+                let close = |x: f64, y: f64| (x - y).abs() <= 1e-5 * (1.0 + x.abs().max(y.abs()));
+                assert!(
+                    close(p.d_omega, dw) && close(p.d_applied, da) && close(p.d_scale, ds),
+                    "{} at {:?}: {:?} vs ({dw}, {da}, {ds})",
+                    law.name(),
+                    (w, s, a),
+                    p
+                );
+            }
+        }
     }
 
     #[test]

@@ -8,4 +8,4 @@ pub mod plant;
 
 pub use brake::{BrakeActuator, BrakeCommand, BrakeError, ForceProfile};
 pub use params::PlantParams;
-pub use plant::{idx, DrillString, HeldInputs, Inputs, Outputs, State, N_STATES};
+pub use plant::{idx, DrillString, HeldInputs, Inputs, Jacobian, Outputs, State, N_STATES};

@@ -21,12 +21,14 @@ use super::brake::ForceProfile;
 use super::damping::TwoLevelDamping;
 use super::friction::{CoulombViscous, FrictionLaw, Karnopp, ThesisTob};
 use super::params::PlantParams;
-use crate::integrate::OdeSystem;
-use nalgebra::SVector;
+use crate::integrate::{OdeSystem, StiffSystem};
+use nalgebra::{SMatrix, SVector};
 use std::sync::Arc;
 
 pub const N_STATES: usize = 5;
 pub type State = SVector<f64, N_STATES>;
+/// ∂f/∂x of the state equations.
+pub type Jacobian = SMatrix<f64, N_STATES, N_STATES>;
 
 /// Indices into [`State`].
 pub mod idx {
@@ -202,6 +204,51 @@ impl DrillString {
         ])
     }
 
+    /// The right-hand side, its Jacobian ∂f/∂x and its explicit time derivative ∂f/∂t (from a
+    /// ramping brake) at one point, for the Rosenbrock integrator. The dampings' and the
+    /// contacts' switches enter as the slope of the branch taken at `x`.
+    pub fn derivatives_jacobian(&self, t: f64, x: &State, u: &Inputs) -> (State, Jacobian, State) {
+        let (w1, phi, w2, i) = (
+            x[idx::OMEGA_TOP],
+            x[idx::TWIST],
+            x[idx::OMEGA_BIT],
+            x[idx::CURRENT],
+        );
+        let (c1, c2) = (self.c_top.coefficient(w1), self.c_bit.coefficient(w2));
+        let applied = -self.k * phi - c2 * w2;
+        let tob_scale = u.friction_coefficient * u.weight_on_bit * self.bit_radius;
+        let rock = self.bit_rock.partials(w2, tob_scale, applied);
+        let brake_scale = u.brake.force_at(t) * self.brake_torque_per_newton;
+        let pads = self.brake.partials(w2, brake_scale, applied - rock.torque);
+        // Chain rule through the applied torque, -k φ - c2 ω2, which the stick phases hold.
+        let rock_w2 = rock.d_omega - rock.d_applied * c2;
+        let rock_phi = -rock.d_applied * self.k;
+        let pads_w2 = pads.d_omega + pads.d_applied * (-c2 - rock_w2);
+        let pads_phi = pads.d_applied * (-self.k - rock_phi);
+        let f = State::from([
+            (self.kt * i + self.k * phi - c1 * w1) / self.j_top,
+            w2 - w1,
+            (applied - rock.torque - pads.torque) / self.j_bit,
+            (u.armature_voltage - self.r * i - self.ke * w1) / self.l,
+            w1,
+        ]);
+        let mut jac = Jacobian::zeros();
+        jac[(0, 0)] = -c1 / self.j_top;
+        jac[(0, 1)] = self.k / self.j_top;
+        jac[(0, 3)] = self.kt / self.j_top;
+        jac[(1, 0)] = -1.0;
+        jac[(1, 2)] = 1.0;
+        jac[(2, 1)] = (-self.k - rock_phi - pads_phi) / self.j_bit;
+        jac[(2, 2)] = (-c2 - rock_w2 - pads_w2) / self.j_bit;
+        jac[(3, 0)] = -self.ke / self.l;
+        jac[(3, 3)] = -self.r / self.l;
+        jac[(4, 0)] = 1.0;
+        let mut f_t = State::zeros();
+        f_t[idx::OMEGA_BIT] =
+            -pads.d_scale * u.brake.rate_at(t) * self.brake_torque_per_newton / self.j_bit;
+        (f, jac, f_t)
+    }
+
     pub fn outputs(&self, t: f64, x: &State, u: &Inputs) -> Outputs {
         let (tob, tb, force) = self.contact_torques(t, x[idx::OMEGA_BIT], x[idx::TWIST], u);
         Outputs {
@@ -246,5 +293,12 @@ impl OdeSystem<N_STATES> for HeldInputs<'_> {
     #[inline]
     fn rhs(&self, t: f64, x: &State) -> State {
         self.plant.derivatives(t, x, &self.inputs)
+    }
+}
+
+impl StiffSystem<N_STATES> for HeldInputs<'_> {
+    #[inline]
+    fn linearize(&self, t: f64, x: &State) -> (State, Jacobian, State) {
+        self.plant.derivatives_jacobian(t, x, &self.inputs)
     }
 }
