@@ -120,6 +120,20 @@ pub struct RunArgs {
 pub enum IntegratorArg {
     Rk4,
     Dopri5,
+    Rodas3,
+    Rodas4,
+}
+
+impl IntegratorArg {
+    /// The `sim.integrator` value.
+    pub fn name(self) -> &'static str {
+        match self {
+            IntegratorArg::Rk4 => "rk4",
+            IntegratorArg::Dopri5 => "dopri5",
+            IntegratorArg::Rodas3 => "rodas3",
+            IntegratorArg::Rodas4 => "rodas4",
+        }
+    }
 }
 
 #[derive(Debug, Args)]

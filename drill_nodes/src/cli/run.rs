@@ -1,6 +1,6 @@
 //! `drill_sim run`: one simulated experiment to CSV, with a summary of its metrics.
 
-use super::args::{IntegratorArg, RunArgs};
+use super::args::RunArgs;
 use super::model::Model;
 use super::CliError;
 use crate::model::{BrakeCommand, DrillString, PlantParams};
@@ -48,12 +48,7 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     )?;
     model.set_opt("--wob", "bit_rock.weight_on_bit", a.wob.map(Value::Double))?;
     model.set_opt("--dt", "sim.dt", a.dt.map(Value::Double))?;
-    let integ = a.integrator.map(|i| {
-        Value::Str(match i {
-            IntegratorArg::Rk4 => "rk4".into(),
-            IntegratorArg::Dopri5 => "dopri5".into(),
-        })
-    });
+    let integ = a.integrator.map(|i| Value::Str(i.name().into()));
     model.set_opt("--integrator", "sim.integrator", integ)?;
     let p: PlantParams = model.plant_params();
     let (plant, mut ctrl) = model.build();
@@ -106,8 +101,14 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     );
     if let Some(st) = run.integrator_stats {
         eprintln!(
-            "dopri5 (rtol {}, atol {}): {} steps accepted, {} rejected, {} evaluations",
-            p.sim_rel_tol, p.sim_abs_tol, st.accepted, st.rejected, st.evaluations
+            "{} (rtol {}, atol {}): {} steps accepted, {} rejected, {} evaluations, {} Jacobians",
+            p.sim_integrator,
+            p.sim_rel_tol,
+            p.sim_abs_tol,
+            st.accepted,
+            st.rejected,
+            st.evaluations,
+            st.jacobians
         );
     }
     eprintln!("{summary}");

@@ -76,13 +76,13 @@ declare_params! {
         brake_stick_velocity: f64 = "brake.stick_velocity", default 0.01, unit "rad/s", range POSITIVE;
         /// Viscous part of the pad contact.
         brake_viscous: f64 = "brake.viscous", default 0.0, unit "N m s/rad", range NON_NEGATIVE;
-        /// Integrator: rk4 (fixed step, real time) or dopri5 (adaptive, batch accuracy).
-        sim_integrator: String = "sim.integrator", default "rk4", unit "-", range Range::OneOf(&["rk4", "dopri5"]);
+        /// Integrator: rk4 (fixed step, real time), dopri5 (adaptive, batch accuracy), rodas3 or rodas4 (adaptive Rosenbrock for the stiff stick and armature phases, continued across control periods while the inputs hold).
+        sim_integrator: String = "sim.integrator", default "rk4", unit "-", range Range::OneOf(&["rk4", "dopri5", "rodas3", "rodas4"]);
         /// Control and output period; also the RK4 step.
         sim_dt: f64 = "sim.dt", default 0.001, unit "s", range Range::Float { min: 1e-7, max: 1.0 };
-        /// Relative tolerance of dopri5.
+        /// Relative tolerance of dopri5, rodas3 and rodas4.
         sim_rel_tol: f64 = "sim.rel_tol", default 1e-8, unit "-", range Range::Float { min: 1e-14, max: 1e-1 };
-        /// Absolute tolerance of dopri5.
+        /// Absolute tolerance of dopri5, rodas3 and rodas4.
         sim_abs_tol: f64 = "sim.abs_tol", default 1e-10, unit "-", range Range::Float { min: 1e-16, max: 1e-1 };
     }
 }

@@ -2,8 +2,8 @@
 //! `drill_plant` node runs. Pure core, no DDS; the batch runner in `run.rs` keeps its own loop
 //! because it also owns the controller.
 
-use super::run::SimError;
-use crate::integrate::{rk4_step, Dopri5};
+use super::run::{Integrator, SimError};
+use crate::integrate::{rk4_step, Dopri5, Rosenbrock};
 use crate::model::{
     idx, BrakeActuator, BrakeCommand, DrillString, HeldInputs, Inputs, Outputs, PlantParams, State,
 };
@@ -14,6 +14,9 @@ pub struct LivePlant {
     t: f64,
     brake: BrakeActuator,
     dopri: Option<Dopri5>,
+    stiff: Option<Rosenbrock<{ crate::model::N_STATES }>>,
+    /// The inputs of the last step, to tell the stiff integrator whether it may continue.
+    held: Option<Inputs>,
     /// Inputs held until the next command.
     pub armature_voltage: f64,
     pub weight_on_bit: f64,
@@ -43,6 +46,17 @@ impl Snapshot {
     }
 }
 
+fn stiff_integrator(p: &PlantParams) -> Option<Rosenbrock<{ crate::model::N_STATES }>> {
+    match Integrator::from_params(p) {
+        Integrator::Rosenbrock {
+            tableau,
+            rel_tol,
+            abs_tol,
+        } => Some(Rosenbrock::new(tableau, rel_tol, abs_tol)),
+        _ => None,
+    }
+}
+
 impl LivePlant {
     pub fn new(p: &PlantParams) -> Self {
         Self {
@@ -52,6 +66,8 @@ impl LivePlant {
             brake: BrakeActuator::new(p.brake_max_force),
             dopri: (p.sim_integrator == "dopri5")
                 .then(|| Dopri5::new(p.sim_rel_tol, p.sim_abs_tol)),
+            stiff: stiff_integrator(p),
+            held: None,
             armature_voltage: 0.0,
             weight_on_bit: 0.0,
             friction_coefficient: p.bit_rock_friction_coefficient,
@@ -64,6 +80,8 @@ impl LivePlant {
         self.plant = DrillString::new(p);
         self.dopri =
             (p.sim_integrator == "dopri5").then(|| Dopri5::new(p.sim_rel_tol, p.sim_abs_tol));
+        self.stiff = stiff_integrator(p);
+        self.held = None;
         self.friction_coefficient = p.bit_rock_friction_coefficient;
         let mut brake = BrakeActuator::new(p.brake_max_force);
         if profile_force > 0.0 && profile_force <= p.brake_max_force {
@@ -105,15 +123,24 @@ impl LivePlant {
             plant: &self.plant,
             inputs: self.inputs(),
         };
-        let next = match self.dopri.as_mut() {
-            None => rk4_step(&sys, self.t, &self.x, dt),
-            Some(d) => d.integrate(&sys, self.t, &self.x, self.t + dt)?,
+        let t1 = self.t + dt;
+        let next = if let Some(r) = self.stiff.as_mut() {
+            let same = self.held == Some(sys.inputs);
+            self.held = Some(sys.inputs);
+            r.advance(&sys, self.t, &self.x, t1, same)?
+        } else {
+            match self.dopri.as_mut() {
+                None => rk4_step(&sys, self.t, &self.x, dt),
+                Some(d) => d.integrate(&sys, self.t, &self.x, t1)?,
+            }
         };
         if !next.iter().all(|v| v.is_finite()) {
+            // The integrator's own point is past a state we refuse; start afresh next time.
+            self.held = None;
             return Err(SimError::Diverged(self.t));
         }
         self.x = next;
-        self.t += dt;
+        self.t = t1;
         Ok(())
     }
 

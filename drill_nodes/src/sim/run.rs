@@ -1,6 +1,8 @@
 use super::record::Sample;
 use crate::control::{ControlStack, Sensors};
-use crate::integrate::{rk4_step, Dopri5, Dopri5Error, StepStats};
+use crate::integrate::{
+    rk4_step, Dopri5, Dopri5Error, Rosenbrock, RosenbrockError, StepStats, Tableau, RODAS3, RODAS4,
+};
 use crate::model::{
     idx, BrakeActuator, BrakeCommand, DrillString, HeldInputs, Inputs, PlantParams, State,
 };
@@ -13,6 +15,33 @@ pub enum Integrator {
     Rk4,
     /// Adaptive steps within each control period.
     Dopri5 { rel_tol: f64, abs_tol: f64 },
+    /// Adaptive stiff steps, continued across control periods while the inputs stay the same.
+    Rosenbrock {
+        tableau: &'static Tableau,
+        rel_tol: f64,
+        abs_tol: f64,
+    },
+}
+
+impl Integrator {
+    /// The integrator a `sim.integrator` value names, with the parameters' tolerances.
+    pub fn from_params(p: &PlantParams) -> Self {
+        let (rel_tol, abs_tol) = (p.sim_rel_tol, p.sim_abs_tol);
+        match p.sim_integrator.as_str() {
+            "dopri5" => Integrator::Dopri5 { rel_tol, abs_tol },
+            "rodas3" => Integrator::Rosenbrock {
+                tableau: &RODAS3,
+                rel_tol,
+                abs_tol,
+            },
+            "rodas4" => Integrator::Rosenbrock {
+                tableau: &RODAS4,
+                rel_tol,
+                abs_tol,
+            },
+            _ => Integrator::Rk4,
+        }
+    }
 }
 
 /// One simulated experiment.
@@ -55,13 +84,7 @@ impl RunSpec {
             friction_coefficient: p.bit_rock_friction_coefficient,
             brake_events: Vec::new(),
             brake_max_force: p.brake_max_force,
-            integrator: match p.sim_integrator.as_str() {
-                "dopri5" => Integrator::Dopri5 {
-                    rel_tol: p.sim_rel_tol,
-                    abs_tol: p.sim_abs_tol,
-                },
-                _ => Integrator::Rk4,
-            },
+            integrator: Integrator::from_params(p),
             record_every: 1,
             wob_steps: Vec::new(),
         }
@@ -72,6 +95,8 @@ impl RunSpec {
 pub enum SimError {
     #[error("integration failed: {0}")]
     Integration(#[from] Dopri5Error),
+    #[error("integration failed: {0}")]
+    Stiff(#[from] RosenbrockError),
     #[error("the simulation diverged (non-finite state) at t = {0} s")]
     Diverged(f64),
     #[error("brake command at t = {t} s refused: {reason}")]
@@ -102,8 +127,17 @@ pub fn simulate(
     let mut next_event = 0;
     let mut dopri = match spec.integrator {
         Integrator::Dopri5 { rel_tol, abs_tol } => Some(Dopri5::new(rel_tol, abs_tol)),
-        Integrator::Rk4 => None,
+        _ => None,
     };
+    let mut stiff = match spec.integrator {
+        Integrator::Rosenbrock {
+            tableau,
+            rel_tol,
+            abs_tol,
+        } => Some(Rosenbrock::new(tableau, rel_tol, abs_tol)),
+        _ => None,
+    };
+    let mut held: Option<Inputs> = None;
     ctrl.reset();
     let mut last_wob = 0.0;
     for n in 0..=steps {
@@ -184,9 +218,17 @@ pub fn simulate(
             break;
         }
         let sys = HeldInputs { plant, inputs };
-        x = match dopri.as_mut() {
-            None => rk4_step(&sys, t, &x, spec.dt),
-            Some(d) => d.integrate(&sys, t, &x, t + spec.dt)?,
+        x = if let Some(r) = stiff.as_mut() {
+            let same = held == Some(inputs);
+            held = Some(inputs);
+            // (n + 1)·dt, not t + dt: the next period must start at the very time this one ends
+            // for the integrator to continue.
+            r.advance(&sys, t, &x, (n + 1) as f64 * spec.dt, same)?
+        } else {
+            match dopri.as_mut() {
+                None => rk4_step(&sys, t, &x, spec.dt),
+                Some(d) => d.integrate(&sys, t, &x, t + spec.dt)?,
+            }
         };
         if !x.iter().all(|v| v.is_finite()) {
             return Err(SimError::Diverged(t));
@@ -194,6 +236,6 @@ pub fn simulate(
     }
     Ok(Run {
         samples: out,
-        integrator_stats: dopri.map(|d| d.stats),
+        integrator_stats: dopri.map(|d| d.stats).or(stiff.map(|r| r.stats)),
     })
 }
