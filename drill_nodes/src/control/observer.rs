@@ -11,10 +11,14 @@
 //!
 //! measured `y = ω1`. This pair is observable (ω1 reveals φ through the spring, φ' reveals ω2,
 //! ω2' reveals Td), and the gain places the error poles by Ackermann's formula.
+//!
+//! The observer is linear in each damping regime (the rig's dampings switch at 70 rpm), with
+//! its inputs held over a period, so it advances by the exact zero-order-hold transition of the
+//! regime it starts the period in: one 4×4 product instead of an RK4 step, which on the batch
+//! programme's millions of periods was a third of the work.
 
-use crate::integrate::{rk4_step, OdeSystem};
 use crate::model::DrillString;
-use nalgebra::{Matrix4, RowVector4, Vector4};
+use nalgebra::{Matrix4, Matrix4x2, RowVector4, SMatrix, Vector2, Vector4};
 
 /// What the observer believes about the bit.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -36,26 +40,50 @@ pub struct BitObserver {
     model: DrillString,
     gain: Vector4<f64>,
     z: Vector4<f64>,
+    /// The transitions of the four damping regimes (top low/high × bit low/high) for the period
+    /// they were computed for.
+    transitions: [Option<Transition>; 4],
 }
 
-struct ObserverOde<'a> {
-    obs: &'a BitObserver,
-    motor_torque: f64,
-    omega_top_measured: f64,
+/// z(t + dt) = phi z(t) + gamma [Tm, ω1 measured] with both inputs held over dt.
+#[derive(Debug, Clone, Copy)]
+struct Transition {
+    dt: f64,
+    phi: Matrix4<f64>,
+    gamma: Matrix4x2<f64>,
 }
 
-impl OdeSystem<4> for ObserverOde<'_> {
-    fn rhs(&self, _t: f64, z: &Vector4<f64>) -> Vector4<f64> {
-        let m = &self.obs.model;
-        let (w1, phi, w2, td) = (z[0], z[1], z[2], z[3]);
-        let plant = Vector4::new(
-            (self.motor_torque + m.k * phi - m.c_top.torque(w1)) / m.j_top,
-            w2 - w1,
-            (-m.k * phi - m.c_bit.torque(w2) - td) / m.j_bit,
-            0.0,
-        );
-        plant + self.obs.gain * (self.omega_top_measured - w1)
+/// The observer's error dynamics A − L C and its input matrix [e1/J1, L] with the dampings
+/// `c1`, `c2`.
+fn observer_system(
+    m: &DrillString,
+    gain: &Vector4<f64>,
+    c1: f64,
+    c2: f64,
+) -> (Matrix4<f64>, Matrix4x2<f64>) {
+    let mut a = linear_a_with(m, c1, c2);
+    for r in 0..4 {
+        a[(r, 0)] -= gain[r];
     }
+    let mut b = Matrix4x2::zeros();
+    b[(0, 0)] = 1.0 / m.j_top;
+    for r in 0..4 {
+        b[(r, 1)] = gain[r];
+    }
+    (a, b)
+}
+
+/// The zero-order-hold discretisation: exp of the augmented [[A, B], [0, 0]] dt holds
+/// e^{A dt} and ∫ e^{A s} ds B in its top rows (Van Loan 1978).
+fn zero_order_hold(a: &Matrix4<f64>, b: &Matrix4x2<f64>, dt: f64) -> (Matrix4<f64>, Matrix4x2<f64>) {
+    let mut aug = SMatrix::<f64, 6, 6>::zeros();
+    aug.fixed_view_mut::<4, 4>(0, 0).copy_from(&(a * dt));
+    aug.fixed_view_mut::<4, 2>(0, 4).copy_from(&(b * dt));
+    let e = aug.exp();
+    (
+        e.fixed_view::<4, 4>(0, 0).into_owned(),
+        e.fixed_view::<4, 2>(0, 4).into_owned(),
+    )
 }
 
 impl BitObserver {
@@ -69,6 +97,7 @@ impl BitObserver {
             model: model.clone(),
             gain,
             z: Vector4::zeros(),
+            transitions: [None; 4],
         }
     }
 
@@ -92,12 +121,23 @@ impl BitObserver {
 
     /// Advances the estimate over one period with the measured motor torque and top speed.
     pub fn update(&mut self, motor_torque: f64, omega_top: f64, dt: f64) -> Estimate {
-        let ode = ObserverOde {
-            obs: self,
-            motor_torque,
-            omega_top_measured: omega_top,
+        let m = &self.model;
+        let top_high = self.z[0].abs() >= m.c_top.switch_speed;
+        let bit_high = self.z[2].abs() >= m.c_bit.switch_speed;
+        let regime = usize::from(top_high) * 2 + usize::from(bit_high);
+        let tr = match self.transitions[regime] {
+            Some(tr) if tr.dt == dt => tr,
+            _ => {
+                let c1 = if top_high { m.c_top.high } else { m.c_top.low };
+                let c2 = if bit_high { m.c_bit.high } else { m.c_bit.low };
+                let (a, b) = observer_system(m, &self.gain, c1, c2);
+                let (phi, gamma) = zero_order_hold(&a, &b, dt);
+                let tr = Transition { dt, phi, gamma };
+                self.transitions[regime] = Some(tr);
+                tr
+            }
         };
-        let z = rk4_step(&ode, 0.0, &self.z, dt);
+        let z = tr.phi * self.z + tr.gamma * Vector2::new(motor_torque, omega_top);
         // An estimate is never worth a NaN downstream; restart from the measurement.
         self.z = if z.iter().all(|v| v.is_finite()) {
             z
@@ -110,7 +150,10 @@ impl BitObserver {
 
 /// The linearised A of the observer model (damping at its upper level).
 fn linear_a(m: &DrillString) -> Matrix4<f64> {
-    let (c1, c2) = (m.c_top.high, m.c_bit.high);
+    linear_a_with(m, m.c_top.high, m.c_bit.high)
+}
+
+fn linear_a_with(m: &DrillString, c1: f64, c2: f64) -> Matrix4<f64> {
     Matrix4::new(
         -c1 / m.j_top,
         m.k / m.j_top,
@@ -150,6 +193,51 @@ fn ackermann_gain(a: &Matrix4<f64>, poles: &[f64; 4]) -> Vector4<f64> {
 mod tests {
     use super::*;
     use crate::model::PlantParams;
+
+    /// The observer's equations as they read, integrated by fine RK4 over one held period,
+    /// from a state in each damping regime of the lab rig: the exact transition must agree.
+    #[test]
+    fn exact_transition_matches_the_observer_equations_in_every_damping_regime() {
+        use crate::integrate::rk4_step;
+        let rig = crate::params::ParamSet::new(PlantParams::SPECS);
+        let mut p = PlantParams::from_set(&rig);
+        p.damping_switch_speed = 7.33;
+        p.top_drive_damping_low = 40.0;
+        p.bit_damping_low = 5.0;
+        let plant = DrillString::new(&p);
+        let (tm, w1m, dt) = (900.0, 6.5, 1e-3);
+        for z0 in [
+            Vector4::new(6.0, -0.2, 5.0, 300.0),
+            Vector4::new(8.0, -0.3, 9.0, 100.0),
+            Vector4::new(-9.0, 0.1, 2.0, 0.0),
+            Vector4::new(7.5, 0.0, -8.0, -50.0),
+        ] {
+            let mut obs = BitObserver::new(&plant, 3.0);
+            obs.z = z0;
+            let est = obs.update(tm, w1m, dt);
+            // The regime is the one at the start; the reference holds it over the period too.
+            let (c1, c2) = (plant.c_top.coefficient(z0[0]), plant.c_bit.coefficient(z0[2]));
+            let (m, l) = (&plant, obs.gain());
+            let f = |_t: f64, z: &Vector4<f64>| {
+                Vector4::new(
+                    (tm + m.k * z[1] - c1 * z[0]) / m.j_top,
+                    z[2] - z[0],
+                    (-m.k * z[1] - c2 * z[2] - z[3]) / m.j_bit,
+                    0.0,
+                ) + l * (w1m - z[0])
+            };
+            let mut z = z0;
+            let n = 1000;
+            for i in 0..n {
+                z = rk4_step(&f, i as f64 * dt / n as f64, &z, dt / n as f64);
+            }
+            let got = Vector4::new(est.omega_top, est.twist, est.omega_bit, est.torque_on_bit);
+            assert!(
+                (got - z).norm() < 1e-9 * (1.0 + z.norm()),
+                "from {z0:?}: {got:?} vs {z:?}"
+            );
+        }
+    }
 
     #[test]
     fn gain_places_the_requested_poles() {
