@@ -48,6 +48,9 @@ drill_plant:
     brake.stribeck_velocity: 1.0     # [rad/s]
     brake.stick_velocity: 0.01       # [rad/s]
     brake.viscous: 0.0
+    # rk4 | dopri5 | rodas3 | rodas4. The controllers run every sim.dt, so rk4 must resolve
+    # L/R here; `drill_sim sweep` in open loop (constant voltage, no control period) uses
+    # rodas4 at its 1 kHz recording period instead (sweep --integrator/--dt).
     sim.integrator: rk4
     sim.dt: 0.0001                   # [s] 10 kHz: the 22 Hz torsional mode and L/R = 0.26 ms
     sim.rel_tol: 1.0e-8

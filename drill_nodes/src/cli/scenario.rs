@@ -7,6 +7,7 @@ use super::CliError;
 use crate::sim::scenarios::{scenario, Feedback, LoadKind};
 use crate::sim::{run_scenario, write_csv, ScenarioConfig, SCENARIOS};
 use clap::Args;
+use rayon::prelude::*;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::PathBuf;
@@ -118,38 +119,45 @@ pub fn scenario_cmd(a: ScenarioArgs) -> Result<(), CliError> {
         .map_or("built-in defaults".to_string(), |s| {
             s.to_string_lossy().into_owned()
         });
-    for (k, sc) in chosen.iter().enumerate() {
+    for sc in &chosen {
         if sc.feedback == Feedback::OpenLoop && a.controller.controller.is_some() && name != "all" {
             eprintln!(
                 "drill_sim: note: {} is an open-loop scenario; --controller is ignored",
                 sc.name
             );
         }
-        let started = std::time::Instant::now();
-        let run = run_scenario(sc, &p, &cp, &cfg)?;
-        let csv = a.out.join(format!("{}.csv", sc.name));
-        let f = File::create(&csv).map_err(|e| CliError::Io(format!("{}: {e}", csv.display())))?;
-        write_csv(BufWriter::new(f), &run.samples)
-            .map_err(|e| CliError::Io(format!("writing {}: {e}", csv.display())))?;
+    }
+    // The scenarios are independent: run (and write) them on all cores, report in order.
+    let reports: Vec<Result<(String, f64), CliError>> = chosen
+        .par_iter()
+        .map(|sc| {
+            let started = std::time::Instant::now();
+            let run = run_scenario(sc, &p, &cp, &cfg)?;
+            let csv = a.out.join(format!("{}.csv", sc.name));
+            let f =
+                File::create(&csv).map_err(|e| CliError::Io(format!("{}: {e}", csv.display())))?;
+            write_csv(BufWriter::new(f), &run.samples)
+                .map_err(|e| CliError::Io(format!("writing {}: {e}", csv.display())))?;
+            let mut text = format!("{}\ncsv: {}\n", run.summary(&cfg.settling), csv.display());
+            if !a.no_png {
+                let png = a.out.join(format!("{}.png", sc.name));
+                let title = format!(
+                    "{} — {} on {}, setpoint {} rad/s: {}",
+                    sc.name, run.controller, params_name, cfg.setpoint, sc.description
+                );
+                plot::draw_scenario(&png, &run, &title)?;
+                text += &format!("png: {}\n", png.display());
+            }
+            Ok((text, started.elapsed().as_secs_f64()))
+        })
+        .collect();
+    for (k, (sc, report)) in chosen.iter().zip(reports).enumerate() {
+        let (text, secs) = report?;
         if k > 0 {
             println!();
         }
-        println!("{}", run.summary(&cfg.settling));
-        println!("csv: {}", csv.display());
-        if !a.no_png {
-            let png = a.out.join(format!("{}.png", sc.name));
-            let title = format!(
-                "{} — {} on {}, setpoint {} rad/s: {}",
-                sc.name, run.controller, params_name, cfg.setpoint, sc.description
-            );
-            plot::draw_scenario(&png, &run, &title)?;
-            println!("png: {}", png.display());
-        }
-        eprintln!(
-            "drill_sim: {} done in {:.2} s wall",
-            sc.name,
-            started.elapsed().as_secs_f64()
-        );
+        print!("{text}");
+        eprintln!("drill_sim: {} done in {secs:.2} s wall", sc.name);
     }
     Ok(())
 }

@@ -2,11 +2,12 @@
 //! with no brake, a sudden brake and a ramped brake; the cases run in parallel and each is
 //! summarised in one CSV row.
 
-use super::args::{ControllerArgs, ModelArgs};
+use super::args::{ControllerArgs, IntegratorArg, ModelArgs};
 use super::map::Grid;
 use super::model::Model;
 use super::CliError;
 use crate::model::BrakeCommand;
+use crate::params::Value;
 use crate::sim::map::STICK_THRESHOLD;
 use crate::sim::{simulate, window_metrics, Metrics, RunSpec, StickSlipRule};
 use clap::Args;
@@ -62,6 +63,14 @@ pub struct SweepArgs {
     /// Output directory.
     #[arg(long, default_value = "bags/sweep", value_name = "DIR")]
     pub out: PathBuf,
+    /// Control and integration period [s] [default: 1/--sample-rate with the open_loop
+    /// controller, whose voltage is constant so the period only records; else sim.dt].
+    #[arg(long, value_name = "SECONDS", value_parser = super::scenario::positive)]
+    pub dt: Option<f64>,
+    /// Integrator [default: rodas4 with the open_loop controller, which it steps across
+    /// periods at the accuracy of sim.rel_tol/abs_tol; else sim.integrator].
+    #[arg(long, value_enum, value_name = "NAME")]
+    pub integrator: Option<IntegratorArg>,
     /// Worker threads [default: the number of cores].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
     pub jobs: Option<u16>,
@@ -115,6 +124,23 @@ pub fn sweep_cmd(a: SweepArgs) -> Result<(), CliError> {
         wob_regulation: None,
         observer: false,
     })?;
+    // In open loop the period is only the recording's: the stiff integrator need not resolve
+    // the rig's L/R = 0.26 ms with 0.1 ms periods as RK4 must (params/lab_rig.yaml). A period
+    // or integrator set with -p is kept.
+    let given = |name: &str| a.model.param.iter().any(|s| s.starts_with(&format!("{name}=")));
+    let open_loop = a.controller == "open_loop";
+    let dt = a
+        .dt
+        .or((open_loop && !given("sim.dt")).then(|| 1.0 / a.sample_rate));
+    model.set_opt("--dt", "sim.dt", dt.map(Value::Double))?;
+    let integrator = a.integrator.map(|i| i.name()).or(
+        (open_loop && !given("sim.integrator")).then_some("rodas4"),
+    );
+    model.set_opt(
+        "--integrator",
+        "sim.integrator",
+        integrator.map(|s| Value::Str(s.into())),
+    )?;
     let p = model.plant_params();
     if a.brake_force > p.brake_max_force {
         return Err(CliError::Usage(format!(
