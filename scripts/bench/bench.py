@@ -8,7 +8,9 @@
    error target the fastest drill_sim setting that meets it is compared with the fastest
    setting of each scipy method that meets it. drill_sim's time is the simulation alone (its
    `--timing` line: no process start, no file output); scipy's is the solve_ivp calls alone.
-   Also the simulated seconds per wall second of the default rk4 and dopri5 runs.
+   drill_sim's candidates are rk4 at several steps, dopri5 and the stiff rodas4 at several
+   tolerances. Also the simulated seconds per wall second of the default rk4, dopri5 and rodas4
+   runs.
 2. The whole programme: `drill_sim sweep` (Table 4.4: 6 speeds x 3 brake modes x 60 s on the
    lab rig) and `drill_sim scenario all` (Table 3.2), process wall time.
 3. Map throughput in cells per second with --jobs 1 and 2, and the peak RSS of the map process.
@@ -53,6 +55,9 @@ REF_TOL = 1e-13
 TARGETS = [1e-3, 1e-5]
 DRILL_RK4_DT = [0.005, 0.0025, 0.002, 0.001, 0.0005, 0.00025]
 DRILL_DOPRI_TOL = [1e-4, 1e-6, 1e-8, 1e-10, 1e-12]
+# The stiff integrator (sim.integrator rodas4), at the same tolerances as dopri5.
+DRILL_STIFF = "rodas4"
+DRILL_STIFF_TOL = DRILL_DOPRI_TOL
 SCIPY = {"LSODA": [1e-6, 1e-8, 1e-10, 1e-12], "RK45": [1e-6, 1e-8, 1e-10], "DOP853": [1e-6, 1e-8, 1e-10]}
 MAP_GRID = ["--setpoints", "3:15:7", "--mu", "0.09,0.2,0.3,0.4"]
 
@@ -134,8 +139,8 @@ def drill_run(extra: list[str], dt: float, repeats: int, tmp: Path) -> tuple[np.
     return data["omega_bit"], best, evals
 
 
-def dopri_args(tol: float) -> list[str]:
-    return ["--integrator", "dopri5", "-p", f"sim.rel_tol={tol:g}", "-p", f"sim.abs_tol={tol:g}"]
+def dopri_args(tol: float, integrator: str = "dopri5") -> list[str]:
+    return ["--integrator", integrator, "-p", f"sim.rel_tol={tol:g}", "-p", f"sim.abs_tol={tol:g}"]
 
 
 def simulation_speed(repeats: int, tmp: Path) -> tuple[list[list[str]], dict]:
@@ -168,6 +173,9 @@ def simulation_speed(repeats: int, tmp: Path) -> tuple[list[list[str]], dict]:
     for tol in DRILL_DOPRI_TOL:
         w, wall, ev = drill_run(dopri_args(tol), GRID, repeats, tmp)
         drill.append(Measured(f"dopri5 tol {tol:g}", wall, float(np.max(np.abs(w - ref))), ev))
+    for tol in DRILL_STIFF_TOL:
+        w, wall, ev = drill_run(dopri_args(tol, DRILL_STIFF), GRID, repeats, tmp)
+        drill.append(Measured(f"{DRILL_STIFF} tol {tol:g}", wall, float(np.max(np.abs(w - ref))), ev))
     scipys: dict[str, list[Measured]] = {}
     for method, tols in SCIPY.items():
         scipys[method] = []
@@ -198,7 +206,8 @@ def simulation_speed(repeats: int, tmp: Path) -> tuple[list[list[str]], dict]:
                          f"drill_sim {fmt(d)}; scipy {fmt(m)}"])
     defaults = []
     for label, extra in [("rk4, dt 1 ms", ["--integrator", "rk4"]),
-                         ("dopri5, rtol 1e-8, atol 1e-10, dt 1 ms", ["--integrator", "dopri5"])]:
+                         ("dopri5, rtol 1e-8, atol 1e-10, dt 1 ms", ["--integrator", "dopri5"]),
+                         (f"{DRILL_STIFF}, rtol 1e-8, atol 1e-10, dt 1 ms", ["--integrator", DRILL_STIFF])]:
         cmd = [str(DRILL_SIM), "run", *FIG_ARGS, *extra, "--timing"]
         best = float("inf")
         for _ in range(repeats):
