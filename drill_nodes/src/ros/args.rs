@@ -19,6 +19,8 @@ pub struct RosArgs {
     /// `-p NAME:=VALUE`, the value still text (typed by the parameter's declaration).
     pub params: Vec<(String, String)>,
     pub log_level: Option<String>,
+    /// `-e/--enclave NAME`: the DDS Security enclave (see `security`).
+    pub enclave: Option<String>,
     /// Arguments outside the `--ros-args` sections.
     pub other: Vec<String>,
 }
@@ -61,9 +63,7 @@ impl RosArgs {
                     out.params.push(pair(&a, &v)?);
                 }
                 "--log-level" => out.log_level = Some(value("--log-level")?),
-                "-e" | "--enclave" => {
-                    value(&a)?;
-                }
+                "-e" | "--enclave" => out.enclave = Some(value(&a)?),
                 other => {
                     return Err(format!(
                         "--ros-args: unknown argument '{other}' (known: --params-file, -r/--remap, \
@@ -151,6 +151,7 @@ mod tests {
         assert_eq!(a.remap("drill/wob"), "drill/wob");
         assert_eq!(a.other, vec!["--foo", "--bar"]);
         assert_eq!(a.log_level.as_deref(), Some("debug"));
+        assert_eq!(parse("--ros-args -e /drill/plant").unwrap().enclave.as_deref(), Some("/drill/plant"));
     }
 
     #[test]

@@ -9,6 +9,7 @@ pub mod node;
 pub mod param_server;
 pub mod plant_node;
 pub mod qos;
+pub mod security;
 pub mod spectrum_node;
 
 pub use args::RosArgs;

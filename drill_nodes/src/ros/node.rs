@@ -8,7 +8,8 @@ use super::env::{DiscoveryRange, RosEnv};
 use super::param_server::ParamServer;
 use crate::params::{apply_file, parse_value, ParamSet};
 use ros2_client::builtin_interfaces::Time;
-use ros2_client::dds::rustdds::{DomainParticipantBuilder, Topic};
+use super::security::{participant, SecurityEnv};
+use ros2_client::dds::rustdds::Topic;
 use ros2_client::log::LogLevel;
 use ros2_client::rosout::RosoutRaw;
 use ros2_client::{Context, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile};
@@ -64,16 +65,8 @@ impl RosNode {
             .set_many(&changes)
             .map_err(|e| StartError(format!("--ros-args -p: {e}")))?;
 
-        let mut builder = DomainParticipantBuilder::new(env.domain_id);
-        if let Some(nets) = env.networks() {
-            builder = builder.with_only_networks(nets);
-        }
-        let participant = builder.build().map_err(|e| {
-            StartError(format!(
-                "DDS participant on domain {}: {e:?}",
-                env.domain_id
-            ))
-        })?;
+        let sec = SecurityEnv::from_env(args.enclave.as_deref()).map_err(StartError)?;
+        let (participant, security_note) = participant(&env, &sec).map_err(StartError)?;
         let context = Context::from_domain_participant(participant)
             .map_err(|e| StartError(format!("ROS context: {e:?}")))?;
         let node_name = NodeName::new(&namespace, &name)
@@ -119,6 +112,10 @@ impl RosNode {
                 LogLevel::Warn,
                 "ROS_AUTOMATIC_DISCOVERY_RANGE=OFF: RustDDS cannot disable discovery; keeping it on loopback",
             );
+        }
+        if let Some(note) = security_note {
+            let level = if note.warn { LogLevel::Warn } else { LogLevel::Info };
+            me.log(level, &note.text);
         }
         me.log(
             LogLevel::Info,
