@@ -44,6 +44,8 @@ help:
 	@echo "make soak   - the graph at 1 kHz for SOAK_HOURS=$(SOAK_HOURS) h of sim time; memory, rate, safety, bag checked"
 	@echo "make setup  - Python venv ($(VENV)), ROS 2 setup and release build of the Rust binaries"
 	@echo "make setup-ros - Jazzy wheels into $(VENV), colcon build of $(ROS_PKGS) in $(ROS_WS)/"
+	@echo "make keystore - DDS Security keystore in KEYSTORE=$(KEYSTORE) (README \"Running with DDS Security\")"
+	@echo "make security-build - the nodes with DDS Security, into $(SEC_TARGET)/release"
 	@echo "make colcon-build - colcon build of $(COLCON_PKGS) in $(ROS_WS)/ (ros2 run drill_nodes ...)"
 
 # Idempotent: pip runs only when requirements.txt changed; cargo's own no-op check is ~1 s,
@@ -110,8 +112,24 @@ test-python: $(STAMP) setup-ros colcon-build
 # The ROS 2 graph end to end (scripts/run_ros_tests.sh keeps DDS on loopback). drill_echo is a
 # test tool (drill_nodes/examples) that round-trips every drill_msgs type.
 test-ros: setup
-	cargo build --release --example drill_echo --quiet
+	cargo build --release --example drill_echo --example drill_probe --quiet
+	@if pkg-config --exists openssl 2>/dev/null; then $(MAKE) --no-print-directory security-build; \
+	  else echo "test-ros: libssl-dev/pkg-config missing: tests/ros/test_security.py will skip"; fi
 	scripts/run_ros_tests.sh
+
+# DDS Security (README "Running with DDS Security"): the node binaries and the drill_probe test
+# tool with the `security` feature (RustDDS's plugins, linked to libssl), in a target dir of their
+# own so that target/release stays the default build, which needs no libssl.
+SEC_TARGET := target/security
+# Phony: `keystore` is also the directory it makes, which must not make it "up to date".
+.PHONY: security-build keystore
+security-build:
+	CARGO_TARGET_DIR=$(SEC_TARGET) cargo build --release --features security --bins --example drill_probe --quiet
+
+# An sros2-style keystore with one enclave per node, the operator and a monitor.
+KEYSTORE ?= keystore
+keystore:
+	scripts/security/make_keystore.sh $(KEYSTORE)
 
 # The graph on the current ROS_DOMAIN_ID (env.sh keeps discovery on this machine) until Ctrl-C.
 PARAMS ?= params/field.yaml
