@@ -24,7 +24,8 @@ At the end (exit 1 if any check fails, each printed with its figures):
   change with what else the machine is doing). The wall rate is reported beside it;
 - every spectrum's measured sample rate within 0.5 % of 1 kHz (a gap in what the spectrum
   node received would lower it);
-- the bag: every /joint_states stamp from the first recorded to the last is there, once.
+- the bag: every /joint_states stamp from the first recorded to the last is there, once, and
+  on the plant's 1 ms step grid to the nanosecond (a clock summed step by step drifts off it).
 The table goes to stdout and OUT/soak.md."""
 
 from __future__ import annotations
@@ -175,7 +176,10 @@ def main(argv=None) -> int:
     first, last = int(stamps.min()), int(stamps.max())
     expected = (last - first) // PERIOD_NS + 1
     distinct = np.unique(stamps).size
-    off_grid = int(np.count_nonzero((stamps - first) % PERIOD_NS))
+    # The plant's clock is the step count times sim.dt: every stamp a whole number of periods.
+    rem = stamps % PERIOD_NS
+    off = np.minimum(rem, PERIOD_NS - rem)
+    off_grid, worst_off = int(np.count_nonzero(off)), int(off.max())
 
     checks: list[tuple[str, bool, str]] = []
     checks.append(("every node ran to the end and exited 0 on SIGINT", all(v == 0 for v in rc.values()),
@@ -203,7 +207,8 @@ def main(argv=None) -> int:
                    f"{len(spectra)} spectra, sample rate {min(rates):.2f}-{max(rates):.2f} Hz"))
     checks.append(("bag lost nothing", distinct == expected == len(stamps) and off_grid == 0,
                    f"{len(stamps)} /joint_states recorded, {distinct} distinct stamps, {expected} expected "
-                   f"from {first / 1e9:.3f} s to {last / 1e9:.3f} s, {off_grid} off the 1 ms grid"))
+                   f"from {first / 1e9:.3f} s to {last / 1e9:.3f} s, {off_grid} off the 1 ms grid "
+                   f"(by up to {worst_off} ns)"))
 
     head = (f"Soak: field set, plant at {RATE:.0f} Hz of sim time, {a.sim_hours} h simulated "
             f"({last / 1e9 / 3600:.3f} h recorded) in {wall / 60:.1f} min wall, lockstep, at most {a.rtf}x; "

@@ -12,6 +12,9 @@ pub struct LivePlant {
     plant: DrillString,
     x: State,
     t: f64,
+    /// What `t` lost to rounding so far (Kahan): a clock summed step by step drifts 1 µs off
+    /// the step grid in 2 h at 1 kHz (found by the soak run), and stamps must stay on it.
+    t_lost: f64,
     brake: BrakeActuator,
     dopri: Option<Dopri5>,
     stiff: Option<Rosenbrock<{ crate::model::N_STATES }>>,
@@ -63,6 +66,7 @@ impl LivePlant {
             plant: DrillString::new(p),
             x: State::zeros(),
             t: 0.0,
+            t_lost: 0.0,
             brake: BrakeActuator::new(p.brake_max_force),
             dopri: (p.sim_integrator == "dopri5")
                 .then(|| Dopri5::new(p.sim_rel_tol, p.sim_abs_tol)),
@@ -123,7 +127,8 @@ impl LivePlant {
             plant: &self.plant,
             inputs: self.inputs(),
         };
-        let t1 = self.t + dt;
+        let dt_kept = dt - self.t_lost;
+        let t1 = self.t + dt_kept;
         let next = if let Some(r) = self.stiff.as_mut() {
             let same = self.held == Some(sys.inputs);
             self.held = Some(sys.inputs);
@@ -140,6 +145,7 @@ impl LivePlant {
             return Err(SimError::Diverged(self.t));
         }
         self.x = next;
+        self.t_lost = (t1 - self.t) - dt_kept;
         self.t = t1;
         Ok(())
     }
@@ -173,6 +179,20 @@ mod tests {
     use crate::control::ControlStack;
     use crate::params::ParamSet;
     use crate::sim::{simulate, RunSpec};
+
+    /// The clock stays on the step grid: after 100 000 steps of 1 ms it reads n·dt to the last
+    /// bit (a plain running sum is 1.1e-10 s off by then, and 1 µs after 2 h).
+    #[test]
+    fn the_clock_is_the_step_count_times_dt() {
+        let p = PlantParams::from_set(&ParamSet::new(PlantParams::SPECS));
+        let mut live = LivePlant::new(&p);
+        for n in 1..=100_000u32 {
+            live.step(1e-3).unwrap();
+            if n % 10_000 == 0 {
+                assert_eq!(live.time(), n as f64 * 1e-3, "after {n} steps");
+            }
+        }
+    }
 
     /// Stepped from outside with the same controller, the live plant follows the batch runner
     /// sample for sample: the node and drill_sim simulate the same string.
