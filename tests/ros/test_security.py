@@ -199,11 +199,12 @@ def try_setpoint(s, keystore, enclave):
     return {"t0": t0, "events": ev}
 
 
-def operator_setpoint(s, value, until, attempts=3):
+def operator_setpoint(s, value, until, attempts=6):
     """The operator's setpoint through the probe until the observer sees `until` hold. A fresh
     secured participant's writer is now and then matched without its samples ever arriving
     (RustDDS 0.15.1, seen in about one run in three on this loaded machine), so a new probe is
-    tried, at most `attempts` times; each attempt is judged by the plant's state alone."""
+    tried, at most `attempts` times (six: this is called eight times a run, and three allowed a
+    failed run in about four); each attempt is judged by the plant's state alone."""
     w = s["watch"]
     tried = []
     for _ in range(attempts):
