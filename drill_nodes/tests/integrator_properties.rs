@@ -1,4 +1,4 @@
-//! Properties of both integrators (rk4, dopri5) on the plant, over random plants far beyond the
+//! Properties of the integrators (rk4, dopri5, rodas4) on the plant, over random plants far beyond the
 //! two parameter files: what they compute stays finite and bounded when the exact solution is.
 //!
 //! The bounds come from the plant's storage function
@@ -19,7 +19,7 @@
 //! relative to the plant's stiffness: h = cfl / ‖A‖_F, with A the Jacobian in energy
 //! coordinates (‖A‖₂ ≤ ‖A‖_F, and RK4's stability interval on the imaginary axis is 2√2).
 
-use drill_core::integrate::{rk4_step, Dopri5, Dopri5Error};
+use drill_core::integrate::{rk4_step, Dopri5, Dopri5Error, Rosenbrock, RosenbrockError, RODAS4};
 use drill_core::model::{idx, DrillString, ForceProfile, HeldInputs, Inputs, PlantParams, State};
 use proptest::prelude::*;
 
@@ -176,12 +176,15 @@ fn equilibrium(p: &DrillString, v: f64) -> State {
 enum Method {
     Rk4,
     Dopri5(Dopri5),
+    Rodas4(Rosenbrock<5>),
 }
 
 impl Method {
-    fn new(rel_tol: Option<f64>) -> Self {
+    /// rk4 without a tolerance; with one, dopri5, or rodas4 if `stiff`.
+    fn new(rel_tol: Option<f64>, stiff: bool) -> Self {
         match rel_tol {
             None => Method::Rk4,
+            Some(tol) if stiff => Method::Rodas4(Rosenbrock::new(&RODAS4, tol, tol * 1e-3)),
             Some(tol) => Method::Dopri5(Dopri5::new(tol, tol * 1e-3)),
         }
     }
@@ -202,7 +205,7 @@ impl Method {
     fn two_step(&self) -> Option<f64> {
         match self {
             Method::Rk4 => Some(1e-12),
-            Method::Dopri5(_) => None,
+            Method::Dopri5(_) | Method::Rodas4(_) => None,
         }
     }
 
@@ -226,6 +229,18 @@ impl Method {
                 Err(Dopri5Error::StepTooSmall { .. }) => Ok(None),
                 Err(e) => Err(TestCaseError::fail(format!("dopri5 at t = {t}: {e}"))),
             },
+            // Restarted every period: each answer is a step's end, not an interpolant. A step
+            // floor well above rounding ends a crawl through a sliding mode early, as the
+            // budget does for dopri5 (a single call could otherwise take millions of steps).
+            Method::Rodas4(r) => match {
+                r.h_min = 1e-7 * period;
+                r.integrate(sys, t, x, t + period)
+            } {
+                Ok(_) if r.stats.evaluations > 200_000 => Ok(None),
+                Ok(x) => Ok(Some(x)),
+                Err(RosenbrockError::StepTooSmall { .. }) => Ok(None),
+                Err(e) => Err(TestCaseError::fail(format!("rodas4 at t = {t}: {e}"))),
+            },
         }
     }
 }
@@ -235,7 +250,7 @@ impl Method {
 fn period(method: &Method, h: f64, dopri_periods: f64) -> f64 {
     match method {
         Method::Rk4 => h,
-        Method::Dopri5(_) => h * dopri_periods,
+        Method::Dopri5(_) | Method::Rodas4(_) => h * dopri_periods,
     }
 }
 
@@ -262,12 +277,13 @@ proptest! {
         cfl in 0.05..0.9f64,
         rel_tol in prop_oneof![Just(None), log_uniform(1e-10, 1e-5).prop_map(Some)],
         dopri_periods in 1.0..50.0f64,
+        stiff in any::<bool>(),
         periods in 100usize..400,
     ) {
         let plant = draw.build();
         let sys = HeldInputs { plant: &plant, inputs: held(0.0) };
         let h = cfl / stiffness(&plant, draw.contact_viscous);
-        let mut method = Method::new(rel_tol);
+        let mut method = Method::new(rel_tol, stiff);
         let dt = period(&method, h, dopri_periods);
         let e0 = storage(&plant, &x0);
         let bound = e0 * (1.0 + method.tolerance());
@@ -301,11 +317,12 @@ proptest! {
         cfl in 0.05..0.9f64,
         rel_tol in prop_oneof![Just(None), log_uniform(1e-10, 1e-5).prop_map(Some)],
         dopri_periods in 1.0..50.0f64,
+        stiff in any::<bool>(),
         holds in prop::collection::vec((-1.0..1.0f64, 1usize..100), 2..8),
     ) {
         let plant = draw.linear().build();
         let h = cfl / stiffness(&plant, 0.0);
-        let mut method = Method::new(rel_tol);
+        let mut method = Method::new(rel_tol, stiff);
         let dt = period(&method, h, dopri_periods);
         // The voltage whose no-load speed is 30 rad/s.
         let v_max = 30.0 * (plant.ke + plant.r * (plant.c_top.high + plant.c_bit.high) / plant.kt);
@@ -349,12 +366,13 @@ proptest! {
         cfl in 0.05..0.9f64,
         rel_tol in prop_oneof![Just(None), log_uniform(1e-10, 1e-5).prop_map(Some)],
         dopri_periods in 1.0..50.0f64,
+        stiff in any::<bool>(),
         fraction in -1.0..1.0f64,
         periods in 100usize..1000,
     ) {
         let plant = draw.linear().build();
         let h = cfl / stiffness(&plant, 0.0);
-        let mut method = Method::new(rel_tol);
+        let mut method = Method::new(rel_tol, stiff);
         let dt = period(&method, h, dopri_periods);
         let v = fraction * 30.0 * (plant.ke + plant.r * (plant.c_top.high + plant.c_bit.high) / plant.kt);
         let eq = equilibrium(&plant, v);
