@@ -49,28 +49,17 @@ impl Snapshot {
     }
 }
 
-fn stiff_integrator(p: &PlantParams) -> Option<Rosenbrock<{ crate::model::N_STATES }>> {
-    match Integrator::from_params(p) {
-        Integrator::Rosenbrock {
-            tableau,
-            rel_tol,
-            abs_tol,
-        } => Some(Rosenbrock::new(tableau, rel_tol, abs_tol)),
-        _ => None,
-    }
-}
-
 impl LivePlant {
     pub fn new(p: &PlantParams) -> Self {
+        let (dopri, stiff) = Integrator::from_params(p).build();
         Self {
             plant: DrillString::new(p),
             x: State::zeros(),
             t: 0.0,
             t_lost: 0.0,
             brake: BrakeActuator::new(p.brake_max_force),
-            dopri: (p.sim_integrator == "dopri5")
-                .then(|| Dopri5::new(p.sim_rel_tol, p.sim_abs_tol)),
-            stiff: stiff_integrator(p),
+            dopri,
+            stiff,
             held: None,
             armature_voltage: 0.0,
             weight_on_bit: 0.0,
@@ -82,9 +71,7 @@ impl LivePlant {
     pub fn reconfigure(&mut self, p: &PlantParams) {
         let profile_force = self.brake.force_at(self.t);
         self.plant = DrillString::new(p);
-        self.dopri =
-            (p.sim_integrator == "dopri5").then(|| Dopri5::new(p.sim_rel_tol, p.sim_abs_tol));
-        self.stiff = stiff_integrator(p);
+        (self.dopri, self.stiff) = Integrator::from_params(p).build();
         self.held = None;
         self.friction_coefficient = p.bit_rock_friction_coefficient;
         let mut brake = BrakeActuator::new(p.brake_max_force);

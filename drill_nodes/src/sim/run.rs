@@ -42,6 +42,19 @@ impl Integrator {
             _ => Integrator::Rk4,
         }
     }
+
+    /// The integrator's working state: the adaptive one it names, if any. RK4 has none.
+    pub fn build(&self) -> (Option<Dopri5>, Option<Rosenbrock<{ crate::model::N_STATES }>>) {
+        match *self {
+            Integrator::Rk4 => (None, None),
+            Integrator::Dopri5 { rel_tol, abs_tol } => (Some(Dopri5::new(rel_tol, abs_tol)), None),
+            Integrator::Rosenbrock {
+                tableau,
+                rel_tol,
+                abs_tol,
+            } => (None, Some(Rosenbrock::new(tableau, rel_tol, abs_tol))),
+        }
+    }
 }
 
 /// One simulated experiment.
@@ -125,18 +138,7 @@ pub fn simulate(
     let mut events = spec.brake_events.clone();
     events.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut next_event = 0;
-    let mut dopri = match spec.integrator {
-        Integrator::Dopri5 { rel_tol, abs_tol } => Some(Dopri5::new(rel_tol, abs_tol)),
-        _ => None,
-    };
-    let mut stiff = match spec.integrator {
-        Integrator::Rosenbrock {
-            tableau,
-            rel_tol,
-            abs_tol,
-        } => Some(Rosenbrock::new(tableau, rel_tol, abs_tol)),
-        _ => None,
-    };
+    let (mut dopri, mut stiff) = spec.integrator.build();
     let mut held: Option<Inputs> = None;
     ctrl.reset();
     let mut last_wob = 0.0;
