@@ -18,9 +18,7 @@ use drill_core::ros::{qos, type_name, RosArgs, RosEnv};
 use drill_msgs::sensor_msgs::msg::JointState;
 use drill_msgs::srv::{TriggerBrakeRequest, TriggerBrakeResponse};
 use drill_msgs::std_msgs::msg::Float64;
-use ros2_client::{
-    Context, Name, Node, NodeName, NodeOptions, ServiceMapping, ServiceTypeName,
-};
+use ros2_client::{Context, Name, Node, NodeName, NodeOptions, ServiceMapping, ServiceTypeName};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -213,7 +211,12 @@ fn act(
                 }
             }
         }
-        _ => return Err("usage: drill_probe publish TOPIC VALUE SECONDS | brake SECONDS [release] | watch".into()),
+        _ => {
+            return Err(
+                "usage: drill_probe publish TOPIC VALUE SECONDS | brake SECONDS [release] | watch"
+                    .into(),
+            )
+        }
     }
     Ok(())
 }

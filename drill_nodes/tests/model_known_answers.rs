@@ -95,7 +95,11 @@ fn free_vibration_frequency_rodas4(mut p: PlantParams) -> f64 {
         n += 1;
     }
     // Continuing, it took steps of its own, far fewer than the output instants.
-    assert!(r.stats.accepted * 2 < n as u64, "{:?} for {n} outputs", r.stats);
+    assert!(
+        r.stats.accepted * 2 < n as u64,
+        "{:?} for {n} outputs",
+        r.stats
+    );
     20.0 / (crossings[20] - crossings[0])
 }
 
@@ -354,7 +358,8 @@ fn analytic_jacobian_matches_differences_of_the_right_hand_side() {
                 let (mut up, mut dn) = (x, x);
                 up[c] += d;
                 dn[c] -= d;
-                let col = (plant.derivatives(t, &up, &u) - plant.derivatives(t, &dn, &u)) / (2.0 * d);
+                let col =
+                    (plant.derivatives(t, &up, &u) - plant.derivatives(t, &dn, &u)) / (2.0 * d);
                 for r in 0..5 {
                     let tol = 1e-5 * (1.0 + jac[(r, c)].abs());
                     assert!(
@@ -366,8 +371,12 @@ fn analytic_jacobian_matches_differences_of_the_right_hand_side() {
                 }
             }
             let d = 1e-6;
-            let ft = (plant.derivatives(t + d, &x, &u) - plant.derivatives(t - d, &x, &u)) / (2.0 * d);
-            assert!((f_t - ft).norm() < 1e-5 * (1.0 + ft.norm()), "{file} {law}: {f_t} vs {ft}");
+            let ft =
+                (plant.derivatives(t + d, &x, &u) - plant.derivatives(t - d, &x, &u)) / (2.0 * d);
+            assert!(
+                (f_t - ft).norm() < 1e-5 * (1.0 + ft.norm()),
+                "{file} {law}: {f_t} vs {ft}"
+            );
         }
     }
 }

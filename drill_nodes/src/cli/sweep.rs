@@ -127,15 +127,20 @@ pub fn sweep_cmd(a: SweepArgs) -> Result<(), CliError> {
     // In open loop the period is only the recording's: the stiff integrator need not resolve
     // the rig's L/R = 0.26 ms with 0.1 ms periods as RK4 must (params/lab_rig.yaml). A period
     // or integrator set with -p is kept.
-    let given = |name: &str| a.model.param.iter().any(|s| s.starts_with(&format!("{name}=")));
+    let given = |name: &str| {
+        a.model
+            .param
+            .iter()
+            .any(|s| s.starts_with(&format!("{name}=")))
+    };
     let open_loop = a.controller == "open_loop";
-    let dt = a
-        .dt
-        .or((open_loop && !given("sim.dt")).then(|| 1.0 / a.sample_rate));
+    let dt =
+        a.dt.or((open_loop && !given("sim.dt")).then(|| 1.0 / a.sample_rate));
     model.set_opt("--dt", "sim.dt", dt.map(Value::Double))?;
-    let integrator = a.integrator.map(|i| i.name()).or(
-        (open_loop && !given("sim.integrator")).then_some("rodas4"),
-    );
+    let integrator = a
+        .integrator
+        .map(|i| i.name())
+        .or((open_loop && !given("sim.integrator")).then_some("rodas4"));
     model.set_opt(
         "--integrator",
         "sim.integrator",

@@ -75,7 +75,11 @@ fn observer_system(
 
 /// The zero-order-hold discretisation: exp of the augmented [[A, B], [0, 0]] dt holds
 /// e^{A dt} and ∫ e^{A s} ds B in its top rows (Van Loan 1978).
-fn zero_order_hold(a: &Matrix4<f64>, b: &Matrix4x2<f64>, dt: f64) -> (Matrix4<f64>, Matrix4x2<f64>) {
+fn zero_order_hold(
+    a: &Matrix4<f64>,
+    b: &Matrix4x2<f64>,
+    dt: f64,
+) -> (Matrix4<f64>, Matrix4x2<f64>) {
     let mut aug = SMatrix::<f64, 6, 6>::zeros();
     aug.fixed_view_mut::<4, 4>(0, 0).copy_from(&(a * dt));
     aug.fixed_view_mut::<4, 2>(0, 4).copy_from(&(b * dt));
@@ -216,7 +220,10 @@ mod tests {
             obs.z = z0;
             let est = obs.update(tm, w1m, dt);
             // The regime is the one at the start; the reference holds it over the period too.
-            let (c1, c2) = (plant.c_top.coefficient(z0[0]), plant.c_bit.coefficient(z0[2]));
+            let (c1, c2) = (
+                plant.c_top.coefficient(z0[0]),
+                plant.c_bit.coefficient(z0[2]),
+            );
             let (m, l) = (&plant, obs.gain());
             let f = |_t: f64, z: &Vector4<f64>| {
                 Vector4::new(

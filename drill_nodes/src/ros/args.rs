@@ -151,7 +151,13 @@ mod tests {
         assert_eq!(a.remap("drill/wob"), "drill/wob");
         assert_eq!(a.other, vec!["--foo", "--bar"]);
         assert_eq!(a.log_level.as_deref(), Some("debug"));
-        assert_eq!(parse("--ros-args -e /drill/plant").unwrap().enclave.as_deref(), Some("/drill/plant"));
+        assert_eq!(
+            parse("--ros-args -e /drill/plant")
+                .unwrap()
+                .enclave
+                .as_deref(),
+            Some("/drill/plant")
+        );
     }
 
     #[test]

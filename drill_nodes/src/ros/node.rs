@@ -6,9 +6,9 @@
 use super::args::RosArgs;
 use super::env::{DiscoveryRange, RosEnv};
 use super::param_server::ParamServer;
+use super::security::{participant, SecurityEnv};
 use crate::params::{apply_file, parse_value, ParamSet};
 use ros2_client::builtin_interfaces::Time;
-use super::security::{participant, SecurityEnv};
 use ros2_client::dds::rustdds::Topic;
 use ros2_client::log::LogLevel;
 use ros2_client::rosout::RosoutRaw;
@@ -114,7 +114,11 @@ impl RosNode {
             );
         }
         if let Some(note) = security_note {
-            let level = if note.warn { LogLevel::Warn } else { LogLevel::Info };
+            let level = if note.warn {
+                LogLevel::Warn
+            } else {
+                LogLevel::Info
+            };
             me.log(level, &note.text);
         }
         me.log(

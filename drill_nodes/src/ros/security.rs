@@ -52,7 +52,9 @@ pub enum Decision {
         strategy: Strategy,
     },
     /// Permissive and a file is missing: unsecured, with the reason to log.
-    Unsecured { reason: String },
+    Unsecured {
+        reason: String,
+    },
 }
 
 impl SecurityEnv {
@@ -66,15 +68,15 @@ impl SecurityEnv {
         get: impl Fn(&str) -> Option<String>,
         cli_enclave: Option<&str>,
     ) -> Result<Self, String> {
-        let val = |k: &str| get(k).map(|s| s.trim().to_string()).filter(|s| !s.is_empty());
+        let val = |k: &str| {
+            get(k)
+                .map(|s| s.trim().to_string())
+                .filter(|s| !s.is_empty())
+        };
         let enable = match val("ROS_SECURITY_ENABLE").as_deref() {
             None | Some("false") => false,
             Some("true") => true,
-            Some(s) => {
-                return Err(format!(
-                    "ROS_SECURITY_ENABLE='{s}': must be true or false"
-                ))
-            }
+            Some(s) => return Err(format!("ROS_SECURITY_ENABLE='{s}': must be true or false")),
         };
         let strategy = match val("ROS_SECURITY_STRATEGY").as_deref() {
             None | Some("Permissive") => Strategy::Permissive,
@@ -111,9 +113,10 @@ impl SecurityEnv {
 
     /// The enclave's directory, `KEYSTORE/enclaves/NAME`.
     pub fn enclave_dir(&self) -> Option<PathBuf> {
-        self.keystore
-            .as_ref()
-            .map(|k| k.join("enclaves").join(self.enclave.trim_start_matches('/')))
+        self.keystore.as_ref().map(|k| {
+            k.join("enclaves")
+                .join(self.enclave.trim_start_matches('/'))
+        })
     }
 
     /// On, off or (Permissive only) unsecured for a missing file; an error names what is wrong.
@@ -173,7 +176,8 @@ fn plausible(name: &str, bytes: &[u8]) -> Result<(), &'static str> {
     let ok = match name {
         "key.pem" => text.contains("-----BEGIN") && text.contains("PRIVATE KEY-----"),
         n if n.ends_with(".pem") => {
-            text.contains("-----BEGIN CERTIFICATE-----") && text.contains("-----END CERTIFICATE-----")
+            text.contains("-----BEGIN CERTIFICATE-----")
+                && text.contains("-----END CERTIFICATE-----")
         }
         // openssl smime -sign: a multipart/signed S/MIME message with its signature part.
         _ => text.contains("pkcs7-signature") && text.contains("<dds"),
@@ -247,10 +251,9 @@ pub fn participant(
 fn secure(b: DomainParticipantBuilder, dir: &Path) -> Result<DomainParticipantBuilder, String> {
     use ros2_client::dds::rustdds::DomainParticipantSecurityConfigFiles;
     // sros2 writes unencrypted keys (RustDDS cannot decrypt a protected one yet).
-    Ok(b.builtin_security(DomainParticipantSecurityConfigFiles::with_ros_default_names(
-        dir,
-        String::new(),
-    )))
+    Ok(b.builtin_security(
+        DomainParticipantSecurityConfigFiles::with_ros_default_names(dir, String::new()),
+    ))
 }
 
 #[cfg(not(feature = "security"))]
@@ -274,7 +277,10 @@ mod tests {
 
     fn keystore(enclave: &str, files: &[&str]) -> tempfile::TempDir {
         let d = tempfile::tempdir().unwrap();
-        let e = d.path().join("enclaves").join(enclave.trim_start_matches('/'));
+        let e = d
+            .path()
+            .join("enclaves")
+            .join(enclave.trim_start_matches('/'));
         std::fs::create_dir_all(&e).unwrap();
         for f in files {
             let text = match *f {
@@ -300,7 +306,9 @@ mod tests {
         ] {
             assert!(sec(&[(k, v)], None).unwrap_err().contains(k));
         }
-        assert!(sec(&[], Some("drill/plant")).unwrap_err().contains("absolute"));
+        assert!(sec(&[], Some("drill/plant"))
+            .unwrap_err()
+            .contains("absolute"));
         assert!(sec(&[], Some("/drill/../x")).is_err());
     }
 
@@ -340,7 +348,12 @@ mod tests {
         )
         .unwrap();
         assert_eq!(s.enclave, "/c");
-        assert_eq!(sec(&[("ROS_SECURITY_ENCLAVE", "/a")], None).unwrap().enclave, "/a");
+        assert_eq!(
+            sec(&[("ROS_SECURITY_ENCLAVE", "/a")], None)
+                .unwrap()
+                .enclave,
+            "/a"
+        );
         assert_eq!(sec(&[], None).unwrap().enclave, "/");
     }
 
@@ -358,7 +371,10 @@ mod tests {
             .unwrap()
             .decide(true)
             .unwrap_err();
-        assert!(e.contains("Enforce") && e.contains("drill/plant/governance.p7s"), "{e}");
+        assert!(
+            e.contains("Enforce") && e.contains("drill/plant/governance.p7s"),
+            "{e}"
+        );
         match sec(&vars("Permissive"), Some("/drill/plant"))
             .unwrap()
             .decide(true)
@@ -366,10 +382,16 @@ mod tests {
             Ok(Decision::Unsecured { reason }) => assert!(reason.contains("governance.p7s")),
             other => panic!("{other:?}"),
         }
-        let e = sec(&[("ROS_SECURITY_ENABLE", "true"), ("ROS_SECURITY_STRATEGY", "Enforce")], None)
-            .unwrap()
-            .decide(true)
-            .unwrap_err();
+        let e = sec(
+            &[
+                ("ROS_SECURITY_ENABLE", "true"),
+                ("ROS_SECURITY_STRATEGY", "Enforce"),
+            ],
+            None,
+        )
+        .unwrap()
+        .decide(true)
+        .unwrap_err();
         assert!(e.contains("ROS_SECURITY_KEYSTORE"), "{e}");
     }
 
@@ -388,7 +410,10 @@ mod tests {
         .unwrap()
         .decide(true)
         .unwrap_err();
-        assert!(e.contains("drill/plant/cert.pem") && e.contains("certificate"), "{e}");
+        assert!(
+            e.contains("drill/plant/cert.pem") && e.contains("certificate"),
+            "{e}"
+        );
     }
 
     #[test]
