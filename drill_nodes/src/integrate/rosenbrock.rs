@@ -20,7 +20,7 @@ pub trait StiffSystem<const N: usize>: OdeSystem<N> {
 /// (I/(hγ) − J) k_i = f(t + α_i h, x + Σ_j a_ij k_j) + Σ_j (c_ij/h) k_j + h γ_i ∂f/∂t
 /// x_new = x + Σ m_i k_i,   error = Σ e_i k_i
 /// ```
-#[derive(Debug)]
+#[derive(Debug, PartialEq)]
 pub struct Tableau {
     pub name: &'static str,
     pub stages: usize,
@@ -84,16 +84,51 @@ pub const RODAS4: Tableau = Tableau {
         [0.0; 6],
         [1.544, 0.0, 0.0, 0.0, 0.0, 0.0],
         [0.9466785280815826, 0.2557011698983284, 0.0, 0.0, 0.0, 0.0],
-        [3.314825187068521, 2.896124015972201, 0.9986419139977817, 0.0, 0.0, 0.0],
-        [1.221224509226641, 6.019134481288629, 12.53708332932087, -0.687886036105895, 0.0, 0.0],
-        [1.221224509226641, 6.019134481288629, 12.53708332932087, -0.687886036105895, 1.0, 0.0],
+        [
+            3.314825187068521,
+            2.896124015972201,
+            0.9986419139977817,
+            0.0,
+            0.0,
+            0.0,
+        ],
+        [
+            1.221224509226641,
+            6.019134481288629,
+            12.53708332932087,
+            -0.687886036105895,
+            0.0,
+            0.0,
+        ],
+        [
+            1.221224509226641,
+            6.019134481288629,
+            12.53708332932087,
+            -0.687886036105895,
+            1.0,
+            0.0,
+        ],
     ],
     c: [
         [0.0; 6],
         [-5.6688, 0.0, 0.0, 0.0, 0.0, 0.0],
         [-2.430093356833875, -0.2063599157091915, 0.0, 0.0, 0.0, 0.0],
-        [-0.1073529058151375, -9.594562251023355, -20.47028614809616, 0.0, 0.0, 0.0],
-        [7.496443313967647, -10.24680431464352, -33.99990352819905, 11.7089089320616, 0.0, 0.0],
+        [
+            -0.1073529058151375,
+            -9.594562251023355,
+            -20.47028614809616,
+            0.0,
+            0.0,
+            0.0,
+        ],
+        [
+            7.496443313967647,
+            -10.24680431464352,
+            -33.99990352819905,
+            11.7089089320616,
+            0.0,
+            0.0,
+        ],
         [
             8.083246795921522,
             -7.981132988064893,
@@ -158,6 +193,19 @@ pub struct Rosenbrock<const N: usize> {
     /// The end time of the last call, which a continuing call must start from.
     answered: Option<f64>,
     rejected_last: bool,
+    /// The last accepted step's size and error, for the predictive step-size controller.
+    last_accepted: Option<(f64, f64)>,
+    known: Known,
+}
+
+/// The built-in tableaux, recognised at construction so that each gets a step compiled with
+/// its coefficients as constants: the stage loops unroll and the zero coefficients vanish,
+/// which halves the cost of a step beside reading the coefficients at run time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Known {
+    Rodas3,
+    Rodas4,
+    Other,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -183,6 +231,14 @@ impl<const N: usize> Rosenbrock<N> {
             prev: None,
             answered: None,
             rejected_last: false,
+            last_accepted: None,
+            known: if *tableau == RODAS4 {
+                Known::Rodas4
+            } else if *tableau == RODAS3 {
+                Known::Rodas3
+            } else {
+                Known::Other
+            },
         }
     }
 
@@ -225,10 +281,15 @@ impl<const N: usize> Rosenbrock<N> {
             self.x = *x0;
             self.lin = None;
             self.prev = None;
+            self.last_accepted = None;
         }
         if t1 <= t0 {
             self.answered = Some(t0);
-            return Ok(if continuing { self.interpolate(t0) } else { *x0 });
+            return Ok(if continuing {
+                self.interpolate(t0)
+            } else {
+                *x0
+            });
         }
         let span = t1 - t0;
         while self.t < t1 {
@@ -246,16 +307,15 @@ impl<const N: usize> Rosenbrock<N> {
         Ok(x)
     }
 
-    fn linearization<S: StiffSystem<N> + ?Sized>(&mut self, sys: &S) -> Linearization<N> {
-        if let Some(l) = self.lin {
-            return l;
+    /// f, J and ∂f/∂t at the current point, computed once per point.
+    fn linearization<S: StiffSystem<N> + ?Sized>(&mut self, sys: &S) -> &Linearization<N> {
+        if self.lin.is_none() {
+            let (f, jac, f_t) = sys.linearize(self.t, &self.x);
+            self.stats.evaluations += 1;
+            self.stats.jacobians += 1;
+            self.lin = Some(Linearization { f, jac, f_t });
         }
-        let (f, jac, f_t) = sys.linearize(self.t, &self.x);
-        self.stats.evaluations += 1;
-        self.stats.jacobians += 1;
-        let l = Linearization { f, jac, f_t };
-        self.lin = Some(l);
-        l
+        self.lin.as_ref().expect("set above")
     }
 
     fn interpolate(&self, t: f64) -> SVector<f64, N> {
@@ -282,11 +342,31 @@ impl<const N: usize> Rosenbrock<N> {
         land: bool,
         span: f64,
     ) -> Result<(), RosenbrockError> {
-        let tab = self.tableau;
-        let lin = self.linearization(sys);
-        if self.h <= 0.0 {
-            self.h = self.initial_step(&lin.f, span);
+        match self.known {
+            Known::Rodas4 => self.attempt(sys, &RODAS4, t1, land, span),
+            Known::Rodas3 => self.attempt(sys, &RODAS3, t1, land, span),
+            Known::Other => self.attempt(sys, self.tableau, t1, land, span),
         }
+    }
+
+    /// The step itself, inlined into each of `step_once`'s arms so that a constant tableau's
+    /// coefficients fold.
+    #[inline(always)]
+    fn attempt<S: StiffSystem<N> + ?Sized>(
+        &mut self,
+        sys: &S,
+        tab: &Tableau,
+        t1: f64,
+        land: bool,
+        span: f64,
+    ) -> Result<(), RosenbrockError> {
+        self.linearization(sys);
+        if self.h <= 0.0 {
+            let f = self.lin.as_ref().expect("linearized").f;
+            self.h = self.initial_step(&f, span);
+        }
+        // Borrowed, not copied: the field is disjoint from those the step updates.
+        let lin = self.lin.as_ref().expect("linearized");
         let h = self.h.min(self.h_max);
         let remaining = t1 - self.t;
         let landing = land && h >= remaining * (1.0 - 1e-10);
@@ -296,7 +376,12 @@ impl<const N: usize> Rosenbrock<N> {
         for i in 0..N {
             g[(i, i)] += diag;
         }
-        let lu = SmallLu::factor(&g);
+        // The stages' solves are sequential (each needs the last k), so a triangular solve's
+        // chain of dependent operations would set their pace; the inverse, from N independent
+        // solves that overlap in the CPU, turns each stage's solve into a product whose rows
+        // are independent. G is well conditioned here (its diagonal carries 1/(hγ)).
+        let inv = SmallLu::factor(&g).map(|lu| lu.inverse());
+        let inv_step = 1.0 / step;
         let mut k = [SVector::<f64, N>::zeros(); MAX_STAGES];
         let mut f_stage = lin.f;
         for i in 0..tab.stages {
@@ -313,15 +398,15 @@ impl<const N: usize> Rosenbrock<N> {
             let mut rhs = f_stage;
             for (j, kj) in k.iter().enumerate().take(i) {
                 if tab.c[i][j] != 0.0 {
-                    rhs += kj * (tab.c[i][j] / step);
+                    rhs += kj * (tab.c[i][j] * inv_step);
                 }
             }
             if tab.gamma_sum[i] != 0.0 {
                 rhs += lin.f_t * (step * tab.gamma_sum[i]);
             }
             // A singular matrix (J with an eigenvalue at 1/(hγ)) is met by a smaller step.
-            k[i] = match &lu {
-                Some(lu) => lu.solve(&rhs),
+            k[i] = match &inv {
+                Some(inv) => mat_vec(inv, &rhs),
                 None => SVector::from_element(f64::NAN),
             };
         }
@@ -353,12 +438,28 @@ impl<const N: usize> Rosenbrock<N> {
             self.h = step * 0.2;
             return self.check_floor(h_floor);
         }
-        let factor = if err == 0.0 {
-            6.0
-        } else {
-            (0.9 * err.powf(-1.0 / tab.error_order)).clamp(0.2, 6.0)
+        // The step-size controller of Hairer & Wanner's RODAS code (Solving ODEs II, §IV.8):
+        // the new step over this one, between 0.2 and 6, with safety factor 0.9.
+        let q = tab.error_order;
+        let ratio = |e: f64| -> f64 {
+            if e == 0.0 {
+                6.0
+            } else {
+                (0.9 / root(e, q)).clamp(0.2, 6.0)
+            }
         };
+        let mut factor = ratio(err);
         if err <= 1.0 {
+            // Gustafsson's predictive controller (ibid.): from the last two accepted steps'
+            // errors, a smaller step where the error is rising fast. It anticipates the
+            // rejections at the bit's breakaway from a stick phase, which otherwise cost one
+            // discarded step each.
+            if let Some((h_acc, err_acc)) = self.last_accepted {
+                let predictive =
+                    (0.9 * step / h_acc / root(err * err / err_acc, q)).clamp(0.2, 6.0);
+                factor = factor.min(predictive);
+            }
+            self.last_accepted = Some((step, err.max(1e-2)));
             self.stats.accepted += 1;
             self.prev = Some((self.t, self.x, lin.f));
             self.t = if landing { t1 } else { self.t + step };
@@ -412,14 +513,44 @@ impl<const N: usize> Rosenbrock<N> {
     }
 }
 
+/// e^(1/q): square roots for q = 4 and cube roots for q = 3, which cost less than `powf`.
+#[inline(always)]
+fn root(e: f64, q: f64) -> f64 {
+    if q == 4.0 {
+        e.sqrt().sqrt()
+    } else if q == 3.0 {
+        e.cbrt()
+    } else {
+        e.powf(1.0 / q)
+    }
+}
+
+/// `m v`, accumulated column by column: N independent multiply-adds per column, which the
+/// compiler vectorises.
+#[inline(always)]
+fn mat_vec<const N: usize>(m: &SMatrix<f64, N, N>, v: &SVector<f64, N>) -> SVector<f64, N> {
+    let mut out = SVector::<f64, N>::zeros();
+    for c in 0..N {
+        let vc = v[c];
+        for r in 0..N {
+            out[r] += m[(r, c)] * vc;
+        }
+    }
+    out
+}
+
 /// LU with partial pivoting of a small dense matrix, on the stack: nalgebra's needs the size
 /// as a type-level number, which a const-generic N is not.
 struct SmallLu<const N: usize> {
     lu: SMatrix<f64, N, N>,
     perm: [usize; N],
+    /// 1/U[i][i]: each solve multiplies instead of dividing.
+    inv_diag: [f64; N],
 }
 
 impl<const N: usize> SmallLu<N> {
+    // Inlined: returning the factors by value out of line cost a 280-byte copy per step.
+    #[inline(always)]
     fn factor(m: &SMatrix<f64, N, N>) -> Option<Self> {
         let mut lu = *m;
         let mut perm = [0usize; N];
@@ -454,9 +585,27 @@ impl<const N: usize> SmallLu<N> {
                 }
             }
         }
-        Some(Self { lu, perm })
+        let mut inv_diag = [0.0; N];
+        for (i, d) in inv_diag.iter_mut().enumerate() {
+            *d = 1.0 / lu[(i, i)];
+        }
+        Some(Self { lu, perm, inv_diag })
     }
 
+    /// The inverse: one solve per unit vector.
+    #[inline(always)]
+    fn inverse(&self) -> SMatrix<f64, N, N> {
+        let mut inv = SMatrix::<f64, N, N>::zeros();
+        for c in 0..N {
+            let mut unit = SVector::<f64, N>::zeros();
+            unit[c] = 1.0;
+            let col = self.solve(&unit);
+            inv.set_column(c, &col);
+        }
+        inv
+    }
+
+    #[inline(always)]
     fn solve(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
         let mut y = SVector::<f64, N>::zeros();
         for r in 0..N {
@@ -471,7 +620,7 @@ impl<const N: usize> SmallLu<N> {
             for c in r + 1..N {
                 acc -= self.lu[(r, c)] * y[c];
             }
-            y[r] = acc / self.lu[(r, r)];
+            y[r] = acc * self.inv_diag[r];
         }
         y
     }
@@ -493,7 +642,11 @@ mod tests {
         }
     }
     impl StiffSystem<2> for StiffLinear {
-        fn linearize(&self, t: f64, x: &Vector2<f64>) -> (Vector2<f64>, Matrix2<f64>, Vector2<f64>) {
+        fn linearize(
+            &self,
+            t: f64,
+            x: &Vector2<f64>,
+        ) -> (Vector2<f64>, Matrix2<f64>, Vector2<f64>) {
             let jac = Matrix2::new(A[0][0], A[0][1], A[1][0], A[1][1]);
             (self.rhs(t, x), jac, Vector2::zeros())
         }
@@ -547,6 +700,8 @@ mod tests {
         let x = SVector::<f64, 3>::new(1.0, -2.0, 0.5);
         let lu = SmallLu::factor(&m).unwrap();
         assert!((lu.solve(&(m * x)) - x).norm() < 1e-14);
+        assert!((mat_vec(&lu.inverse(), &(m * x)) - x).norm() < 1e-14);
+        assert!((lu.inverse() * m - SMatrix::<f64, 3, 3>::identity()).norm() < 1e-14);
         assert!(SmallLu::factor(&SMatrix::<f64, 2, 2>::new(1.0, 2.0, 2.0, 4.0)).is_none());
     }
 
@@ -575,7 +730,12 @@ mod tests {
                 let err = (x - stiff_exact(10.0)).norm();
                 assert!(err < 100.0 * tol, "{} tol {tol}: error {err:e}", tab.name);
                 // An explicit method needs over 3500 steps (h < 2.8 ms) for stability alone.
-                assert!(r.stats.accepted < 1500, "{} tol {tol}: {:?}", tab.name, r.stats);
+                assert!(
+                    r.stats.accepted < 1500,
+                    "{} tol {tol}: {:?}",
+                    tab.name,
+                    r.stats
+                );
             }
         }
     }
@@ -606,7 +766,12 @@ mod tests {
             for i in 0..10_000 {
                 let (a, b) = (i as f64 * 0.001, (i + 1) as f64 * 0.001);
                 x = cont.advance(&sys, a, &x, b, i > 0).unwrap();
-                assert!((x[0] - b.cos()).abs() < 1e-5, "{} at {b}: {}", tab.name, x[0]);
+                assert!(
+                    (x[0] - b.cos()).abs() < 1e-5,
+                    "{} at {b}: {}",
+                    tab.name,
+                    x[0]
+                );
             }
             let mut restart = Rosenbrock::<1>::new(tab, tol, tol);
             let mut y = SVector::<f64, 1>::new(1.0);
@@ -626,11 +791,86 @@ mod tests {
         }
     }
 
+    /// The built-in tableaux run a step compiled with their coefficients as constants; the
+    /// same coefficients read at run time (a tableau under another name) must give the very
+    /// same numbers: the specialisation changes the speed, never the result.
+    #[test]
+    fn specialised_steps_match_the_generic_step_bit_for_bit() {
+        static COPY4: Tableau = Tableau {
+            name: "rodas4 read at run time",
+            ..RODAS4
+        };
+        static COPY3: Tableau = Tableau {
+            name: "rodas3 read at run time",
+            ..RODAS3
+        };
+        for (known, copy) in [(&RODAS4, &COPY4), (&RODAS3, &COPY3)] {
+            let mut a = Rosenbrock::<2>::new(known, 1e-8, 1e-8);
+            let mut b = Rosenbrock::<2>::new(copy, 1e-8, 1e-8);
+            assert_eq!(
+                a.known,
+                if known.stages == 6 {
+                    Known::Rodas4
+                } else {
+                    Known::Rodas3
+                }
+            );
+            assert_eq!(b.known, Known::Other);
+            let (mut xa, mut xb) = (Vector2::new(1.0, 2.0), Vector2::new(1.0, 2.0));
+            for i in 0..200 {
+                let (t0, t1) = (i as f64 * 0.01, (i + 1) as f64 * 0.01);
+                xa = a.advance(&StiffLinear, t0, &xa, t1, i > 0).unwrap();
+                xb = b.advance(&StiffLinear, t0, &xb, t1, i > 0).unwrap();
+                assert_eq!(xa, xb, "{} at {t1}", known.name);
+            }
+            assert_eq!(a.stats, b.stats);
+        }
+    }
+
+    /// Gustafsson's predictive controller cuts the steps thrown away where the error rises
+    /// fast: in the field string's stick-slip (Fig. 3.13's run, 30 s), at each breakaway and
+    /// each return to sticking. With the prediction off (the same integrator, its memory of
+    /// the last accepted step wiped before every step) at least twice as many are rejected.
+    #[test]
+    fn the_predictive_controller_rejects_fewer_steps_in_stick_slip() {
+        use crate::model::{DrillString, ForceProfile, HeldInputs, Inputs, PlantParams, State};
+        let plant = DrillString::new(&PlantParams::default());
+        let sys = HeldInputs {
+            plant: &plant,
+            inputs: Inputs {
+                armature_voltage: plant.steady_voltage_unloaded(6.0),
+                weight_on_bit: 97347.0,
+                friction_coefficient: 0.4,
+                brake: ForceProfile::ZERO,
+            },
+        };
+        let run = |predict: bool| {
+            let mut r = Rosenbrock::<5>::new(&RODAS4, 5e-7, 5e-7);
+            r.t = 0.0;
+            r.x = State::zeros();
+            while r.t < 30.0 {
+                if !predict {
+                    r.last_accepted = None;
+                }
+                r.step_once(&sys, 30.0, true, 30.0).unwrap();
+            }
+            assert!(r.x[2].is_finite());
+            r.stats
+        };
+        let (with, without) = (run(true), run(false));
+        assert!(
+            with.rejected * 2 < without.rejected,
+            "with prediction {with:?}, without {without:?}"
+        );
+    }
+
     #[test]
     fn a_changed_system_restarts_from_the_given_state() {
         let mut r = Rosenbrock::<1>::new(&RODAS4, 1e-10, 1e-10);
         let sys = Forced(5.0);
-        let x = r.advance(&sys, 0.0, &SVector::<f64, 1>::new(1.0), 0.5, false).unwrap();
+        let x = r
+            .advance(&sys, 0.0, &SVector::<f64, 1>::new(1.0), 0.5, false)
+            .unwrap();
         // Not continuing: the given state, not the integrator's own, is where it starts.
         let y = r.advance(&sys, 0.5, &(x * 2.0), 1.0, false).unwrap();
         let exact = 1f64.cos() + (2.0 * x[0] - 0.5f64.cos()) * (-5.0f64 * 0.5).exp();
