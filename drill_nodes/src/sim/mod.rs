@@ -10,7 +10,7 @@ pub mod scenarios;
 pub use map::{
     compute_map, window_metrics, Cell, MapConfig, MapGrid, Metrics, Start, StickSlipRule,
 };
-pub use record::{write_csv, Sample, CSV_HEADER};
+pub use record::{sample_buffer, write_csv, Sample, CSV_HEADER};
 pub use run::{simulate, Integrator, Run, RunSpec, SimError};
 pub use scenarios::{
     run_scenario, Scenario, ScenarioConfig, ScenarioRun, Settled, Settling, SCENARIOS,

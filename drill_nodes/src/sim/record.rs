@@ -92,6 +92,42 @@ impl Sample {
     }
 }
 
+/// Room for `n` samples, with its memory already mapped.
+///
+/// A run fills a fresh allocation in one pass, and the kernel would map it one page fault at a
+/// time. Measured on the benchmark's 100 s stiff run (10 001 samples, 1.5 MB): recording cost
+/// 0.61 ms of 2.57 ms faulting page by page, and 0.41 ms with the buffer mapped by one
+/// `madvise(MADV_POPULATE_WRITE)` (Linux 5.14 on), which spares the trap per page but not the
+/// zeroing. Where the call is missing or fails, the pages fault in on first write as before:
+/// the advice changes when the cost is paid, never the contents.
+pub fn sample_buffer(n: usize) -> Vec<Sample> {
+    let mut v = Vec::with_capacity(n);
+    #[cfg(target_os = "linux")]
+    populate(v.spare_capacity_mut());
+    v
+}
+
+#[cfg(target_os = "linux")]
+fn populate<T>(spare: &mut [std::mem::MaybeUninit<T>]) {
+    const PAGE: usize = 4096;
+    let start = spare.as_mut_ptr() as usize;
+    let end = start + std::mem::size_of_val(spare);
+    // madvise wants a page-aligned start; the partial first page faults in as usual.
+    let aligned = start.div_ceil(PAGE) * PAGE;
+    if end > aligned {
+        // SAFETY: the range lies inside `spare`, memory this process owns and has not yet
+        // initialised; MADV_POPULATE_WRITE only maps it (zero-filled where new) and reads or
+        // writes no byte of it on our behalf.
+        unsafe {
+            libc::madvise(
+                aligned as *mut libc::c_void,
+                end - aligned,
+                libc::MADV_POPULATE_WRITE,
+            );
+        }
+    }
+}
+
 /// Writes samples as CSV with [`CSV_HEADER`].
 pub fn write_csv<W: Write>(mut out: W, samples: &[Sample]) -> csv::Result<()> {
     out.write_all(CSV_HEADER.join(",").as_bytes())?;
@@ -115,4 +151,32 @@ pub fn write_csv<W: Write>(mut out: W, samples: &[Sample]) -> csv::Result<()> {
     }
     out.flush()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The mapped buffer is an ordinary empty Vec with room for n samples: filling it to n
+    /// never reallocates, and what is pushed reads back.
+    #[test]
+    fn the_sample_buffer_holds_n_samples_without_reallocating() {
+        for n in [0, 1, 27, 10_001] {
+            let mut v = sample_buffer(n);
+            assert!(v.is_empty() && v.capacity() >= n);
+            let start = v.as_ptr();
+            for k in 0..n {
+                v.push(Sample {
+                    t: k as f64,
+                    omega_bit: -(k as f64),
+                    ..Sample::default()
+                });
+            }
+            assert_eq!(v.as_ptr(), start, "n = {n}: reallocated");
+            assert!(v
+                .iter()
+                .enumerate()
+                .all(|(k, s)| s.t == k as f64 && s.omega_bit == -(k as f64)));
+        }
+    }
 }

@@ -1,4 +1,4 @@
-use super::record::Sample;
+use super::record::{sample_buffer, Sample};
 use crate::control::{ControlStack, Sensors};
 use crate::integrate::{
     rk4_step, Dopri5, Dopri5Error, Rosenbrock, RosenbrockError, StepStats, Tableau, RODAS3, RODAS4,
@@ -44,7 +44,12 @@ impl Integrator {
     }
 
     /// The integrator's working state: the adaptive one it names, if any. RK4 has none.
-    pub fn build(&self) -> (Option<Dopri5>, Option<Rosenbrock<{ crate::model::N_STATES }>>) {
+    pub fn build(
+        &self,
+    ) -> (
+        Option<Dopri5>,
+        Option<Rosenbrock<{ crate::model::N_STATES }>>,
+    ) {
         match *self {
             Integrator::Rk4 => (None, None),
             Integrator::Dopri5 { rel_tol, abs_tol } => (Some(Dopri5::new(rel_tol, abs_tol)), None),
@@ -132,7 +137,7 @@ pub fn simulate(
 ) -> Result<Run, SimError> {
     let steps = (spec.duration / spec.dt).round() as usize;
     let every = spec.record_every.max(1);
-    let mut out = Vec::with_capacity(steps / every + 1);
+    let mut out = sample_buffer(steps / every + 1);
     let mut x = State::zeros();
     let mut brake = BrakeActuator::new(spec.brake_max_force);
     let mut events = spec.brake_events.clone();
@@ -185,6 +190,8 @@ pub fn simulate(
         };
         let act = ctrl.step(&sensors, spec.setpoint, wob_command, spec.dt);
         let (va, wob) = (act.voltage, act.weight_on_bit);
+        // The outputs do not depend on the voltage: unless the WOB changed, they are `contact`.
+        let wob_changed = wob != last_wob;
         last_wob = wob;
         let inputs = Inputs {
             armature_voltage: va,
@@ -193,7 +200,11 @@ pub fn simulate(
             brake: brake.profile(),
         };
         if n % every == 0 {
-            let o = plant.outputs(t, &x, &inputs);
+            let o = if wob_changed {
+                plant.outputs(t, &x, &inputs)
+            } else {
+                contact
+            };
             out.push(Sample {
                 t,
                 setpoint: spec.setpoint,
