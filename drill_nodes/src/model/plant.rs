@@ -207,6 +207,7 @@ impl DrillString {
     /// The right-hand side, its Jacobian ∂f/∂x and its explicit time derivative ∂f/∂t (from a
     /// ramping brake) at one point, for the Rosenbrock integrator. The dampings' and the
     /// contacts' switches enter as the slope of the branch taken at `x`.
+    #[inline]
     pub fn derivatives_jacobian(&self, t: f64, x: &State, u: &Inputs) -> (State, Jacobian, State) {
         let (w1, phi, w2, i) = (
             x[idx::OMEGA_TOP],
