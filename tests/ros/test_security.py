@@ -217,17 +217,39 @@ def operator_setpoint(s, value, until, attempts=6):
     raise AssertionError((value, tried, w.samples[-3:], s["plant_log"](), s["ctrl_log"]()))
 
 
+def operator_brake(s, *extra, attempts=6):
+    """The operator's brake call (`extra` = ("release",) to release) through the probe until
+    one is answered: a fresh secured client is now and then matched without its request
+    arriving, as a writer is (operator_setpoint), so a new probe is tried, at most `attempts`
+    times. Returns the plant's brake-line count just before the answered call and its reply."""
+    tried = []
+    for _ in range(attempts):
+        n0 = brakes(s["plant_log"]())
+        ev = probe(s["keystore"], "/drill/operator", "brake", str(WINDOW), *extra)
+        tried.append(ev)
+        reply = last(ev, "reply")
+        if reply:
+            assert reply["success"], ev
+            return n0, reply
+    raise AssertionError((extra, tried, s["plant_log"]()))
+
+
+def at_rest(s):
+    """Each case starts from rest, whatever the one before it left (a failed case stops before
+    its own return to rest, and would fail the next one too)."""
+    w = s["watch"]
+    if not (w.samples and abs(w.samples[-1][1]) < AT_REST / 2):
+        operator_setpoint(s, 0.0, lambda xs: xs and abs(xs[-1]) < AT_REST / 2)
+
+
 def operator_control(s, brake_too=True):
     """The positive control: the operator enclave, through the same probe in the same time,
     moves the top drive and works the brake; then puts both back."""
     operator_setpoint(s, SETPOINT, lambda xs: xs and max(abs(x) for x in xs) > MOVED)
     if brake_too:
-        ks = s["keystore"]
-        n0 = brakes(s["plant_log"]())
-        ev = probe(ks, "/drill/operator", "brake", str(WINDOW))
-        assert last(ev, "reply") and last(ev, "reply")["success"], ev
+        n0, _ = operator_brake(s)
         assert brakes(s["plant_log"]()) == n0 + 1, s["plant_log"]()
-        assert last(probe(ks, "/drill/operator", "brake", str(WINDOW), "release"), "reply")
+        operator_brake(s, "release")
     # Back to rest for the next case.
     operator_setpoint(s, 0.0, lambda xs: xs and abs(xs[-1]) < AT_REST / 2)
 
@@ -245,6 +267,7 @@ def test_a_participant_without_a_certificate_can_neither_command_nor_brake(secur
     what they send changes nothing."""
     from drill_msgs.srv import TriggerBrake
     from std_msgs.msg import Float64
+    at_rest(secured)
     n0 = brakes(secured["plant_log"]())
     r = try_setpoint(secured, None, None)
     assert last(r["events"], "started")["security"] == "off"
@@ -275,6 +298,7 @@ def test_a_valid_identity_without_the_permission_cannot_command_or_brake(secured
     only that a participant with another governance is shut out. The positive control is the
     operator with the graph's own governance."""
     s = secured
+    at_rest(s)
     n0 = brakes(s["plant_log"]())
     r = try_setpoint(s, s["keystore"], "/drill/monitor")
     assert "Not allowed to create a DataWriter to topic rt/drill/speed_setpoint" in \
@@ -295,6 +319,7 @@ def test_a_certificate_from_another_ca_is_refused(secured):
     """(d) A forged operator: a certificate for CN=/drill/operator from another identity CA,
     carrying the real operator's signed permissions; and a whole rogue keystore's operator."""
     s = secured
+    at_rest(s)
     n0 = brakes(s["plant_log"]())
     for ks, who in ((s["forged"], "forged operator"), (s["rogue"], "rogue keystore's operator")):
         r = try_setpoint(s, ks, "/drill/operator")
