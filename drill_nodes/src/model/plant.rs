@@ -85,6 +85,16 @@ pub struct DrillString {
     pub brake: Arc<dyn FrictionLaw>,
     /// Brake torque per newton of normal force [N m/N]: contact points × pad μ × radius.
     pub brake_torque_per_newton: f64,
+    /// 1/J1, 1/J2, 1/L: the right-hand side multiplies rather than divides, which shortens
+    /// its chain of dependent operations (a division takes several times a multiply's latency).
+    inv: Reciprocals,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Reciprocals {
+    j_top: f64,
+    j_bit: f64,
+    l: f64,
 }
 
 fn friction_law(name: &str, karnopp: Karnopp, threshold: f64) -> Arc<dyn FrictionLaw> {
@@ -149,6 +159,11 @@ impl DrillString {
             brake_torque_per_newton: p.brake_contact_points as f64
                 * p.brake_pad_friction
                 * p.brake_effective_radius,
+            inv: Reciprocals {
+                j_top: 1.0 / p.top_drive_inertia,
+                j_bit: 1.0 / p.bit_inertia,
+                l: 1.0 / p.motor_inductance,
+            },
         }
     }
 
@@ -196,10 +211,10 @@ impl DrillString {
         );
         let (tob, tb, _) = self.contact_torques(t, w2, phi, u);
         State::from([
-            (self.kt * i + self.k * phi - self.c_top.torque(w1)) / self.j_top,
+            (self.kt * i + self.k * phi - self.c_top.torque(w1)) * self.inv.j_top,
             w2 - w1,
-            (-self.k * phi - self.c_bit.torque(w2) - tob - tb) / self.j_bit,
-            (u.armature_voltage - self.r * i - self.ke * w1) / self.l,
+            (-self.k * phi - self.c_bit.torque(w2) - tob - tb) * self.inv.j_bit,
+            (u.armature_voltage - self.r * i - self.ke * w1) * self.inv.l,
             w1,
         ])
     }
@@ -227,10 +242,10 @@ impl DrillString {
         let pads_w2 = pads.d_omega + pads.d_applied * (-c2 - rock_w2);
         let pads_phi = pads.d_applied * (-self.k - rock_phi);
         let f = State::from([
-            (self.kt * i + self.k * phi - c1 * w1) / self.j_top,
+            (self.kt * i + self.k * phi - c1 * w1) * self.inv.j_top,
             w2 - w1,
-            (applied - rock.torque - pads.torque) / self.j_bit,
-            (u.armature_voltage - self.r * i - self.ke * w1) / self.l,
+            (applied - rock.torque - pads.torque) * self.inv.j_bit,
+            (u.armature_voltage - self.r * i - self.ke * w1) * self.inv.l,
             w1,
         ]);
         let mut jac = Jacobian::zeros();
