@@ -86,3 +86,18 @@ def test_lab_rig_brake_and_two_level_damping_match_drill_sim(rpm: int, brake: st
     # The brake slows the bit by over 1 rad/s, so a missing or wrong brake law shows.
     assert data["omega_bit"][-1] < setpoint - 1.0
     assert g["omega_bit"] < 1e-6 and g["omega_top"] < 1e-6, g
+
+
+def test_every_tool_is_tried_on_the_same_tolerance_grid():
+    """Each tool's fastest setting that meets an error target is found on one grid of
+    tolerances, four to a decade: where the ranges overlap, drill_sim's and SciPy's candidates
+    are the very same numbers, so neither side is searched more finely than the other."""
+    import bench
+    grid = bench.tolerance_grid(1e-4, 1e-12)
+    assert len(grid) == 33 and grid[0] == 1e-4 and grid[-1] == 1e-12
+    ratios = np.array(grid[:-1]) / np.array(grid[1:])
+    assert np.allclose(ratios, 10 ** 0.25, rtol=3e-3)
+    for tols in bench.SCIPY.values():
+        lo, hi = max(tols), min(tols)
+        assert tols == [t for t in bench.DRILL_DOPRI_TOL if hi <= t <= lo]
+    assert bench.DRILL_STIFF_TOL == bench.DRILL_DOPRI_TOL

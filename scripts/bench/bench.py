@@ -54,11 +54,31 @@ FIG_ARGS = ["--params", FIELD, "--controller", "open_loop", "--setpoint", str(SE
 REF_TOL = 1e-13
 TARGETS = [1e-3, 1e-5]
 DRILL_RK4_DT = [0.005, 0.0025, 0.002, 0.001, 0.0005, 0.00025]
-DRILL_DOPRI_TOL = [1e-4, 1e-6, 1e-8, 1e-10, 1e-12]
+
+
+PER_DECADE = 4
+
+
+def tolerance_grid(loosest: float, tightest: float) -> list[float]:
+    """Tolerances from `loosest` to `tightest`, PER_DECADE to a decade. Every tool, ours and
+    scipy's, is tried on this one grid, so that neither side's fastest setting that meets an
+    error target is found more finely than the other's. Four to a decade: the max error at a
+    given tolerance moves by tens of percent with the last bits of the arithmetic (a step
+    more or less in 4000), so a coarser grid makes the pick near a target a matter of luck,
+    and costs the tool that just misses a whole grid step."""
+    lo = round(-PER_DECADE * np.log10(loosest))
+    hi = round(-PER_DECADE * np.log10(tightest))
+    return [float(f"{10 ** (-k / PER_DECADE):.3g}") for k in range(lo, hi + 1)]
+
+
+DRILL_DOPRI_TOL = tolerance_grid(1e-4, 1e-12)
 # The stiff integrator (sim.integrator rodas4), at the same tolerances as dopri5.
 DRILL_STIFF = "rodas4"
 DRILL_STIFF_TOL = DRILL_DOPRI_TOL
-SCIPY = {"LSODA": [1e-6, 1e-8, 1e-10, 1e-12], "RK45": [1e-6, 1e-8, 1e-10], "DOP853": [1e-6, 1e-8, 1e-10]}
+# The explicit methods' tightest is 1e-10: tighter, each run takes seconds and meets no target
+# a looser one does not.
+SCIPY = {"LSODA": tolerance_grid(1e-6, 1e-12), "RK45": tolerance_grid(1e-6, 1e-10),
+         "DOP853": tolerance_grid(1e-6, 1e-10)}
 MAP_GRID = ["--setpoints", "3:15:7", "--mu", "0.09,0.2,0.3,0.4"]
 
 
