@@ -129,18 +129,15 @@ impl BitObserver {
         let top_high = self.z[0].abs() >= m.c_top.switch_speed;
         let bit_high = self.z[2].abs() >= m.c_bit.switch_speed;
         let regime = usize::from(top_high) * 2 + usize::from(bit_high);
-        let tr = match self.transitions[regime] {
-            Some(tr) if tr.dt == dt => tr,
-            _ => {
-                let c1 = if top_high { m.c_top.high } else { m.c_top.low };
-                let c2 = if bit_high { m.c_bit.high } else { m.c_bit.low };
-                let (a, b) = observer_system(m, &self.gain, c1, c2);
-                let (phi, gamma) = zero_order_hold(&a, &b, dt);
-                let tr = Transition { dt, phi, gamma };
-                self.transitions[regime] = Some(tr);
-                tr
-            }
-        };
+        if self.transitions[regime].is_none_or(|tr| tr.dt != dt) {
+            let c1 = if top_high { m.c_top.high } else { m.c_top.low };
+            let c2 = if bit_high { m.c_bit.high } else { m.c_bit.low };
+            let (a, b) = observer_system(m, &self.gain, c1, c2);
+            let (phi, gamma) = zero_order_hold(&a, &b, dt);
+            self.transitions[regime] = Some(Transition { dt, phi, gamma });
+        }
+        // Borrowed: a copy of the transition (24 numbers) every period cost more than its use.
+        let tr = self.transitions[regime].as_ref().expect("set above");
         let z = tr.phi * self.z + tr.gamma * Vector2::new(motor_torque, omega_top);
         // An estimate is never worth a NaN downstream; restart from the measurement.
         self.z = if z.iter().all(|v| v.is_finite()) {
