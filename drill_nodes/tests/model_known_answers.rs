@@ -380,3 +380,77 @@ fn analytic_jacobian_matches_differences_of_the_right_hand_side() {
         }
     }
 }
+
+#[test]
+fn the_plants_shifted_inverse_inverts_d_minus_j_or_declines() {
+    use drill_core::integrate::StiffSystem;
+    use nalgebra::SMatrix;
+    let mut given = 0;
+    for (file, law) in [
+        ("field.yaml", "thesis_tob"),
+        ("field.yaml", "karnopp"),
+        ("lab_rig.yaml", "karnopp"),
+        ("lab_rig.yaml", "thesis_tob"),
+    ] {
+        let mut p = params(file);
+        p.bit_rock_friction_law = law.into();
+        p.brake_friction_law = law.into();
+        let plant = DrillString::new(&p);
+        let u = Inputs {
+            armature_voltage: plant.steady_voltage_unloaded(6.0),
+            weight_on_bit: 5e4,
+            friction_coefficient: 0.3,
+            brake: ForceProfile {
+                t0: 0.0,
+                t1: 2.0,
+                from: 0.0,
+                to: 2.0,
+            },
+        };
+        let sys = HeldInputs {
+            plant: &plant,
+            inputs: u,
+        };
+        for (w1, phi, w2, i) in [
+            (6.0, -0.4, 0.2, 800.0),
+            (5.0, -0.4, 0.0, 600.0),
+            (3.0, -1.5, -2.5, 1500.0),
+            (9.0, 0.3, 12.0, 20.0),
+        ] {
+            let x = State::from([w1, phi, w2, i, 0.7]);
+            let (_, jac, _) = sys.linearize(1.0, &x);
+            // 1/(hγ) for steps from 1 µs to 10 s, and the one d at which the bit's row
+            // cancels exactly, where the shortcut must decline.
+            let mut ds: Vec<f64> = (-1..=6).map(|e| 4.0 * 10f64.powi(e)).collect();
+            ds.push(jac[(idx::OMEGA_BIT, idx::OMEGA_BIT)]);
+            for d in ds {
+                let g = SMatrix::<f64, 5, 5>::identity() * d - jac;
+                let Some(inv) = sys.shifted_inverse(&jac, d) else {
+                    continue;
+                };
+                given += 1;
+                // Rounding bounds the residual by about eps·|G|·|G⁻¹| (entries of G reach
+                // k/J1, 1e5 and more), whichever way the inverse was formed.
+                let scale = g.abs().max() * inv.abs().max();
+                let residual = (g * inv - SMatrix::<f64, 5, 5>::identity()).abs().max() / scale;
+                assert!(
+                    residual < 1e-14,
+                    "{file} {law} at {x:?}, d {d}: |G G⁻¹ − I| / (|G| |G⁻¹|) = {residual:e}"
+                );
+                let dense = g.try_inverse().expect("G is regular here");
+                let gap = (inv - dense).abs().max() / dense.abs().max();
+                assert!(
+                    gap < 1e-10,
+                    "{file} {law}, d {d}: {gap:e} from the dense inverse"
+                );
+            }
+            let d = jac[(idx::OMEGA_BIT, idx::OMEGA_BIT)];
+            assert!(
+                d == 0.0 || sys.shifted_inverse(&jac, d).is_none(),
+                "{file} {law}: the shortcut divided by an exact cancellation"
+            );
+        }
+    }
+    // Declining is the exception: 4 cases x 4 states x 8 steps.
+    assert!(given >= 120, "the shortcut answered only {given} of 128");
+}

@@ -11,6 +11,13 @@ pub trait StiffSystem<const N: usize>: OdeSystem<N> {
         t: f64,
         x: &SVector<f64, N>,
     ) -> (SVector<f64, N>, SMatrix<f64, N, N>, SVector<f64, N>);
+
+    /// `(d·I − J)⁻¹` for a Jacobian `jac` that `linearize` returned, where the system's
+    /// structure gives it more cheaply than a dense LU with pivoting does; `None` (the default,
+    /// and the answer wherever that shortcut would lose accuracy) leaves it to the LU.
+    fn shifted_inverse(&self, _jac: &SMatrix<f64, N, N>, _d: f64) -> Option<SMatrix<f64, N, N>> {
+        None
+    }
 }
 
 /// The coefficients of a Rosenbrock method in the form of Hairer & Wanner, Solving ODEs II,
@@ -193,7 +200,8 @@ pub struct Rosenbrock<const N: usize> {
     /// The end time of the last call, which a continuing call must start from.
     answered: Option<f64>,
     rejected_last: bool,
-    /// The last accepted step's size and error, for the predictive step-size controller.
+    /// The last accepted step's size and err^(1/q) (err at least 1e-2), for the predictive
+    /// step-size controller.
     last_accepted: Option<(f64, f64)>,
     known: Known,
 }
@@ -371,45 +379,40 @@ impl<const N: usize> Rosenbrock<N> {
         let remaining = t1 - self.t;
         let landing = land && h >= remaining * (1.0 - 1e-10);
         let step = if landing { remaining } else { h };
-        let mut g = -lin.jac;
         let diag = 1.0 / (step * tab.gamma);
-        for i in 0..N {
-            g[(i, i)] += diag;
-        }
         // The stages' solves are sequential (each needs the last k), so a triangular solve's
         // chain of dependent operations would set their pace; the inverse, from N independent
         // solves that overlap in the CPU, turns each stage's solve into a product whose rows
         // are independent. G is well conditioned here (its diagonal carries 1/(hγ)).
-        let inv = SmallLu::factor(&g).map(|lu| lu.inverse());
+        let inv = sys.shifted_inverse(&lin.jac, diag).or_else(|| {
+            let mut g = -lin.jac;
+            for i in 0..N {
+                g[(i, i)] += diag;
+            }
+            SmallLu::factor(&g).map(|lu| lu.inverse())
+        });
         let inv_step = 1.0 / step;
         let mut k = [SVector::<f64, N>::zeros(); MAX_STAGES];
         let mut f_stage = lin.f;
-        for i in 0..tab.stages {
-            if i > 0 && tab.new_f[i] {
-                let mut arg = self.x;
-                for (j, kj) in k.iter().enumerate().take(i) {
-                    if tab.a[i][j] != 0.0 {
-                        arg += kj * tab.a[i][j];
-                    }
+        let (t, x) = (self.t, self.x);
+        let mut evaluations = 0;
+        // One call per stage with the stage's index a literal: inlined into a step whose
+        // tableau is a constant, each stage's loops over the earlier stages unroll and its zero
+        // coefficients drop out. A loop over the stages stays a loop (its body is too big for
+        // the compiler to unroll) and reads every coefficient at run time.
+        macro_rules! stages {
+            ($($i:literal)*) => {$(
+                if $i < tab.stages {
+                    evaluations += stage(
+                        $i, tab, sys, t, &x, step, inv_step, lin, inv.as_ref(), &mut k,
+                        &mut f_stage,
+                    );
                 }
-                f_stage = sys.rhs(self.t + tab.alpha[i] * step, &arg);
-                self.stats.evaluations += 1;
-            }
-            let mut rhs = f_stage;
-            for (j, kj) in k.iter().enumerate().take(i) {
-                if tab.c[i][j] != 0.0 {
-                    rhs += kj * (tab.c[i][j] * inv_step);
-                }
-            }
-            if tab.gamma_sum[i] != 0.0 {
-                rhs += lin.f_t * (step * tab.gamma_sum[i]);
-            }
-            // A singular matrix (J with an eigenvalue at 1/(hγ)) is met by a smaller step.
-            k[i] = match &inv {
-                Some(inv) => mat_vec(inv, &rhs),
-                None => SVector::from_element(f64::NAN),
-            };
+            )*};
         }
+        stages!(0 1 2 3 4 5);
+        const _: () = assert!(MAX_STAGES == 6, "stages! lists every stage index");
+        self.stats.evaluations += evaluations;
         let mut x_new = self.x;
         let mut err_vec = SVector::<f64, N>::zeros();
         for i in 0..tab.stages {
@@ -441,25 +444,26 @@ impl<const N: usize> Rosenbrock<N> {
         // The step-size controller of Hairer & Wanner's RODAS code (Solving ODEs II, §IV.8):
         // the new step over this one, between 0.2 and 6, with safety factor 0.9.
         let q = tab.error_order;
-        let ratio = |e: f64| -> f64 {
-            if e == 0.0 {
-                6.0
-            } else {
-                (0.9 / root(e, q)).clamp(0.2, 6.0)
-            }
+        // err^(1/q), taken once (square roots for RODAS4: a chain of latencies the next step
+        // waits on). The predictive controller's (err²/err_acc)^(1/q) is r²/r_acc, with r_acc
+        // the root kept from the last accepted step.
+        let r = root(err, q);
+        let mut factor = if err == 0.0 {
+            6.0
+        } else {
+            (0.9 / r).clamp(0.2, 6.0)
         };
-        let mut factor = ratio(err);
         if err <= 1.0 {
             // Gustafsson's predictive controller (ibid.): from the last two accepted steps'
             // errors, a smaller step where the error is rising fast. It anticipates the
             // rejections at the bit's breakaway from a stick phase, which otherwise cost one
-            // discarded step each.
-            if let Some((h_acc, err_acc)) = self.last_accepted {
-                let predictive =
-                    (0.9 * step / h_acc / root(err * err / err_acc, q)).clamp(0.2, 6.0);
+            // discarded step each. (r = 0 makes it +inf, clamped to 6.)
+            if let Some((h_acc, r_acc)) = self.last_accepted {
+                let predictive = (0.9 * step * r_acc / (h_acc * r * r)).clamp(0.2, 6.0);
                 factor = factor.min(predictive);
             }
-            self.last_accepted = Some((step, err.max(1e-2)));
+            let r_acc = if err >= 1e-2 { r } else { root(1e-2, q) };
+            self.last_accepted = Some((step, r_acc));
             self.stats.accepted += 1;
             self.prev = Some((self.t, self.x, lin.f));
             self.t = if landing { t1 } else { self.t + step };
@@ -523,6 +527,51 @@ fn root(e: f64, q: f64) -> f64 {
     } else {
         e.powf(1.0 / q)
     }
+}
+
+/// Stage `i` of a step: its argument and f (where the tableau asks for a new one), its
+/// right-hand side, and `k[i]` from the inverse of I/(hγ) − J (NaN where that was singular,
+/// which the error control meets with a smaller step). Returns the evaluations made.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn stage<S: StiffSystem<N> + ?Sized, const N: usize>(
+    i: usize,
+    tab: &Tableau,
+    sys: &S,
+    t: f64,
+    x: &SVector<f64, N>,
+    step: f64,
+    inv_step: f64,
+    lin: &Linearization<N>,
+    inv: Option<&SMatrix<f64, N, N>>,
+    k: &mut [SVector<f64, N>; MAX_STAGES],
+    f_stage: &mut SVector<f64, N>,
+) -> u64 {
+    let mut evaluations = 0;
+    if i > 0 && tab.new_f[i] {
+        let mut arg = *x;
+        for (j, kj) in k.iter().enumerate().take(i) {
+            if tab.a[i][j] != 0.0 {
+                arg += kj * tab.a[i][j];
+            }
+        }
+        *f_stage = sys.rhs(t + tab.alpha[i] * step, &arg);
+        evaluations = 1;
+    }
+    let mut rhs = *f_stage;
+    for (j, kj) in k.iter().enumerate().take(i) {
+        if tab.c[i][j] != 0.0 {
+            rhs += kj * (tab.c[i][j] * inv_step);
+        }
+    }
+    if tab.gamma_sum[i] != 0.0 {
+        rhs += lin.f_t * (step * tab.gamma_sum[i]);
+    }
+    k[i] = match inv {
+        Some(inv) => mat_vec(inv, &rhs),
+        None => SVector::from_element(f64::NAN),
+    };
+    evaluations
 }
 
 /// `m v`, accumulated column by column: N independent multiply-adds per column, which the

@@ -317,4 +317,71 @@ impl StiffSystem<N_STATES> for HeldInputs<'_> {
     fn linearize(&self, t: f64, x: &State) -> (State, Jacobian, State) {
         self.plant.derivatives_jacobian(t, x, &self.inputs)
     }
+
+    #[inline]
+    fn shifted_inverse(&self, jac: &Jacobian, d: f64) -> Option<Jacobian> {
+        shifted_inverse(jac, d)
+    }
+}
+
+/// `(d·I − J)⁻¹` for the plant's Jacobian by elimination along its sparsity, which
+/// `derivatives_jacobian` fixes: ω1' reads ω1, φ, i; φ' reads ω1, ω2; ω2' reads φ, ω2; i' reads
+/// ω1, i; θ1' reads ω1; nothing reads θ1. Eliminating i and ω2 (one entry each beside the
+/// diagonal), then φ, leaves one equation in ω1, so the inverse is five divisions and about 40
+/// operations without branches, where a dense LU with pivoting spends about 200 and branches on
+/// every pivot. `None` when a pivot of this fixed order comes out small against the terms that
+/// made it (cancellation to within 1e-3): the integrator then pivots with its own LU.
+#[inline]
+fn shifted_inverse(jac: &Jacobian, d: f64) -> Option<Jacobian> {
+    use idx::{CURRENT as I, OMEGA_BIT as W2, OMEGA_TOP as W1, THETA_TOP as TH, TWIST as PHI};
+    let a = |r: usize, c: usize| jac[(r, c)];
+    debug_assert!(
+        (0..N_STATES).all(|r| (0..N_STATES).all(|c| {
+            let read = matches!(
+                (r, c),
+                (W1, W1 | PHI | I) | (PHI, W1 | W2) | (W2, PHI | W2) | (I, W1 | I) | (TH, W1)
+            );
+            read || a(r, c) == 0.0
+        })),
+        "the Jacobian left the sparsity this elimination assumes: {jac}"
+    );
+    // NaN counts as tiny: a non-finite Jacobian goes to the LU, which reports it.
+    let tiny = |pivot: f64, scale: f64| pivot.is_nan() || pivot.abs() <= 1e-3 * scale;
+    let g2 = d - a(W2, W2);
+    let g3 = d - a(I, I);
+    if tiny(g2, d.abs() + a(W2, W2).abs()) || tiny(g3, d.abs() + a(I, I).abs()) || d == 0.0 {
+        return None;
+    }
+    let (p2, p3) = (1.0 / g2, 1.0 / g3);
+    let coupling = a(PHI, W2) * a(W2, PHI) * p2;
+    let s = d - coupling;
+    if tiny(s, d.abs() + coupling.abs()) {
+        return None;
+    }
+    let q = 1.0 / s;
+    let (via_phi, via_i) = (a(W1, PHI) * a(PHI, W1) * q, a(W1, I) * a(I, W1) * p3);
+    let g0 = d - a(W1, W1);
+    let pivot = g0 - via_phi - via_i;
+    if tiny(pivot, g0.abs() + via_phi.abs() + via_i.abs()) {
+        return None;
+    }
+    let m = 1.0 / pivot;
+    let mut inv = Jacobian::zeros();
+    // Row ω1: k_ω1 = m (r_ω1 + a01 q (r_φ + a12 p2 r_ω2) + a03 p3 r_i).
+    inv[(W1, W1)] = m;
+    inv[(W1, PHI)] = m * a(W1, PHI) * q;
+    inv[(W1, W2)] = inv[(W1, PHI)] * a(PHI, W2) * p2;
+    inv[(W1, I)] = m * a(W1, I) * p3;
+    let back_d = 1.0 / d;
+    for c in [W1, PHI, W2, I, TH] {
+        let unit = |r: usize| if r == c { 1.0 } else { 0.0 };
+        let k0 = inv[(W1, c)];
+        // k_φ = q (r_φ + a12 p2 r_ω2 + a10 k_ω1), then k_ω2, k_i and k_θ1 from what they read.
+        let k1 = q * (unit(PHI) + a(PHI, W2) * p2 * unit(W2) + a(PHI, W1) * k0);
+        inv[(PHI, c)] = k1;
+        inv[(W2, c)] = p2 * (unit(W2) + a(W2, PHI) * k1);
+        inv[(I, c)] = p3 * (unit(I) + a(I, W1) * k0);
+        inv[(TH, c)] = back_d * (unit(TH) + a(TH, W1) * k0);
+    }
+    Some(inv)
 }
