@@ -318,16 +318,24 @@ fn rosenbrock_methods_converge_at_their_order_on_the_plant() {
     }
 }
 
-/// The Jacobian and ∂f/∂t the Rosenbrock steps use are the derivatives of the right-hand side:
-/// central differences on both sets, stuck and slipping, with the brake ramping.
-#[test]
-fn analytic_jacobian_matches_differences_of_the_right_hand_side() {
-    for (file, law) in [
+/// The plants and states the Jacobian tests linearise at: both parameter sets with both stick
+/// laws, the brake ramping, and the bit stuck, slipping, turning backwards and overspeeding.
+const JACOBIAN_STATES: [(f64, f64, f64, f64); 4] = [
+    (6.0, -0.4, 0.2, 800.0),
+    (5.0, -0.4, 0.0, 600.0),
+    (3.0, -1.5, -2.5, 1500.0),
+    (9.0, 0.3, 12.0, 20.0),
+];
+
+fn jacobian_cases() -> Vec<(&'static str, &'static str, DrillString, Inputs)> {
+    [
         ("field.yaml", "thesis_tob"),
         ("field.yaml", "karnopp"),
         ("lab_rig.yaml", "karnopp"),
         ("lab_rig.yaml", "thesis_tob"),
-    ] {
+    ]
+    .into_iter()
+    .map(|(file, law)| {
         let mut p = params(file);
         p.bit_rock_friction_law = law.into();
         p.brake_friction_law = law.into();
@@ -343,12 +351,17 @@ fn analytic_jacobian_matches_differences_of_the_right_hand_side() {
                 to: 2.0,
             },
         };
-        for (w1, phi, w2, i) in [
-            (6.0, -0.4, 0.2, 800.0),
-            (5.0, -0.4, 0.0, 600.0),
-            (3.0, -1.5, -2.5, 1500.0),
-            (9.0, 0.3, 12.0, 20.0),
-        ] {
+        (file, law, plant, u)
+    })
+    .collect()
+}
+
+/// The Jacobian and ∂f/∂t the Rosenbrock steps use are the derivatives of the right-hand side:
+/// central differences on both sets, stuck and slipping, with the brake ramping.
+#[test]
+fn analytic_jacobian_matches_differences_of_the_right_hand_side() {
+    for (file, law, plant, u) in jacobian_cases() {
+        for (w1, phi, w2, i) in JACOBIAN_STATES {
             let x = State::from([w1, phi, w2, i, 0.7]);
             let t = 1.0;
             let (f, jac, f_t) = plant.derivatives_jacobian(t, &x, &u);
@@ -386,37 +399,12 @@ fn the_plants_shifted_inverse_inverts_d_minus_j_or_declines() {
     use drill_core::integrate::StiffSystem;
     use nalgebra::SMatrix;
     let mut given = 0;
-    for (file, law) in [
-        ("field.yaml", "thesis_tob"),
-        ("field.yaml", "karnopp"),
-        ("lab_rig.yaml", "karnopp"),
-        ("lab_rig.yaml", "thesis_tob"),
-    ] {
-        let mut p = params(file);
-        p.bit_rock_friction_law = law.into();
-        p.brake_friction_law = law.into();
-        let plant = DrillString::new(&p);
-        let u = Inputs {
-            armature_voltage: plant.steady_voltage_unloaded(6.0),
-            weight_on_bit: 5e4,
-            friction_coefficient: 0.3,
-            brake: ForceProfile {
-                t0: 0.0,
-                t1: 2.0,
-                from: 0.0,
-                to: 2.0,
-            },
-        };
+    for (file, law, plant, u) in jacobian_cases() {
         let sys = HeldInputs {
             plant: &plant,
             inputs: u,
         };
-        for (w1, phi, w2, i) in [
-            (6.0, -0.4, 0.2, 800.0),
-            (5.0, -0.4, 0.0, 600.0),
-            (3.0, -1.5, -2.5, 1500.0),
-            (9.0, 0.3, 12.0, 20.0),
-        ] {
+        for (w1, phi, w2, i) in JACOBIAN_STATES {
             let x = State::from([w1, phi, w2, i, 0.7]);
             let (_, jac, _) = sys.linearize(1.0, &x);
             // 1/(hγ) for steps from 1 µs to 10 s, and the one d at which the bit's row
