@@ -16,8 +16,12 @@ node's VmRSS and CPU every few wall seconds. Sim time is followed on the spectra
 At the end (exit 1 if any check fails, each printed with its figures):
 - every node ran to the end;
 - /drill/safety never left normal service;
-- memory: each node's VmRSS at the end within max(4 MiB, 5 %) of its value once the first
-  10 % of the run had passed (start-up allocations are over by then);
+- memory: each node's VmRSS at the end within max(4 MiB, 5 %) of its value half-way through
+  the run. A leak grows through the second half as it did through the first; the start-up
+  growth levels off: the DDS readers' histories filling and the allocator's per-thread arenas
+  settling took the recorder from 17 to 22 MiB over the first minute of wall time (heaptrack:
+  its live heap rose from 10.3 to 11.9 MiB in the first 35 s and then stayed there), so a
+  reference at 10 % of a short run fell inside it;
 - rate: each node's CPU time per simulated second over the last 10 % of the run at most 1.25
   times its figure over the 10 % after warm-up (a node that slows down, e.g. through a growing
   queue or a leak it walks, costs more per sample; CPU time, unlike the wall rate, does not
@@ -26,7 +30,8 @@ At the end (exit 1 if any check fails, each printed with its figures):
   node received would lower it);
 - the bag: every /joint_states stamp from the first recorded to the last is there, once, and
   on the plant's 1 ms step grid to the nanosecond (a clock summed step by step drifts off it).
-The table goes to stdout and OUT/soak.md."""
+The table goes to stdout and OUT/soak.md; every sample the checks read (wall and sim time,
+each node's CPU seconds and VmRSS) to OUT/soak_samples.csv."""
 
 from __future__ import annotations
 
@@ -97,6 +102,17 @@ def window(samples, lo: float, hi: float) -> tuple[float, float, dict[str, float
     n = len(samples) - 1
     a, b = samples[round(lo * n)], samples[round(hi * n)]
     return b[0] - a[0], b[1] - a[1], {k: b[2][k] - a[2][k] for k in b[2]}
+
+
+def write_samples(path: Path, progress, rss: dict[str, list[int]]) -> None:
+    """Every few wall seconds' sample, one row each: what the memory and rate checks read, so a
+    failing check can be looked at as a curve (a leak climbs; a start-up transient levels off)."""
+    nodes = list(rss)
+    rows = ["wall_s,sim_s," + ",".join(f"{n}_cpu_s,{n}_rss_kib" for n in nodes)]
+    t0 = progress[0][0]
+    for i, (wall, sim, cpu) in enumerate(progress):
+        rows.append(f"{wall - t0:.2f},{sim:.3f}," + ",".join(f"{cpu[n]:.2f},{rss[n][i]}" for n in nodes))
+    path.write_text("\n".join(rows) + "\n")
 
 
 def main(argv=None) -> int:
@@ -189,10 +205,10 @@ def main(argv=None) -> int:
                    f"{len(safety)} states received, {len(bad)} not normal"
                    + (f" (first: {bad[0].state_name}: {bad[0].reason})" if bad else "")))
     for n, v in rss.items():
-        ref, end = v[len(v) // 10], v[-1]
+        ref, end = v[len(v) // 2], v[-1]
         slack = max(RSS_SLACK_KIB, RSS_SLACK_SHARE * ref)
         checks.append((f"{n} memory flat", end <= ref + slack,
-                       f"VmRSS {ref / 1024:.1f} MiB at 10 % of the run, {end / 1024:.1f} MiB at the end, "
+                       f"VmRSS {ref / 1024:.1f} MiB half-way, {end / 1024:.1f} MiB at the end, "
                        f"peak {hwm[n] / 1024:.1f} MiB; CPU {100 * cpu[n]:.0f} % of a core"))
     w1, s1, c1 = window(progress, 0.1, 0.2)
     w2, s2, c2 = window(progress, 0.9, 1.0)
@@ -218,6 +234,7 @@ def main(argv=None) -> int:
     lines += [f"| {name} | {'pass' if ok else 'FAIL'} | {fig} |" for name, ok, fig in checks]
     text = "\n".join(lines) + "\n"
     (out / "soak.md").write_text(text)
+    write_samples(out / "soak_samples.csv", progress, rss)
     print(text)
     return 0 if all(ok for _, ok, _ in checks) else 1
 
