@@ -57,6 +57,8 @@ WOBS = (0.0, 97347.0)  # [N]: no load, and the Fig. 3.13 load (model.md, Table 3
 RSS_SLACK_KIB, RSS_SLACK_SHARE = 4096, 0.05
 MAX_COST_RATIO = 1.25
 SAMPLE_RATE_TOL = 0.005
+SAMPLE_EVERY = 2.0  # [s] of wall time between samples of every node's VmRSS and CPU
+MIN_SAMPLES = 10  # the rate check compares two windows of a tenth of the run each
 
 
 def log(msg: str) -> None:
@@ -100,7 +102,8 @@ def window(samples, lo: float, hi: float) -> tuple[float, float, dict[str, float
     """(wall s, sim s, CPU s per node) between the samples nearest the fractions lo and hi of
     the run."""
     n = len(samples) - 1
-    a, b = samples[round(lo * n)], samples[round(hi * n)]
+    i = min(round(lo * n), n - 1)
+    a, b = samples[i], samples[max(round(hi * n), i + 1)]
     return b[0] - a[0], b[1] - a[1], {k: b[2][k] - a[2][k] for k in b[2]}
 
 
@@ -161,7 +164,7 @@ def main(argv=None) -> int:
         next_step, k = a.step_every, 0
         next_report = time.monotonic()
         while True:
-            ros.spin_for(2.0)
+            ros.spin_for(SAMPLE_EVERY)
             g.check_alive()
             t_sim = spectra[-1][0]
             progress.append((time.monotonic(), t_sim, {n: cpu_seconds(pid) for n, pid in pids.items()}))
@@ -212,11 +215,18 @@ def main(argv=None) -> int:
                        f"peak {hwm[n] / 1024:.1f} MiB; CPU {100 * cpu[n]:.0f} % of a core"))
     w1, s1, c1 = window(progress, 0.1, 0.2)
     w2, s2, c2 = window(progress, 0.9, 1.0)
-    cost = {n: (c1[n] / s1, c2[n] / s2) for n in pids}  # CPU s per simulated s
-    checks.append(("rate held: CPU per simulated second", all(b <= MAX_COST_RATIO * a for a, b in cost.values()),
-                   ", ".join(f"{n} {1e3 * a:.0f} -> {1e3 * b:.0f} ms" for n, (a, b) in cost.items())
-                   + f" (10-20 % of the run -> last 10 %); wall rate {s1 / w1:.1f}x -> {s2 / w2:.1f}x real time, "
-                   f"{RATE * s1 / w1:.0f} -> {RATE * s2 / w2:.0f} /joint_states per wall second"))
+    if len(progress) < MIN_SAMPLES or s1 <= 0 or s2 <= 0:
+        checks.append(("rate held: CPU per simulated second", False,
+                       f"{len(progress)} samples over {progress[-1][1] - progress[0][1]:.0f} simulated s: too few "
+                       f"to compare two windows (at least {MIN_SAMPLES}, one every {SAMPLE_EVERY:g} s of wall "
+                       "time); run longer"))
+    else:
+        cost = {n: (c1[n] / s1, c2[n] / s2) for n in pids}  # CPU s per simulated s
+        checks.append(("rate held: CPU per simulated second",
+                       all(b <= MAX_COST_RATIO * a for a, b in cost.values()),
+                       ", ".join(f"{n} {1e3 * a:.0f} -> {1e3 * b:.0f} ms" for n, (a, b) in cost.items())
+                       + f" (10-20 % of the run -> last 10 %); wall rate {s1 / w1:.1f}x -> {s2 / w2:.1f}x real "
+                       f"time, {RATE * s1 / w1:.0f} -> {RATE * s2 / w2:.0f} /joint_states per wall second"))
     rates = [r for _, r in spectra]
     worst = max(rates, key=lambda r: abs(r - RATE))
     checks.append(("spectra saw 1 kHz", abs(worst - RATE) <= SAMPLE_RATE_TOL * RATE,
