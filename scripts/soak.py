@@ -133,17 +133,9 @@ def main(argv=None) -> int:
     shutil.rmtree(bag, ignore_errors=True)
     (out / "logs").mkdir(parents=True, exist_ok=True)
     g = Graph(out / "logs", "soak")
-    ros = Ros()
-    node = ros.node
+    ros = None
     safety: list = []
     spectra: list[tuple[float, float]] = []  # (stamp, measured sample rate): a spectrum is 33 kB
-    node.create_subscription(SafetyState, "/drill/safety", safety.append,
-                             QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                                        durability=DurabilityPolicy.TRANSIENT_LOCAL))
-    node.create_subscription(Spectrum, "/drill/spectrum/bit_speed",
-                             lambda m: spectra.append((stamp_s(m), m.sample_rate)), 100)
-    setpoint = node.create_publisher(Float64, "/drill/speed_setpoint", 10)
-    wob = node.create_publisher(Float64, "/drill/wob_command", 10)
     try:
         g.start("plant", "drill_plant", "--ros-args", "--params-file", FIELD,
                 "-p", f"node.publish_rate:={RATE}", "-p", f"node.real_time_factor:={a.rtf}",
@@ -153,6 +145,21 @@ def main(argv=None) -> int:
         g.start("spectrum", "drill_spectrum", "--ros-args")
         g.start("recorder", "drill_bag", "record", "-o", str(bag),
                 "/joint_states", "/drill/safety", "/drill/spectrum/bit_speed")
+        # rclpy joins once every Rust endpoint exists. Joining while a node was still creating
+        # its endpoints lost one of them in rclpy's view, for good, in about 1 start-up in 40
+        # here (README, "Known issues": Fast DDS acknowledged the endpoint's discovery sample and
+        # never reported the endpoint).
+        g.wait_for_log({"plant": "plant: natural frequency", "controller": "ready (setpoint",
+                        "spectrum": "spectrum ready", "recorder": "recording 3 topics"}, 60)
+        ros = Ros()
+        node = ros.node
+        node.create_subscription(SafetyState, "/drill/safety", safety.append,
+                                 QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                                            durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        node.create_subscription(Spectrum, "/drill/spectrum/bit_speed",
+                                 lambda m: spectra.append((stamp_s(m), m.sample_rate)), 100)
+        setpoint = node.create_publisher(Float64, "/drill/speed_setpoint", 10)
+        wob = node.create_publisher(Float64, "/drill/wob_command", 10)
         ros.spin_until({"recorder subscribed": lambda: node.count_subscribers("/joint_states") >= 3,
                         "setpoint matched": lambda: setpoint.get_subscription_count() > 0,
                         "first spectrum": lambda: len(spectra) > 0}, 60, g, "start-up")
@@ -188,7 +195,8 @@ def main(argv=None) -> int:
         g.check_alive()
     finally:
         g.close()
-        ros.close()
+        if ros is not None:
+            ros.close()
 
     rc = {n: p.returncode for n, p in g.procs.items()}
     stamps = bag_joint_stamps(bag)

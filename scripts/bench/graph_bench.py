@@ -99,6 +99,20 @@ class Graph:
     def log(self, name: str) -> str:
         return (self.logdir / f"{self.label}-{name}.log").read_text(errors="replace")
 
+    def wait_for_log(self, lines: dict[str, str], timeout: float) -> None:
+        """Waits until each node's log holds its line (name -> text): the nodes' ready lines,
+        logged once every endpoint of theirs exists."""
+        end = time.monotonic() + timeout
+        waiting = dict(lines)
+        while waiting:
+            self.check_alive()
+            waiting = {n: t for n, t in waiting.items() if t not in self.log(n)}
+            if waiting and time.monotonic() > end:
+                raise RuntimeError(f"not ready within {timeout} s: " + ", ".join(
+                    f"{n} (no '{t}' in its log)" for n, t in waiting.items()))
+            if waiting:
+                time.sleep(0.02)  # polling the log files for a line, not waiting out a race
+
     def check_alive(self) -> None:
         for name, p in self.procs.items():
             if p.poll() is not None:
@@ -326,9 +340,23 @@ class Ros:
         while not all(c() for c in conds.values()):
             if time.monotonic() > end:
                 failed = [k for k, c in conds.items() if not c()]
-                raise RuntimeError(f"{what}: not within {timeout} s: {', '.join(failed)}")
+                raise RuntimeError(f"{what}: not within {timeout} s: {', '.join(failed)}\n{self.graph_text()}")
             graph.check_alive()
             self.ex.spin_once(timeout_sec=0.05)
+
+    def graph_text(self) -> str:
+        """What this rclpy node has discovered, for a start-up that timed out: which endpoint is
+        missing, seen from the side that waited for it; and the namespace's UDP drops."""
+        n = self.node
+        lines = [f"the graph as rclpy sees it: nodes {sorted(n.get_node_names())}"]
+        for topic, _ in sorted(n.get_topic_names_and_types()):
+            pubs = sorted(i.node_name for i in n.get_publishers_info_by_topic(topic))
+            subs = sorted(i.node_name for i in n.get_subscriptions_info_by_topic(topic))
+            lines.append(f"  {topic}: published by {pubs}, subscribed by {subs}")
+        u = udp_counters()
+        lines.append(f"UDP: {u.get('InDatagrams', 0)} datagrams received, {u.get('RcvbufErrors', 0)} dropped for a "
+                     f"full receive buffer, {u.get('InErrors', 0)} errors")
+        return "\n".join(lines)
 
     def close(self) -> None:
         self.node.destroy_node()

@@ -167,6 +167,14 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     };
     let (mut bit, mut torsion) = (Window1::new(len(&sp)), Window1::new(len(&sp)));
     let mut dropped = 0u64;
+    // After every endpoint exists, as the other nodes' ready lines: a script may wait for it.
+    n.log(
+        LogLevel::Info,
+        &format!(
+            "spectrum ready: window {} samples ({}), every {} s, of /joint_states and /drill/string_torsion",
+            sp.window_length, sp.window, sp.period
+        ),
+    );
     while n.running() {
         if !n.poll_params().is_empty() {
             sp = SpectrumParams::from_set(&n.params);
