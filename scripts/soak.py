@@ -149,8 +149,7 @@ def main(argv=None) -> int:
         # its endpoints lost one of them in rclpy's view, for good, in about 1 start-up in 40
         # here (README, "Known issues": Fast DDS acknowledged the endpoint's discovery sample and
         # never reported the endpoint).
-        g.wait_for_log({"plant": "plant: natural frequency", "controller": "ready (setpoint",
-                        "spectrum": "spectrum ready", "recorder": "recording 3 topics"}, 60)
+        g.wait_ready(60)
         ros = Ros()
         node = ros.node
         node.create_subscription(SafetyState, "/drill/safety", safety.append,

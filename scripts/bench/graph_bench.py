@@ -82,6 +82,11 @@ def log(msg: str) -> None:
 
 # --- processes ------------------------------------------------------------------------------
 
+# What each node logs once every endpoint of its exists (drill_bag: `record`).
+READY_LINES = {"drill_plant": "plant: natural frequency", "drill_controller": "ready (setpoint",
+               "drill_spectrum": "spectrum ready", "drill_bag": "recording "}
+
+
 class Graph:
     """Node processes of one graph; each is ended by its PID (SIGINT, then wait)."""
 
@@ -89,8 +94,10 @@ class Graph:
         self.logdir, self.label = logdir, label
         self.procs: dict[str, subprocess.Popen] = {}
         self.logs: dict[str, object] = {}
+        self.exes: dict[str, str] = {}
 
     def start(self, name: str, exe: str, *argv: str) -> subprocess.Popen:
+        self.exes[name] = exe
         logf = self.logs[name] = (self.logdir / f"{self.label}-{name}.log").open("w")
         p = subprocess.Popen([str(BIN / exe), *argv], cwd=ROOT, stdout=logf, stderr=subprocess.STDOUT)
         self.procs[name] = p
@@ -98,6 +105,12 @@ class Graph:
 
     def log(self, name: str) -> str:
         return (self.logdir / f"{self.label}-{name}.log").read_text(errors="replace")
+
+    def wait_ready(self, timeout: float = 60.0) -> None:
+        """Waits until every node started so far has logged its ready line. Create the rclpy
+        node after this: rclpy joining while a node still creates its endpoints can miss some
+        of them for good (README, "Known issue" under "The ROS 2 graph")."""
+        self.wait_for_log({n: READY_LINES[exe] for n, exe in self.exes.items()}, timeout)
 
     def wait_for_log(self, lines: dict[str, str], timeout: float) -> None:
         """Waits until each node's log holds its line (name -> text): the nodes' ready lines,
@@ -531,18 +544,20 @@ def late_warnings(g: Graph) -> str:
     return "; ".join(said) if said else "nothing on pacing, refused samples or the watchdog"
 
 
-def graph_a(ros: Ros, out: Path, logdir: Path, duration: float) -> dict:
+def graph_a(out: Path, logdir: Path, duration: float) -> dict:
     """The 1 kHz graph with the recorder: jitter, loss, CPU, memory, bag throughput."""
     bag_dir = out / "graph_1khz"
     shutil.rmtree(bag_dir, ignore_errors=True)
     g = Graph(logdir, "A")
-    js = None
+    ros = None
     try:
         g.start("plant", "drill_plant", *plant_args(RATE, 1.0))
         g.start("controller", "drill_controller", "--ros-args", "--params-file", FIELD,
                 "-p", f"node.initial_setpoint:={SETPOINT}")
         g.start("spectrum", "drill_spectrum", "--ros-args", "--params-file", FIELD)
         g.start("recorder", "drill_bag", "record", "-o", str(bag_dir))
+        g.wait_ready()
+        ros = Ros()
         js = JointStateLog(ros)
         n = ros.node
         # Discovery: the plant's writer, its four readers (controller, spectrum, recorder, us),
@@ -568,8 +583,8 @@ def graph_a(ros: Ros, out: Path, logdir: Path, duration: float) -> dict:
         plant_warn = late_warnings(g)
     finally:
         g.close()
-        if js is not None:
-            ros.node.destroy_subscription(js.sub)
+        if ros is not None:
+            ros.close()
     recv = np.array(js.recv[i0:i1], dtype=np.int64)
     stamp = np.array(js.stamp[i0:i1], dtype=np.int64)
     lo, hi = int(stamp.min()), int(stamp.max())
@@ -592,16 +607,19 @@ def graph_a(ros: Ros, out: Path, logdir: Path, duration: float) -> dict:
             "usage": usage, "bag": bag, "bag_dir": bag_dir, "window": (hi - lo) / 1e9, "plant_warn": plant_warn}
 
 
-def graph_b(ros: Ros, logdir: Path, reps: int) -> dict:
+def graph_b(logdir: Path, reps: int) -> dict:
     """Setpoint -> armature voltage -> joint_states latency, open loop at 1 kHz."""
     from std_msgs.msg import Float64
     g = Graph(logdir, "B")
     a, b = LATENCY_SETPOINTS
+    ros = None
     try:
         g.start("plant", "drill_plant", *plant_args(RATE, 1.0))
         g.start("controller", "drill_controller", "--ros-args", "--params-file", FIELD,
                 "-p", "controller.mode:=open_loop", "-p", f"node.initial_setpoint:={a}")
         g.start("spectrum", "drill_spectrum", "--ros-args", "--params-file", FIELD)
+        g.wait_ready()
+        ros = Ros()
         v_recv: list[int] = []
         v_val: list[float] = []
 
@@ -688,26 +706,28 @@ def graph_b(ros: Ros, logdir: Path, reps: int) -> dict:
         # run, i.e. when the sample would have arrived with the fastest delivery seen.
         floor = int(np.min(np.array(js.recv) - np.array(js.stamp)))
         e2e_stamp = np.array(jump_stamp) + floor - np.array(pub_t)
-        ros.node.destroy_subscription(js.sub)
-        ros.node.destroy_subscription(vsub)
-        ros.node.destroy_publisher(sp)
     finally:
         g.close()
+        if ros is not None:
+            ros.close()
     return {"ctrl": np.array(ctrl), "e2e": np.array(e2e), "e2e_stamp": e2e_stamp, "steps": np.array(steps),
             "no_voltage": no_voltage, "no_jump": no_jump, "unanswered": unanswered,
             "wrong_value": wrong_value, "before_voltage": order, "reps": reps, "usage": usage,
             "plant_warn": plant_warn, "voltages": voltage_of}
 
 
-def graph_c(ros: Ros, out: Path, logdir: Path, duration: float, rtf: float, topics: list[str]) -> dict:
+def graph_c(out: Path, logdir: Path, duration: float, rtf: float, topics: list[str]) -> dict:
     """The recorder's ceiling: plant at rtf x real time, 1 kHz of sim time, recorder alone."""
     name = "ceiling_rtf%g%s" % (rtf, "_joint_states" if topics else "")
     bag_dir = out / name
     shutil.rmtree(bag_dir, ignore_errors=True)
     g = Graph(logdir, name)
+    ros = None
     try:
         g.start("plant", "drill_plant", *plant_args(RATE, rtf))
         g.start("recorder", "drill_bag", "record", "-o", str(bag_dir), *topics)
+        g.wait_ready()
+        ros = Ros()
         n = ros.node
         ros.spin_until({"plant's /joint_states writer": lambda: n.count_publishers("/joint_states") >= 1,
                         "recorder's /joint_states reader": lambda: n.count_subscribers("/joint_states") >= 1},
@@ -723,6 +743,8 @@ def graph_c(ros: Ros, out: Path, logdir: Path, duration: float, rtf: float, topi
         plant_warn = late_warnings(g)
     finally:
         g.close()
+        if ros is not None:
+            ros.close()
     bag = read_bag(bag_dir)
     st = stream_stats(bag.js_log, bag.js_stamp, int(bag.js_stamp.min()), int(bag.js_stamp.max()))
     return {"stats": st, "bag": bag, "usage": usage, "rtf": rtf, "topics": topics or ["(default: every drill stream)"],
@@ -894,15 +916,12 @@ def main() -> int:
     logdir.mkdir(parents=True, exist_ok=True)
     started = time.monotonic()
     load_before = Path("/proc/loadavg").read_text().split()[0]
-    ros = Ros()
-    try:
-        parts = a.parts.upper().split(",")
-        A = graph_a(ros, out, logdir, a.duration) if "A" in parts else None
-        B = graph_b(ros, logdir, a.reps) if "B" in parts else None
-        C = ([graph_c(ros, out, logdir, a.ceiling_duration, float(r), []) for r in a.ceiling_rtf.split(",")]
-             if "C" in parts else None)
-    finally:
-        ros.close()
+    # Each graph has an rclpy node of its own, created once the graph's nodes are ready.
+    parts = a.parts.upper().split(",")
+    A = graph_a(out, logdir, a.duration) if "A" in parts else None
+    B = graph_b(logdir, a.reps) if "B" in parts else None
+    C = ([graph_c(out, logdir, a.ceiling_duration, float(r), []) for r in a.ceiling_rtf.split(",")]
+         if "C" in parts else None)
     load_after = Path("/proc/loadavg").read_text().split()[0]
 
     rows = (rows_a(A) if A else []) + (rows_b(B) if B else []) + (rows_c(C) if C else [])
