@@ -267,12 +267,13 @@ class Recorder:
                 [self.binary, "record", "-o", str(self.out), *self.topics,
                  "--ros-args", "-r", f"__node:={name}"],
                 stdout=log, stderr=subprocess.STDOUT)
-        # Ready once this node sees the recorder's subscription on the sample topic; the run's
-        # first second (before any action) is recorded as its baseline anyway.
-        node = self.graph.node
-        js = self.graph.topic("joint_states")
-        ok = spin_until(node, lambda: self.proc.poll() is not None or any(
-            i.node_name == name for i in node.get_subscriptions_info_by_topic(js)), 20)
+        # Ready once the recorder logs that its readers exist ("recording N topics into ...").
+        # Not once this node sees the recorder's subscription: rclpy can miss, for good, an
+        # endpoint of a node that starts beside it (README, "Known issue" under "The ROS 2
+        # graph"), and the recorder hears the plant directly. The run's first second (before any
+        # action) is recorded as its baseline anyway.
+        ok = spin_until(self.graph.node, lambda: self.proc.poll() is not None
+                        or "recording " in self.log.read_text(errors="replace"), 20)
         if self.proc.poll() is not None or not ok:
             self.stop()
             raise GraphError(f"drill_bag record did not start: {self.log.read_text().strip()}")
