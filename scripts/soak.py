@@ -18,10 +18,10 @@ At the end (exit 1 if any check fails, each printed with its figures):
 - /drill/safety never left normal service;
 - memory: each node's VmRSS at the end within max(4 MiB, 5 %) of its value half-way through
   the run. A leak grows through the second half as it did through the first; the start-up
-  growth levels off: the DDS readers' histories filling and the allocator's per-thread arenas
-  settling took the recorder from 17 to 22 MiB over the first minute of wall time (heaptrack:
-  its live heap rose from 10.3 to 11.9 MiB in the first 35 s and then stayed there), so a
-  reference at 10 % of a short run fell inside it;
+  growth levels off: the recorder went from 17 to 22 MiB over its first minute of wall time
+  (heaptrack: its live heap rose from 10.3 to 11.9 MiB in the first 35 s and then stayed
+  there; the rest was the allocator's per-thread arenas), so a reference at 10 % of a short
+  run fell inside it;
 - rate: each node's CPU time per simulated second over the last 10 % of the run at most 1.25
   times its figure over the 10 % after warm-up (a node that slows down, e.g. through a growing
   queue or a leak it walks, costs more per sample; CPU time, unlike the wall rate, does not
@@ -146,9 +146,9 @@ def main(argv=None) -> int:
         g.start("recorder", "drill_bag", "record", "-o", str(bag),
                 "/joint_states", "/drill/safety", "/drill/spectrum/bit_speed")
         # rclpy joins once every Rust endpoint exists. Joining while a node was still creating
-        # its endpoints lost one of them in rclpy's view, for good, in about 1 start-up in 40
-        # here (README, "Known issues": Fast DDS acknowledged the endpoint's discovery sample and
-        # never reported the endpoint).
+        # its endpoints lost some of them in rclpy's view, for good, in 5 of 70 start-ups here
+        # (README, "Known issue" under "The ROS 2 graph": Fast DDS acknowledged the endpoints'
+        # discovery samples and never reported the endpoints).
         g.wait_ready(60)
         ros = Ros()
         node = ros.node
