@@ -82,11 +82,6 @@ def log(msg: str) -> None:
 
 # --- processes ------------------------------------------------------------------------------
 
-# What each node logs once every endpoint of its exists (drill_bag: `record`).
-READY_LINES = {"drill_plant": "plant: natural frequency", "drill_controller": "ready (setpoint",
-               "drill_spectrum": "spectrum ready", "drill_bag": "recording "}
-
-
 class Graph:
     """Node processes of one graph; each is ended by its PID (SIGINT, then wait)."""
 
@@ -109,14 +104,10 @@ class Graph:
     def wait_ready(self, timeout: float = 60.0) -> None:
         """Waits until every node started so far has logged its ready line. Create the rclpy
         node after this: rclpy joining while a node still creates its endpoints can miss some
-        of them for good (README, "Known issue" under "The ROS 2 graph")."""
-        self.wait_for_log({n: READY_LINES[exe] for n, exe in self.exes.items()}, timeout)
-
-    def wait_for_log(self, lines: dict[str, str], timeout: float) -> None:
-        """Waits until each node's log holds its line (name -> text): the nodes' ready lines,
-        logged once every endpoint of theirs exists."""
+        of them for good (drill_experiments.graph.READY_LINES)."""
+        from drill_experiments.graph import READY_LINES
         end = time.monotonic() + timeout
-        waiting = dict(lines)
+        waiting = {n: READY_LINES[exe] for n, exe in self.exes.items()}
         while waiting:
             self.check_alive()
             waiting = {n: t for n, t in waiting.items() if t not in self.log(n)}

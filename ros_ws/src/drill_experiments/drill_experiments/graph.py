@@ -24,6 +24,13 @@ from .rclpy_tools import call, spin_until
 PLANT = "drill_plant"
 CONTROLLER = "drill_controller"
 
+# What each node logs once every endpoint of its exists (drill_bag: `record`). A script that
+# starts a node should wait for its line rather than for rclpy to see the node's endpoints:
+# rclpy can miss, for good, an endpoint of a node that starts beside it (README, "Known issue"
+# under "The ROS 2 graph").
+READY_LINES = {"drill_plant": "plant: natural frequency", "drill_controller": "ready (setpoint",
+               "drill_spectrum": "spectrum ready", "drill_bag": "recording "}
+
 
 class GraphError(RuntimeError):
     """The graph did not do what an experiment needs (a node missing, a request refused)."""
@@ -267,13 +274,12 @@ class Recorder:
                 [self.binary, "record", "-o", str(self.out), *self.topics,
                  "--ros-args", "-r", f"__node:={name}"],
                 stdout=log, stderr=subprocess.STDOUT)
-        # Ready once the recorder logs that its readers exist ("recording N topics into ...").
-        # Not once this node sees the recorder's subscription: rclpy can miss, for good, an
-        # endpoint of a node that starts beside it (README, "Known issue" under "The ROS 2
-        # graph"), and the recorder hears the plant directly. The run's first second (before any
-        # action) is recorded as its baseline anyway.
+        # Ready once the recorder logs that its readers exist, not once this node sees its
+        # subscription (READY_LINES says why); the recorder hears the plant directly. The run's
+        # first second (before any action) is recorded as its baseline anyway.
+        ready = READY_LINES["drill_bag"]
         ok = spin_until(self.graph.node, lambda: self.proc.poll() is not None
-                        or "recording " in self.log.read_text(errors="replace"), 20)
+                        or ready in self.log.read_text(errors="replace"), 20)
         if self.proc.poll() is not None or not ok:
             self.stop()
             raise GraphError(f"drill_bag record did not start: {self.log.read_text().strip()}")
