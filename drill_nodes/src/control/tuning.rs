@@ -12,6 +12,7 @@
 //! stick-slip limit cycle.
 
 use super::pid::PidGains;
+use crate::model::friction::FrictionLaw;
 use crate::model::DrillString;
 use nalgebra::SMatrix;
 

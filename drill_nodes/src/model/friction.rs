@@ -40,6 +40,7 @@ pub struct ThesisTob {
 }
 
 impl FrictionLaw for ThesisTob {
+    #[inline]
     fn torque(&self, omega: f64, scale: f64, _applied: f64) -> f64 {
         let k = self.velocity_threshold;
         scale * 2.0 * k * omega / (omega * omega + k * k)
@@ -79,6 +80,7 @@ pub struct Karnopp {
 }
 
 impl FrictionLaw for Karnopp {
+    #[inline]
     fn torque(&self, omega: f64, scale: f64, applied: f64) -> f64 {
         if scale == 0.0 {
             // No normal force (a released brake, no WOB): what the general case gives, without
@@ -142,6 +144,7 @@ pub struct CoulombViscous {
 }
 
 impl FrictionLaw for CoulombViscous {
+    #[inline]
     fn torque(&self, omega: f64, scale: f64, applied: f64) -> f64 {
         Karnopp {
             static_ratio: 1.0,
@@ -167,6 +170,43 @@ impl FrictionLaw for CoulombViscous {
 
 /// The names accepted for `*.friction_law` parameters.
 pub const FRICTION_LAW_NAMES: &[&str] = &["thesis_tob", "karnopp", "coulomb_viscous"];
+
+/// One of the laws a parameter file can name, as the plant holds it. An enum rather than a
+/// `dyn FrictionLaw`: the set is closed (the names above), and a match lets each law inline
+/// into the right-hand side, which calls two of them per evaluation. Behind a vtable the calls
+/// and their argument shuffling were a third of an evaluation's instructions.
+#[derive(Debug, Clone, Copy)]
+pub enum NamedLaw {
+    ThesisTob(ThesisTob),
+    Karnopp(Karnopp),
+    CoulombViscous(CoulombViscous),
+}
+
+impl FrictionLaw for NamedLaw {
+    #[inline]
+    fn torque(&self, omega: f64, scale: f64, applied: f64) -> f64 {
+        match self {
+            NamedLaw::ThesisTob(l) => l.torque(omega, scale, applied),
+            NamedLaw::Karnopp(l) => l.torque(omega, scale, applied),
+            NamedLaw::CoulombViscous(l) => l.torque(omega, scale, applied),
+        }
+    }
+    fn name(&self) -> &'static str {
+        match self {
+            NamedLaw::ThesisTob(l) => l.name(),
+            NamedLaw::Karnopp(l) => l.name(),
+            NamedLaw::CoulombViscous(l) => l.name(),
+        }
+    }
+    #[inline]
+    fn partials(&self, omega: f64, scale: f64, applied: f64) -> Partials {
+        match self {
+            NamedLaw::ThesisTob(l) => l.partials(omega, scale, applied),
+            NamedLaw::Karnopp(l) => l.partials(omega, scale, applied),
+            NamedLaw::CoulombViscous(l) => l.partials(omega, scale, applied),
+        }
+    }
+}
 
 #[cfg(test)]
 mod tests {

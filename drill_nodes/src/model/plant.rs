@@ -19,11 +19,10 @@
 
 use super::brake::ForceProfile;
 use super::damping::TwoLevelDamping;
-use super::friction::{CoulombViscous, FrictionLaw, Karnopp, ThesisTob};
+use super::friction::{CoulombViscous, FrictionLaw, Karnopp, NamedLaw, ThesisTob};
 use super::params::PlantParams;
 use crate::integrate::{OdeSystem, StiffSystem};
 use nalgebra::{SMatrix, SVector};
-use std::sync::Arc;
 
 pub const N_STATES: usize = 5;
 pub type State = SVector<f64, N_STATES>;
@@ -81,8 +80,8 @@ pub struct DrillString {
     pub l: f64,
     pub max_torque: f64,
     pub bit_radius: f64,
-    pub bit_rock: Arc<dyn FrictionLaw>,
-    pub brake: Arc<dyn FrictionLaw>,
+    pub bit_rock: NamedLaw,
+    pub brake: NamedLaw,
     /// Brake torque per newton of normal force [N m/N]: contact points × pad μ × radius.
     pub brake_torque_per_newton: f64,
     /// 1/J1, 1/J2, 1/L: the right-hand side multiplies rather than divides, which shortens
@@ -97,13 +96,13 @@ struct Reciprocals {
     l: f64,
 }
 
-fn friction_law(name: &str, karnopp: Karnopp, threshold: f64) -> Arc<dyn FrictionLaw> {
+fn friction_law(name: &str, karnopp: Karnopp, threshold: f64) -> NamedLaw {
     match name {
-        "thesis_tob" => Arc::new(ThesisTob {
+        "thesis_tob" => NamedLaw::ThesisTob(ThesisTob {
             velocity_threshold: threshold,
         }),
-        "karnopp" => Arc::new(karnopp),
-        "coulomb_viscous" => Arc::new(CoulombViscous {
+        "karnopp" => NamedLaw::Karnopp(karnopp),
+        "coulomb_viscous" => NamedLaw::CoulombViscous(CoulombViscous {
             stick_velocity: karnopp.stick_velocity,
             viscous: karnopp.viscous,
         }),
