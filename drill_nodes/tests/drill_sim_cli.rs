@@ -76,6 +76,61 @@ fn csv_to_stdout_and_summary_to_stderr() {
     assert!(stderr.contains("0.5351 Hz"), "{stderr}");
 }
 
+/// The benchmark's form: `--timing --repeat N` simulates N times in one process, says so on its
+/// timing line, and writes the very CSV a single run writes (a stiff run with a voltage command,
+/// whose NaN torque column the repeats' bit-for-bit check must accept).
+#[test]
+fn timing_with_repeats_reports_them_and_writes_the_single_runs_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |repeat: &str, csv: &std::path::Path| {
+        let out = drill_sim()
+            .args(["run", "--params"])
+            .arg(repo("params/field.yaml"))
+            .args([
+                "--controller",
+                "open_loop",
+                "--setpoint",
+                "6",
+                "--load-at",
+                "2",
+            ])
+            .args(["--duration", "20", "--dt", "0.01", "--integrator", "rodas4"])
+            .args(["--timing", "--repeat", repeat, "--csv"])
+            .arg(csv)
+            .assert()
+            .success();
+        let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+        let line = err
+            .lines()
+            .find_map(|l| l.strip_prefix("timing: "))
+            .unwrap_or_else(|| panic!("no timing line in:\n{err}"))
+            .to_string();
+        let fields: std::collections::HashMap<String, String> = line
+            .split_whitespace()
+            .map(|kv| {
+                let (k, v) = kv.split_once('=').unwrap();
+                (k.to_string(), v.to_string())
+            })
+            .collect();
+        (fields, std::fs::read(csv).unwrap())
+    };
+    let (one, csv_one) = run("1", &dir.path().join("one.csv"));
+    let (four, csv_four) = run("4", &dir.path().join("four.csv"));
+    assert_eq!(one["repeats"], "1");
+    assert_eq!(four["repeats"], "4");
+    for f in [&one, &four] {
+        let (best, first): (f64, f64) = (
+            f["simulate_wall_s"].parse().unwrap(),
+            f["first_wall_s"].parse().unwrap(),
+        );
+        assert!(best > 0.0 && best <= first, "{f:?}");
+    }
+    assert_eq!(one["simulate_wall_s"], one["first_wall_s"]);
+    assert_eq!(one["rhs_evaluations"], four["rhs_evaluations"]);
+    assert!(csv_one == csv_four, "--repeat changed the CSV");
+    fails_with(&["run", "--repeat", "0"], "--repeat");
+}
+
 fn fails_with(args: &[&str], needle: &str) {
     let out = drill_sim().args(args).assert().code(2);
     let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();

@@ -8,6 +8,9 @@
    error target the fastest drill_sim setting that meets it is compared with the fastest
    setting of each scipy method that meets it. drill_sim's time is the simulation alone (its
    `--timing` line: no process start, no file output); scipy's is the solve_ivp calls alone.
+   Both are timed within one process, repeated (`drill_sim run --repeat`, solve_ivp called
+   again), as a library's user would meet them; drill_sim's first run in a fresh process,
+   which also pays for the kernel mapping its 1.5 MB of samples, is reported beside.
    drill_sim's candidates are rk4 at several steps, dopri5 and the stiff rodas4 at several
    tolerances. Also the simulated seconds per wall second of the default rk4, dopri5 and rodas4
    runs.
@@ -117,6 +120,8 @@ class Measured:
     wall: float  # [s]
     error: float  # max |omega_bit - reference| on the grid [rad/s]
     evaluations: int
+    # drill_sim: the first run in a fresh process [s] (its memory not yet mapped); None for scipy.
+    first: float | None = None
 
 
 def run_with_rusage(cmd: list[str]) -> tuple[str, float, int | None]:
@@ -139,24 +144,39 @@ def run_with_rusage(cmd: list[str]) -> tuple[str, float, int | None]:
         return r.stdout, wall, rss
 
 
-def drill_run(extra: list[str], dt: float, repeats: int, tmp: Path) -> tuple[np.ndarray, float, int]:
-    """A Fig. 3.13 run by drill_sim recorded on the grid: (omega_bit, best simulate wall, evals)."""
+# drill_sim's in-process repeats (`--repeat`): from the fourth, glibc hands the run the memory
+# the last one freed (the first comes by mmap, the next from a growing heap, both unmapped).
+IN_PROCESS = 5
+
+
+def drill_timing(cmd: list[str], processes: int) -> tuple[float, float, int]:
+    """`cmd` (a `drill_sim run ... --timing`) in `processes` fresh processes of IN_PROCESS runs
+    each: (fastest run, fastest first run of a process, evaluations)."""
+    best, first, evals = float("inf"), float("inf"), 0
+    for _ in range(processes):
+        r = subprocess.run([*cmd, "--repeat", str(IN_PROCESS)], cwd=ROOT, capture_output=True,
+                           text=True, check=True)
+        line = next(ln for ln in r.stderr.splitlines() if ln.startswith("timing: "))
+        fields = dict(kv.split("=") for kv in line.removeprefix("timing: ").split())
+        best = min(best, float(fields["simulate_wall_s"]))
+        first = min(first, float(fields["first_wall_s"]))
+        evals = int(fields["rhs_evaluations"])
+    return best, first, evals
+
+
+def drill_run(extra: list[str], dt: float, repeats: int, tmp: Path) -> tuple[np.ndarray, float, float, int]:
+    """A Fig. 3.13 run by drill_sim recorded on the grid: (omega_bit, fastest simulate wall,
+    fastest first run in a fresh process, evals)."""
     every = round(GRID / dt)
     assert abs(every * dt - GRID) < 1e-12, f"dt {dt} does not divide the grid"
     csv = tmp / "run.csv"
     cmd = [str(DRILL_SIM), "run", *FIG_ARGS, "--dt", str(dt), "--record-every", str(every),
            *extra, "--csv", str(csv), "--timing"]
-    best, evals = float("inf"), 0
-    for _ in range(repeats):
-        r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True)
-        line = next(ln for ln in r.stderr.splitlines() if ln.startswith("timing: "))
-        fields = dict(kv.split("=") for kv in line.removeprefix("timing: ").split())
-        best = min(best, float(fields["simulate_wall_s"]))
-        evals = int(fields["rhs_evaluations"])
+    best, first, evals = drill_timing(cmd, repeats)
     data = np.genfromtxt(csv, delimiter=",", names=True)
     grid = np.arange(len(data)) * GRID
     assert np.allclose(data["t"], grid), "drill_sim's samples are not on the grid"
-    return data["omega_bit"], best, evals
+    return data["omega_bit"], best, first, evals
 
 
 def dopri_args(tol: float, integrator: str = "dopri5") -> list[str]:
@@ -164,7 +184,7 @@ def dopri_args(tol: float, integrator: str = "dopri5") -> list[str]:
 
 
 def simulation_speed(repeats: int, tmp: Path) -> tuple[list[list[str]], dict]:
-    ref, _, _ = drill_run(dopri_args(REF_TOL), GRID, 1, tmp)
+    ref, _, _, _ = drill_run(dopri_args(REF_TOL), GRID, 1, tmp)
     t_eval = np.round(np.arange(len(ref)) * GRID, 10)
     p = load_plant_params(ROOT / FIELD)
     plant = Plant(p)
@@ -188,14 +208,14 @@ def simulation_speed(repeats: int, tmp: Path) -> tuple[list[list[str]], dict]:
 
     drill: list[Measured] = []
     for dt in DRILL_RK4_DT:
-        w, wall, ev = drill_run(["--integrator", "rk4"], dt, repeats, tmp)
-        drill.append(Measured(f"rk4 dt {dt * 1e3:g} ms", wall, float(np.max(np.abs(w - ref))), ev))
+        w, wall, first, ev = drill_run(["--integrator", "rk4"], dt, repeats, tmp)
+        drill.append(Measured(f"rk4 dt {dt * 1e3:g} ms", wall, float(np.max(np.abs(w - ref))), ev, first))
     for tol in DRILL_DOPRI_TOL:
-        w, wall, ev = drill_run(dopri_args(tol), GRID, repeats, tmp)
-        drill.append(Measured(f"dopri5 tol {tol:g}", wall, float(np.max(np.abs(w - ref))), ev))
+        w, wall, first, ev = drill_run(dopri_args(tol), GRID, repeats, tmp)
+        drill.append(Measured(f"dopri5 tol {tol:g}", wall, float(np.max(np.abs(w - ref))), ev, first))
     for tol in DRILL_STIFF_TOL:
-        w, wall, ev = drill_run(dopri_args(tol, DRILL_STIFF), GRID, repeats, tmp)
-        drill.append(Measured(f"{DRILL_STIFF} tol {tol:g}", wall, float(np.max(np.abs(w - ref))), ev))
+        w, wall, first, ev = drill_run(dopri_args(tol, DRILL_STIFF), GRID, repeats, tmp)
+        drill.append(Measured(f"{DRILL_STIFF} tol {tol:g}", wall, float(np.max(np.abs(w - ref))), ev, first))
     scipys: dict[str, list[Measured]] = {}
     for method, tols in SCIPY.items():
         scipys[method] = []
@@ -208,7 +228,8 @@ def simulation_speed(repeats: int, tmp: Path) -> tuple[list[list[str]], dict]:
         return min(ok, key=lambda m: m.wall) if ok else None
 
     def fmt(m: Measured) -> str:
-        return f"{m.label}: {m.wall * 1e3:.1f} ms, error {m.error:.1e}, {m.evaluations:.2e} evaluations"
+        first = "" if m.first is None else f" (first run in a fresh process {m.first * 1e3:.1f} ms)"
+        return f"{m.label}: {m.wall * 1e3:.1f} ms{first}, error {m.error:.1e}, {m.evaluations:.2e} evaluations"
 
     rows = []
     for target in TARGETS:
@@ -223,20 +244,17 @@ def simulation_speed(repeats: int, tmp: Path) -> tuple[list[list[str]], dict]:
                 continue
             best_mark = " (fastest scipy)" if m is min((x for _, x in reached), key=lambda x: x.wall) else ""
             rows.append([name, f"{m.wall / d.wall:.0f}x{best_mark}", ">= 100x",
-                         f"drill_sim {fmt(d)}; scipy {fmt(m)}"])
+                         f"drill_sim {fmt(d)}; scipy {fmt(m)}; against drill_sim's first run "
+                         f"{m.wall / d.first:.0f}x"])
     defaults = []
     for label, extra in [("rk4, dt 1 ms", ["--integrator", "rk4"]),
                          ("dopri5, rtol 1e-8, atol 1e-10, dt 1 ms", ["--integrator", "dopri5"]),
                          (f"{DRILL_STIFF}, rtol 1e-8, atol 1e-10, dt 1 ms", ["--integrator", DRILL_STIFF])]:
-        cmd = [str(DRILL_SIM), "run", *FIG_ARGS, *extra, "--timing"]
-        best = float("inf")
-        for _ in range(repeats):
-            r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True)
-            line = next(ln for ln in r.stderr.splitlines() if ln.startswith("timing: "))
-            best = min(best, float(line.split("simulate_wall_s=")[1].split()[0]))
+        best, first, _ = drill_timing([str(DRILL_SIM), "run", *FIG_ARGS, *extra, "--timing"], repeats)
         defaults.append([f"Fig. 3.13 run, drill_sim {label} (recording every period)",
                          f"{DURATION / best:,.0f} simulated s per wall s", "-",
-                         f"{DURATION:g} s in {best * 1e3:.1f} ms, one core"])
+                         f"{DURATION:g} s in {best * 1e3:.1f} ms, one core (first run in a fresh "
+                         f"process {first * 1e3:.1f} ms)"])
     rows += defaults
     rows.append(["Reference check: drill_sim dopri5 tol 1e-13 vs scipy DOP853 tol 1e-12",
                  f"{ref_gap:.1e} rad/s", "<< smallest target",

@@ -114,6 +114,11 @@ pub struct RunArgs {
     /// process start, parameter loading or file output) and its work, for benchmarks.
     #[arg(long)]
     pub timing: bool,
+    /// Simulate N times in this process, for benchmarks: the timing line gives the fastest and
+    /// the first (which alone pays for mapping fresh memory). Every repeat must give the same
+    /// samples, bit for bit; the files and the summary are the first run's.
+    #[arg(long, default_value_t = 1, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub repeat: u32,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

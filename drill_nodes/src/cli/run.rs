@@ -68,8 +68,21 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     spec.record_every = a.record_every as usize;
     let started = std::time::Instant::now();
     let run = simulate(&plant, &mut ctrl, &spec)?;
-    let samples = run.samples;
     let wall = started.elapsed().as_secs_f64();
+    let mut fastest = wall;
+    for k in 2..=a.repeat {
+        let started = std::time::Instant::now();
+        let again = simulate(&plant, &mut ctrl, &spec)?;
+        fastest = fastest.min(started.elapsed().as_secs_f64());
+        if !same_samples(&again.samples, &run.samples) {
+            return Err(CliError::Io(format!(
+                "--repeat: run {k} of {} gave other samples than the first; the simulation \
+                 should be deterministic (a bug: please report it with this command line)",
+                a.repeat
+            )));
+        }
+    }
+    let samples = run.samples;
 
     if let Some(path) = &a.csv {
         let result = if path.as_os_str() == "-" {
@@ -118,11 +131,18 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
             .integrator_stats
             .map_or(4 * periods, |st| st.evaluations);
         eprintln!(
-            "timing: simulate_wall_s={wall:.9} simulated_s={} periods={periods} rhs_evaluations={evaluations}",
-            spec.duration
+            "timing: simulate_wall_s={fastest:.9} first_wall_s={wall:.9} repeats={} simulated_s={} \
+             periods={periods} rhs_evaluations={evaluations}",
+            a.repeat, spec.duration
         );
     }
     Ok(())
+}
+
+/// Bit for bit: a voltage-commanding controller records its torque command as NaN, which `==`
+/// would never call equal.
+fn same_samples(a: &[Sample], b: &[Sample]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.bits() == y.bits())
 }
 
 /// The metrics of peers.md over the samples at and after `from`.

@@ -67,6 +67,11 @@ pub const CSV_HEADER: &[&str] = &[
 ];
 
 impl Sample {
+    /// Every field's bits, in CSV order: for comparing runs exactly, NaN included.
+    pub fn bits(&self) -> [u64; 19] {
+        self.row().map(f64::to_bits)
+    }
+
     fn row(&self) -> [f64; 19] {
         [
             self.t,
