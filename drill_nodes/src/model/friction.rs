@@ -182,6 +182,20 @@ pub enum NamedLaw {
     CoulombViscous(CoulombViscous),
 }
 
+impl NamedLaw {
+    /// Whether the law exerts no torque at all without a normal force (zero scale), at any
+    /// speed: a contact so unloaded, a released brake or a bit off bottom, then needs no
+    /// evaluation. Not so for a law with a viscous term, which drags regardless.
+    #[inline]
+    pub fn is_free_unloaded(&self) -> bool {
+        match self {
+            NamedLaw::ThesisTob(_) => true,
+            NamedLaw::Karnopp(l) => l.viscous == 0.0,
+            NamedLaw::CoulombViscous(l) => l.viscous == 0.0,
+        }
+    }
+}
+
 impl FrictionLaw for NamedLaw {
     #[inline]
     fn torque(&self, omega: f64, scale: f64, applied: f64) -> f64 {
@@ -289,6 +303,46 @@ mod tests {
                     p
                 );
             }
+        }
+    }
+
+    /// What `is_free_unloaded` promises, checked on each law with and without a viscous term:
+    /// at zero scale the torque and its partials by speed and applied torque vanish at every
+    /// speed (the stick band's included), so the plant may skip the law.
+    #[test]
+    fn a_law_free_unloaded_exerts_nothing_at_zero_scale() {
+        let karnopp = |viscous| Karnopp {
+            static_ratio: 1.6,
+            stribeck_velocity: 1.1,
+            stick_velocity: 0.01,
+            viscous,
+        };
+        let laws = [
+            NamedLaw::ThesisTob(ThesisTob {
+                velocity_threshold: 0.3,
+            }),
+            NamedLaw::Karnopp(karnopp(0.0)),
+            NamedLaw::Karnopp(karnopp(0.7)),
+            NamedLaw::CoulombViscous(CoulombViscous {
+                stick_velocity: 0.01,
+                viscous: 0.0,
+            }),
+            NamedLaw::CoulombViscous(CoulombViscous {
+                stick_velocity: 0.01,
+                viscous: 2.0,
+            }),
+        ];
+        let free: Vec<bool> = laws.iter().map(NamedLaw::is_free_unloaded).collect();
+        assert_eq!(free, [true, true, false, true, false]);
+        for law in laws {
+            let mut drags = false;
+            for w in [-30.0, -0.5, -0.005, 0.0, 0.003, 0.3, 7.0] {
+                for a in [-50.0, 0.0, 12.0] {
+                    let p = law.partials(w, 0.0, a);
+                    drags |= p.torque != 0.0 || p.d_omega != 0.0 || p.d_applied != 0.0;
+                }
+            }
+            assert_eq!(drags, !law.is_free_unloaded(), "{law:?}");
         }
     }
 

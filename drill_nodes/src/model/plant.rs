@@ -19,7 +19,7 @@
 
 use super::brake::ForceProfile;
 use super::damping::TwoLevelDamping;
-use super::friction::{CoulombViscous, FrictionLaw, Karnopp, NamedLaw, ThesisTob};
+use super::friction::{CoulombViscous, FrictionLaw, Karnopp, NamedLaw, Partials, ThesisTob};
 use super::params::PlantParams;
 use crate::integrate::{OdeSystem, StiffSystem};
 use nalgebra::{SMatrix, SVector};
@@ -191,11 +191,20 @@ impl DrillString {
         // The torque the string applies to the bit; laws with a stick phase hold against it.
         let applied = -self.k * twist - self.c_bit.torque(omega);
         let tob_scale = u.friction_coefficient * u.weight_on_bit * self.bit_radius;
-        let tob = self.bit_rock.torque(omega, tob_scale, applied);
+        // An unloaded contact whose law has no drag exerts nothing (the field set's brake at
+        // every evaluation, the rig's bit-rock law at every one): no call to the law.
+        let tob = if tob_scale == 0.0 && self.bit_rock.is_free_unloaded() {
+            0.0
+        } else {
+            self.bit_rock.torque(omega, tob_scale, applied)
+        };
         let force = u.brake.force_at(t);
-        let tb = self
-            .brake
-            .torque(omega, force * self.brake_torque_per_newton, applied - tob);
+        let tb = if force == 0.0 && self.brake.is_free_unloaded() {
+            0.0
+        } else {
+            self.brake
+                .torque(omega, force * self.brake_torque_per_newton, applied - tob)
+        };
         (tob, tb, force)
     }
 
@@ -232,9 +241,19 @@ impl DrillString {
         let (c1, c2) = (self.c_top.coefficient(w1), self.c_bit.coefficient(w2));
         let applied = -self.k * phi - c2 * w2;
         let tob_scale = u.friction_coefficient * u.weight_on_bit * self.bit_radius;
-        let rock = self.bit_rock.partials(w2, tob_scale, applied);
-        let brake_scale = u.brake.force_at(t) * self.brake_torque_per_newton;
-        let pads = self.brake.partials(w2, brake_scale, applied - rock.torque);
+        // As in `contact_torques`; a brake's d_scale also matters while its force ramps.
+        let rock = if tob_scale == 0.0 && self.bit_rock.is_free_unloaded() {
+            Partials::default()
+        } else {
+            self.bit_rock.partials(w2, tob_scale, applied)
+        };
+        let (brake_force, brake_rate) = (u.brake.force_at(t), u.brake.rate_at(t));
+        let pads = if brake_force == 0.0 && brake_rate == 0.0 && self.brake.is_free_unloaded() {
+            Partials::default()
+        } else {
+            let brake_scale = brake_force * self.brake_torque_per_newton;
+            self.brake.partials(w2, brake_scale, applied - rock.torque)
+        };
         // Chain rule through the applied torque, -k φ - c2 ω2, which the stick phases hold.
         let rock_w2 = rock.d_omega - rock.d_applied * c2;
         let rock_phi = -rock.d_applied * self.k;
@@ -260,7 +279,7 @@ impl DrillString {
         jac[(4, 0)] = 1.0;
         let mut f_t = State::zeros();
         f_t[idx::OMEGA_BIT] =
-            -pads.d_scale * u.brake.rate_at(t) * self.brake_torque_per_newton / self.j_bit;
+            -pads.d_scale * brake_rate * self.brake_torque_per_newton / self.j_bit;
         (f, jac, f_t)
     }
 
