@@ -146,7 +146,12 @@ def run_with_rusage(cmd: list[str]) -> tuple[str, float, int | None]:
 
 # drill_sim's in-process repeats (`--repeat`): from the fourth, glibc hands the run the memory
 # the last one freed (the first comes by mmap, the next from a growing heap, both unmapped).
-IN_PROCESS = 5
+# Ten in each of three processes: the fastest of 21 warm runs is steady to a few percent on a
+# noisy VM, where the best of five fresh processes moved by 20 % between runs.
+IN_PROCESS = 10
+DRILL_PROCESSES = 3
+# SciPy's repeats of each solve_ivp call, unless one run takes longer than SCIPY_LONG [s].
+SCIPY_REPEATS, SCIPY_LONG = 3, 2.0
 
 
 def drill_timing(cmd: list[str], processes: int) -> tuple[float, float, int]:
@@ -172,7 +177,7 @@ def drill_run(extra: list[str], dt: float, repeats: int, tmp: Path) -> tuple[np.
     csv = tmp / "run.csv"
     cmd = [str(DRILL_SIM), "run", *FIG_ARGS, "--dt", str(dt), "--record-every", str(every),
            *extra, "--csv", str(csv), "--timing"]
-    best, first, evals = drill_timing(cmd, repeats)
+    best, first, evals = drill_timing(cmd, min(repeats, DRILL_PROCESSES))
     data = np.genfromtxt(csv, delimiter=",", names=True)
     grid = np.arange(len(data)) * GRID
     assert np.allclose(data["t"], grid), "drill_sim's samples are not on the grid"
@@ -192,11 +197,11 @@ def simulation_speed(repeats: int, tmp: Path) -> tuple[list[list[str]], dict]:
 
     def scipy_run(method: str, tol: float) -> tuple[np.ndarray, float, int]:
         best, res = float("inf"), None
-        for _ in range(2 if repeats > 1 else 1):
+        for _ in range(SCIPY_REPEATS if repeats > 1 else 1):
             res = simulate_open_loop(plant, SETPOINT, DURATION, t_eval, mu=MU, wob=wob, load_at=LOAD_AT,
                                      method=method, rtol=tol, atol=tol)
             best = min(best, res.wall)
-            if res.wall > 2.0:  # long enough that one run is a fair figure
+            if res.wall > SCIPY_LONG:  # long enough that one run is a fair figure
                 break
         assert np.allclose(res.t, t_eval)
         return res.x[2], best, res.nfev
@@ -250,7 +255,8 @@ def simulation_speed(repeats: int, tmp: Path) -> tuple[list[list[str]], dict]:
     for label, extra in [("rk4, dt 1 ms", ["--integrator", "rk4"]),
                          ("dopri5, rtol 1e-8, atol 1e-10, dt 1 ms", ["--integrator", "dopri5"]),
                          (f"{DRILL_STIFF}, rtol 1e-8, atol 1e-10, dt 1 ms", ["--integrator", DRILL_STIFF])]:
-        best, first, _ = drill_timing([str(DRILL_SIM), "run", *FIG_ARGS, *extra, "--timing"], repeats)
+        best, first, _ = drill_timing([str(DRILL_SIM), "run", *FIG_ARGS, *extra, "--timing"],
+                                      min(repeats, DRILL_PROCESSES))
         defaults.append([f"Fig. 3.13 run, drill_sim {label} (recording every period)",
                          f"{DURATION / best:,.0f} simulated s per wall s", "-",
                          f"{DURATION:g} s in {best * 1e3:.1f} ms, one core (first run in a fresh "
