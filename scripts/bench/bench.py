@@ -169,15 +169,19 @@ def drill_timing(cmd: list[str], processes: int) -> tuple[float, float, int]:
     return best, first, evals
 
 
-def drill_run(extra: list[str], dt: float, repeats: int, tmp: Path) -> tuple[np.ndarray, float, float, int]:
-    """A Fig. 3.13 run by drill_sim recorded on the grid: (omega_bit, fastest simulate wall,
-    fastest first run in a fresh process, evals)."""
+def drill_cmd(extra: list[str], dt: float, csv: Path) -> list[str]:
+    """The Fig. 3.13 run by drill_sim at control period `dt`, recorded on the grid to `csv`."""
     every = round(GRID / dt)
     assert abs(every * dt - GRID) < 1e-12, f"dt {dt} does not divide the grid"
+    return [str(DRILL_SIM), "run", *FIG_ARGS, "--dt", str(dt), "--record-every", str(every),
+            *extra, "--csv", str(csv), "--timing"]
+
+
+def drill_run(extra: list[str], dt: float, tmp: Path) -> tuple[np.ndarray, float, float, int]:
+    """One process of the Fig. 3.13 run by drill_sim: (omega_bit on the grid, fastest simulate
+    wall, first run's wall, evals)."""
     csv = tmp / "run.csv"
-    cmd = [str(DRILL_SIM), "run", *FIG_ARGS, "--dt", str(dt), "--record-every", str(every),
-           *extra, "--csv", str(csv), "--timing"]
-    best, first, evals = drill_timing(cmd, min(repeats, DRILL_PROCESSES))
+    best, first, evals = drill_timing(drill_cmd(extra, dt, csv), 1)
     data = np.genfromtxt(csv, delimiter=",", names=True)
     grid = np.arange(len(data)) * GRID
     assert np.allclose(data["t"], grid), "drill_sim's samples are not on the grid"
@@ -189,44 +193,49 @@ def dopri_args(tol: float, integrator: str = "dopri5") -> list[str]:
 
 
 def simulation_speed(repeats: int, tmp: Path) -> tuple[list[list[str]], dict]:
-    ref, _, _, _ = drill_run(dopri_args(REF_TOL), GRID, 1, tmp)
+    ref, _, _, _ = drill_run(dopri_args(REF_TOL), GRID, tmp)
     t_eval = np.round(np.arange(len(ref)) * GRID, 10)
     p = load_plant_params(ROOT / FIELD)
     plant = Plant(p)
     wob = float(p["bit_rock.weight_on_bit"])
 
     def scipy_run(method: str, tol: float) -> tuple[np.ndarray, float, int]:
-        best, res = float("inf"), None
-        for _ in range(SCIPY_REPEATS if repeats > 1 else 1):
-            res = simulate_open_loop(plant, SETPOINT, DURATION, t_eval, mu=MU, wob=wob, load_at=LOAD_AT,
-                                     method=method, rtol=tol, atol=tol)
-            best = min(best, res.wall)
-            if res.wall > SCIPY_LONG:  # long enough that one run is a fair figure
-                break
+        res = simulate_open_loop(plant, SETPOINT, DURATION, t_eval, mu=MU, wob=wob, load_at=LOAD_AT,
+                                 method=method, rtol=tol, atol=tol)
         assert np.allclose(res.t, t_eval)
-        return res.x[2], best, res.nfev
+        return res.x[2], res.wall, res.nfev
 
     # The two references, independent solvers of the same model: their difference bounds the
     # error measurement itself.
     sc_ref, sc_ref_wall, _ = scipy_run("DOP853", 1e-12)
     ref_gap = float(np.max(np.abs(sc_ref - ref)))
 
+    # Every candidate once (its error and a first timing), then the repeats in rounds over all
+    # candidates: a slow spell of the machine (on this VM they last seconds) then falls on one
+    # repeat of many candidates instead of on every repeat of a few.
+    drill_cands = ([(f"rk4 dt {dt * 1e3:g} ms", ["--integrator", "rk4"], dt) for dt in DRILL_RK4_DT]
+                   + [(f"dopri5 tol {tol:g}", dopri_args(tol), GRID) for tol in DRILL_DOPRI_TOL]
+                   + [(f"{DRILL_STIFF} tol {tol:g}", dopri_args(tol, DRILL_STIFF), GRID)
+                      for tol in DRILL_STIFF_TOL])
     drill: list[Measured] = []
-    for dt in DRILL_RK4_DT:
-        w, wall, first, ev = drill_run(["--integrator", "rk4"], dt, repeats, tmp)
-        drill.append(Measured(f"rk4 dt {dt * 1e3:g} ms", wall, float(np.max(np.abs(w - ref))), ev, first))
-    for tol in DRILL_DOPRI_TOL:
-        w, wall, first, ev = drill_run(dopri_args(tol), GRID, repeats, tmp)
-        drill.append(Measured(f"dopri5 tol {tol:g}", wall, float(np.max(np.abs(w - ref))), ev, first))
-    for tol in DRILL_STIFF_TOL:
-        w, wall, first, ev = drill_run(dopri_args(tol, DRILL_STIFF), GRID, repeats, tmp)
-        drill.append(Measured(f"{DRILL_STIFF} tol {tol:g}", wall, float(np.max(np.abs(w - ref))), ev, first))
+    for label, extra, dt in drill_cands:
+        w, wall, first, ev = drill_run(extra, dt, tmp)
+        drill.append(Measured(label, wall, float(np.max(np.abs(w - ref))), ev, first))
+    for _ in range(min(repeats, DRILL_PROCESSES) - 1):
+        for m, (_, extra, dt) in zip(drill, drill_cands):
+            wall, first, _ = drill_timing(drill_cmd(extra, dt, tmp / "run.csv"), 1)
+            m.wall, m.first = min(m.wall, wall), min(m.first, first)
     scipys: dict[str, list[Measured]] = {}
-    for method, tols in SCIPY.items():
-        scipys[method] = []
-        for tol in tols:
-            w, wall, ev = scipy_run(method, tol)
-            scipys[method].append(Measured(f"{method} tol {tol:g}", wall, float(np.max(np.abs(w - ref))), ev))
+    scipy_cands = [(method, tol) for method, tols in SCIPY.items() for tol in tols]
+    for method, tol in scipy_cands:
+        w, wall, ev = scipy_run(method, tol)
+        scipys.setdefault(method, []).append(
+            Measured(f"{method} tol {tol:g}", wall, float(np.max(np.abs(w - ref))), ev))
+    scipy_ms = [m for ms in scipys.values() for m in ms]
+    for _ in range(SCIPY_REPEATS - 1 if repeats > 1 else 0):
+        for m, (method, tol) in zip(scipy_ms, scipy_cands):
+            if m.wall <= SCIPY_LONG:  # longer: one run is a fair figure
+                m.wall = min(m.wall, scipy_run(method, tol)[1])
 
     def fastest(ms: list[Measured], target: float) -> Measured | None:
         ok = [m for m in ms if m.error <= target]
