@@ -152,6 +152,8 @@ IN_PROCESS = 10
 DRILL_PROCESSES = 3
 # SciPy's repeats of each solve_ivp call, unless one run takes longer than SCIPY_LONG [s].
 SCIPY_REPEATS, SCIPY_LONG = 3, 2.0
+# Alternating timings of each pair a ratio compares (simulation_speed).
+DUEL_ROUNDS = 5
 
 
 def drill_timing(cmd: list[str], processes: int) -> tuple[float, float, int]:
@@ -244,6 +246,24 @@ def simulation_speed(repeats: int, tmp: Path) -> tuple[list[list[str]], dict]:
     def fmt(m: Measured) -> str:
         first = "" if m.first is None else f" (first run in a fresh process {m.first * 1e3:.1f} ms)"
         return f"{m.label}: {m.wall * 1e3:.1f} ms{first}, error {m.error:.1e}, {m.evaluations:.2e} evaluations"
+
+    # Each compared pair is then timed again in alternation, DUEL_ROUNDS times, so that the two
+    # figures of a ratio come from the same minutes of the machine; each keeps its fastest of
+    # all its runs. (The sweep above times all drill_sim candidates, then all of SciPy's,
+    # minutes apart: on this VM a ratio moved from 133x to 105x between two bench runs that way.)
+    drill_of = {m.label: c for m, c in zip(drill, drill_cands)}
+    scipy_of = {m.label: c for m, c in zip(scipy_ms, scipy_cands)}
+    for target in TARGETS if repeats > 1 else []:
+        d = fastest(drill, target)
+        for m in (fastest(ms, target) for ms in scipys.values()):
+            if d is None or m is None:
+                continue
+            _, extra, dt = drill_of[d.label]
+            for _ in range(DUEL_ROUNDS):
+                wall, first, _ = drill_timing(drill_cmd(extra, dt, tmp / "run.csv"), 1)
+                d.wall, d.first = min(d.wall, wall), min(d.first, first)
+                if m.wall <= SCIPY_LONG:
+                    m.wall = min(m.wall, scipy_run(*scipy_of[m.label])[1])
 
     rows = []
     for target in TARGETS:
