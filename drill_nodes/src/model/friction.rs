@@ -171,10 +171,10 @@ impl FrictionLaw for CoulombViscous {
 /// The names accepted for `*.friction_law` parameters.
 pub const FRICTION_LAW_NAMES: &[&str] = &["thesis_tob", "karnopp", "coulomb_viscous"];
 
-/// One of the laws a parameter file can name, as the plant holds it. An enum rather than a
-/// `dyn FrictionLaw`: the set is closed (the names above), and a match lets each law inline
-/// into the right-hand side, which calls two of them per evaluation. Behind a vtable the calls
-/// and their argument shuffling were a third of an evaluation's instructions.
+/// One of the laws a parameter file can name, as the plant holds it. An enum rather than an
+/// `Arc<dyn FrictionLaw>`: the set is closed (the names above), the plant stays plain data with
+/// no reference count to clone, and a call is a match instead of a vtable lookup (measured on
+/// a stiff 100 s run: 1 % fewer instructions, the same results).
 #[derive(Debug, Clone, Copy)]
 pub enum NamedLaw {
     ThesisTob(ThesisTob),
