@@ -115,8 +115,9 @@ pub struct RunArgs {
     #[arg(long)]
     pub timing: bool,
     /// Simulate N times in this process, for benchmarks: the timing line gives the fastest and
-    /// the first (which alone pays for mapping fresh memory). Every repeat must give the same
-    /// samples, bit for bit; the files and the summary are the first run's.
+    /// the first (a fresh process's first runs also pay the kernel for mapping new memory).
+    /// Every repeat must give the same samples, bit for bit; the files and the summary are the
+    /// first run's.
     #[arg(long, default_value_t = 1, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub repeat: u32,
 }
