@@ -247,23 +247,31 @@ def simulation_speed(repeats: int, tmp: Path) -> tuple[list[list[str]], dict]:
         first = "" if m.first is None else f" (first run in a fresh process {m.first * 1e3:.1f} ms)"
         return f"{m.label}: {m.wall * 1e3:.1f} ms{first}, error {m.error:.1e}, {m.evaluations:.2e} evaluations"
 
-    # Each compared pair is then timed again in alternation, DUEL_ROUNDS times, so that the two
-    # figures of a ratio come from the same minutes of the machine; each keeps its fastest of
-    # all its runs. (The sweep above times all drill_sim candidates, then all of SciPy's,
-    # minutes apart: on this VM a ratio moved from 133x to 105x between two bench runs that way.)
+    # The candidates each ratio may compare are then timed again in alternation, DUEL_ROUNDS
+    # times, so that the two figures of a ratio come from the same minutes of the machine; each
+    # keeps its fastest of all its runs. (The sweep above times all drill_sim candidates, then
+    # all of SciPy's, minutes apart: on this VM a ratio moved from 133x to 105x between two
+    # bench runs that way.) On each side these are the fastest candidate that meets the target
+    # and every one meeting it with fewer evaluations, which a slow spell may have hidden (in
+    # one run LSODA's tol 1e-10 measured 957 ms, in the one before 536 ms).
+    def contenders(ms: list[Measured], target: float) -> list[Measured]:
+        best = fastest(ms, target)
+        if best is None:
+            return []
+        return [m for m in ms if m.error <= target and (m is best or m.evaluations < best.evaluations)]
+
     drill_of = {m.label: c for m, c in zip(drill, drill_cands)}
     scipy_of = {m.label: c for m, c in zip(scipy_ms, scipy_cands)}
     for target in TARGETS if repeats > 1 else []:
-        d = fastest(drill, target)
-        for m in (fastest(ms, target) for ms in scipys.values()):
-            if d is None or m is None:
-                continue
-            _, extra, dt = drill_of[d.label]
-            for _ in range(DUEL_ROUNDS):
+        ours = contenders(drill, target)
+        theirs = [m for ms in scipys.values() for m in contenders(ms, target) if m.wall <= SCIPY_LONG]
+        for _ in range(DUEL_ROUNDS if ours else 0):
+            for d in ours:
+                _, extra, dt = drill_of[d.label]
                 wall, first, _ = drill_timing(drill_cmd(extra, dt, tmp / "run.csv"), 1)
                 d.wall, d.first = min(d.wall, wall), min(d.first, first)
-                if m.wall <= SCIPY_LONG:
-                    m.wall = min(m.wall, scipy_run(*scipy_of[m.label])[1])
+            for m in theirs:
+                m.wall = min(m.wall, scipy_run(*scipy_of[m.label])[1])
 
     rows = []
     for target in TARGETS:
