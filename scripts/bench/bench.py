@@ -253,7 +253,7 @@ def simulation_speed(repeats: int, tmp: Path) -> tuple[list[list[str]], dict]:
     # all of SciPy's, minutes apart: on this VM a ratio moved from 133x to 105x between two
     # bench runs that way.) On each side these are the fastest candidate that meets the target
     # and every one meeting it with fewer evaluations, which a slow spell may have hidden (in
-    # one run LSODA's tol 1e-10 measured 957 ms, in the one before 536 ms).
+    # one run LSODA's tol 1e-10 measured 957 ms, in the one before 533 ms).
     def contenders(ms: list[Measured], target: float) -> list[Measured]:
         best = fastest(ms, target)
         if best is None:
