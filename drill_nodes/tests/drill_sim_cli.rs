@@ -14,21 +14,21 @@ fn drill_sim() -> Command {
     Command::cargo_bin("drill_sim").unwrap()
 }
 
+/// `drill_sim run` on the field set, open loop at 6 rad/s: the thesis's Fig. 3.13 run.
+fn field_open_loop_at_6() -> Command {
+    let mut cmd = drill_sim();
+    cmd.args(["run", "--params"])
+        .arg(repo("params/field.yaml"))
+        .args(["--controller", "open_loop", "--setpoint", "6"]);
+    cmd
+}
+
 #[test]
 fn run_writes_the_documented_csv_columns_in_si_units() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("run.csv");
-    drill_sim()
-        .args(["run", "--params"])
-        .arg(repo("params/field.yaml"))
-        .args([
-            "--controller",
-            "open_loop",
-            "--setpoint",
-            "6",
-            "--mu",
-            "0.4",
-        ])
+    field_open_loop_at_6()
+        .args(["--mu", "0.4"])
         .args(["--load-at", "2", "--duration", "5", "--dt", "0.01", "--csv"])
         .arg(&csv)
         .assert()
@@ -83,17 +83,8 @@ fn csv_to_stdout_and_summary_to_stderr() {
 fn timing_with_repeats_reports_them_and_writes_the_single_runs_csv() {
     let dir = tempfile::tempdir().unwrap();
     let run = |repeat: &str, csv: &std::path::Path| {
-        let out = drill_sim()
-            .args(["run", "--params"])
-            .arg(repo("params/field.yaml"))
-            .args([
-                "--controller",
-                "open_loop",
-                "--setpoint",
-                "6",
-                "--load-at",
-                "2",
-            ])
+        let out = field_open_loop_at_6()
+            .args(["--load-at", "2"])
             .args(["--duration", "20", "--dt", "0.01", "--integrator", "rodas4"])
             .args(["--timing", "--repeat", repeat, "--csv"])
             .arg(csv)
