@@ -71,8 +71,8 @@ PROBE_LOOPS = 20_000  # the machine-speed probe's work: 2-3 ms of CPU here, 3 ti
 def machine_probe() -> float:
     """CPU seconds this thread takes for a fixed piece of integer work: how fast the machine
     runs code right now (a VM's CPU slows when its host is busy, and every process's CPU time
-    per unit of work rises with it). Pure Python, so no cache or library changes it between
-    calls; the best of three, so that an interrupt inside one call does not count."""
+    per unit of work rises with it). The work is the same at every call: no I/O, and nothing
+    it touches grows. The best of three, so that an interrupt inside one call does not count."""
     best = float("inf")
     for _ in range(3):
         t0 = time.thread_time()
