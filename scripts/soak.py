@@ -22,22 +22,27 @@ At the end (exit 1 if any check fails, each printed with its figures):
   (heaptrack: its live heap rose from 10.3 to 11.9 MiB in the first 35 s and then stayed
   there; the rest was the allocator's per-thread arenas), so a reference at 10 % of a short
   run fell inside it;
-- rate: each node's CPU time per simulated second over the last 10 % of the run at most 1.25
-  times its figure over the 10 % after warm-up, both divided by the machine's speed in that
-  window (a node that slows down, e.g. through a growing queue or a leak it walks, costs more
-  per sample). The machine's speed is a probe: this script times a fixed piece of work, in CPU
-  time, at every sample. CPU time does not count the time a node waits for the CPU, but it
-  does count a slower CPU: a CI run on a 2-core VM had all four nodes' CPU per simulated second
-  rise 18-30 % together from one window to the other, with the wall rate falling 2.0x -> 1.6x
-  (and a run here the other way: all four fell to 0.66-0.69x, and the probe to 0.71x). The
-  probe puts that on the machine, not the nodes. The raw figures, the probe's and the wall
-  rate are reported beside it;
+- rate: each node's CPU time per simulated second over the last 10 % of the run against its
+  figure over the 10 % after warm-up (a node that slows down, e.g. through a growing queue or
+  a leak it walks, costs more per sample). On a busy 2-core VM that ratio moves for every node
+  at once: in five 0.04 h runs here and on CI, all four nodes' ratios sat within 11 % of each
+  other while they went, together, anywhere from 0.66x to 1.30x, the wall rate moving the other way
+  (CPU time leaves out waiting for a core, but not a slower core, and this VM's speed swings
+  by 20-40 % over minutes). A timed piece of Python work did not follow those swings (0.92x
+  in the run where the nodes went 1.13-1.19x). So the check has two parts:
+  - each node's ratio at most 1.25 times the smallest of the four: one node, or three, that
+    slow down while another does not;
+  - the smallest ratio at most 1.25: the whole graph slowing down. This part counts only
+    when each window spans at least 5 minutes of wall time; over shorter ones it is reported
+    and not held. The 2 h run (53 min of wall time here, 5.3 min windows) had every node
+    within 1.5 % of its start.
+  The wall rate is reported beside it;
 - every spectrum's measured sample rate within 0.5 % of 1 kHz (a gap in what the spectrum
   node received would lower it);
 - the bag: every /joint_states stamp from the first recorded to the last is there, once, and
   on the plant's 1 ms step grid to the nanosecond (a clock summed step by step drifts off it).
 The table goes to stdout and OUT/soak.md; every sample the checks read (wall and sim time,
-the probe, each node's CPU seconds and VmRSS) to OUT/soak_samples.csv."""
+each node's CPU seconds and VmRSS) to OUT/soak_samples.csv."""
 
 from __future__ import annotations
 
@@ -65,22 +70,7 @@ MAX_COST_RATIO = 1.25
 SAMPLE_RATE_TOL = 0.005
 SAMPLE_EVERY = 2.0  # [s] of wall time between samples of every node's VmRSS and CPU
 MIN_SAMPLES = 10  # the rate check compares two windows of a tenth of the run each
-PROBE_LOOPS = 20_000  # the machine-speed probe's work: 2-3 ms of CPU here, 3 times per sample
-
-
-def machine_probe() -> float:
-    """CPU seconds this thread takes for a fixed piece of integer work: how fast the machine
-    runs code right now (a VM's CPU slows when its host is busy, and every process's CPU time
-    per unit of work rises with it). The work is the same at every call: no I/O, and nothing
-    it touches grows. The best of three, so that an interrupt inside one call does not count."""
-    best = float("inf")
-    for _ in range(3):
-        t0 = time.thread_time()
-        x = 0
-        for i in range(PROBE_LOOPS):
-            x = (x * 31 + i) & 0xFFFF
-        best = min(best, time.thread_time() - t0)
-    return best
+GRAPH_MIN_WINDOW = 300.0  # [s] of wall time per window before the whole graph's slowdown is held
 
 
 def log(msg: str) -> None:
@@ -120,46 +110,49 @@ def bag_joint_stamps(bag: Path):
     return np.concatenate(parts)
 
 
-def window(samples, probes, lo: float, hi: float) -> tuple[float, float, dict[str, float], float]:
-    """(wall s, sim s, CPU s per node, median machine probe s) between the samples nearest the
-    fractions lo and hi of the run."""
+def window(samples, lo: float, hi: float) -> tuple[float, float, dict[str, float]]:
+    """(wall s, sim s, CPU s per node) between the samples nearest the fractions lo and hi of
+    the run."""
     n = len(samples) - 1
     i = min(round(lo * n), n - 1)
-    j = max(round(hi * n), i + 1)
-    a, b = samples[i], samples[j]
-    return b[0] - a[0], b[1] - a[1], {k: b[2][k] - a[2][k] for k in b[2]}, float(np.median(probes[i:j + 1]))
+    a, b = samples[i], samples[max(round(hi * n), i + 1)]
+    return b[0] - a[0], b[1] - a[1], {k: b[2][k] - a[2][k] for k in b[2]}
 
 
-def write_samples(path: Path, progress, probes: list[float], rss: dict[str, list[int]]) -> None:
+def write_samples(path: Path, progress, rss: dict[str, list[int]]) -> None:
     """Every few wall seconds' sample, one row each: what the memory and rate checks read, so a
-    failing check can be looked at as a curve (a leak climbs; a start-up transient levels off;
-    a slower machine shows in the probe)."""
+    failing check can be looked at as a curve (a leak climbs; a start-up transient levels off)."""
     nodes = list(rss)
-    rows = ["wall_s,sim_s,probe_ms," + ",".join(f"{n}_cpu_s,{n}_rss_kib" for n in nodes)]
+    rows = ["wall_s,sim_s," + ",".join(f"{n}_cpu_s,{n}_rss_kib" for n in nodes)]
     t0 = progress[0][0]
     for i, (wall, sim, cpu) in enumerate(progress):
-        rows.append(f"{wall - t0:.2f},{sim:.3f},{1e3 * probes[i]:.3f},"
-                    + ",".join(f"{cpu[n]:.2f},{rss[n][i]}" for n in nodes))
+        rows.append(f"{wall - t0:.2f},{sim:.3f}," + ",".join(f"{cpu[n]:.2f},{rss[n][i]}" for n in nodes))
     path.write_text("\n".join(rows) + "\n")
 
 
-def rate_check(progress, probes: list[float]) -> tuple[str, bool, str]:
+def rate_check(progress) -> tuple[str, bool, str]:
     """The rate check (module doc) on the samples: (name, passed, figures)."""
-    name = "rate held: CPU per simulated second, per machine speed"
-    w1, s1, c1, p1 = window(progress, probes, 0.1, 0.2)
-    w2, s2, c2, p2 = window(progress, probes, 0.9, 1.0)
+    name = "rate held: CPU per simulated second"
+    w1, s1, c1 = window(progress, 0.1, 0.2)
+    w2, s2, c2 = window(progress, 0.9, 1.0)
     if len(progress) < MIN_SAMPLES or s1 <= 0 or s2 <= 0:
         return (name, False,
                 f"{len(progress)} samples over {progress[-1][1] - progress[0][1]:.0f} simulated s: too few "
                 f"to compare two windows (at least {MIN_SAMPLES}, one every {SAMPLE_EVERY:g} s of wall "
                 "time); run longer")
     cost = {n: (c1[n] / s1, c2[n] / s2) for n in c1}  # CPU s per simulated s
-    slower = p2 / p1  # how much slower the machine ran code in the last window
-    return (name, all(b / slower <= MAX_COST_RATIO * a for a, b in cost.values()),
-            ", ".join(f"{n} {1e3 * a:.0f} -> {1e3 * b:.0f} ms ({b / a / slower:.2f}x)" for n, (a, b) in cost.items())
-            + f" (10-20 % of the run -> last 10 %; each ratio divided by the machine's: probe "
-            f"{1e3 * p1:.2f} -> {1e3 * p2:.2f} ms, {slower:.2f}x); wall rate {s1 / w1:.1f}x -> "
-            f"{s2 / w2:.1f}x real time, {RATE * s1 / w1:.0f} -> {RATE * s2 / w2:.0f} /joint_states per wall second")
+    ratio = {n: b / a for n, (a, b) in cost.items()}
+    graph = min(ratio.values())  # what every node saw: the machine's share, or the graph's
+    held = min(w1, w2) >= GRAPH_MIN_WINDOW
+    ok = all(r <= MAX_COST_RATIO * graph for r in ratio.values()) and (not held or graph <= MAX_COST_RATIO)
+    return (name, ok,
+            ", ".join(f"{n} {1e3 * a:.0f} -> {1e3 * b:.0f} ms ({ratio[n]:.2f}x, {ratio[n] / graph:.2f}x the least)"
+                      for n, (a, b) in cost.items())
+            + f" (10-20 % of the run -> last 10 %); the graph {graph:.2f}x, "
+            + ("held" if held else f"not held: windows of {min(w1, w2):.0f} s of wall time, under "
+               f"{GRAPH_MIN_WINDOW:.0f}")
+            + f"; wall rate {s1 / w1:.1f}x -> {s2 / w2:.1f}x real time, {RATE * s1 / w1:.0f} -> "
+            f"{RATE * s2 / w2:.0f} /joint_states per wall second")
 
 
 def main(argv=None) -> int:
@@ -210,7 +203,6 @@ def main(argv=None) -> int:
         t_wall0 = time.monotonic()
         cpu0 = {n: cpu_seconds(pid) for n, pid in pids.items()}
         progress: list[tuple[float, float, dict[str, float]]] = []  # (wall, sim, CPU s per node)
-        probes: list[float] = []  # machine_probe() at each sample
         rss: dict[str, list[int]] = {n: [] for n in pids}
         next_step, k = a.step_every, 0
         next_report = time.monotonic()
@@ -221,7 +213,6 @@ def main(argv=None) -> int:
             progress.append((time.monotonic(), t_sim, {n: cpu_seconds(pid) for n, pid in pids.items()}))
             for n, pid in pids.items():
                 rss[n].append(memory_kib(pid)["VmRSS"])
-            probes.append(machine_probe())
             while t_sim >= next_step:
                 k += 1
                 setpoint.publish(Float64(data=SETPOINTS[k % 2]))
@@ -266,7 +257,7 @@ def main(argv=None) -> int:
         checks.append((f"{n} memory flat", end <= ref + slack,
                        f"VmRSS {ref / 1024:.1f} MiB half-way, {end / 1024:.1f} MiB at the end, "
                        f"peak {hwm[n] / 1024:.1f} MiB; CPU {100 * cpu[n]:.0f} % of a core"))
-    checks.append(rate_check(progress, probes))
+    checks.append(rate_check(progress))
     rates = [r for _, r in spectra]
     worst = max(rates, key=lambda r: abs(r - RATE))
     checks.append(("spectra saw 1 kHz", abs(worst - RATE) <= SAMPLE_RATE_TOL * RATE,
@@ -284,7 +275,7 @@ def main(argv=None) -> int:
     lines += [f"| {name} | {'pass' if ok else 'FAIL'} | {fig} |" for name, ok, fig in checks]
     text = "\n".join(lines) + "\n"
     (out / "soak.md").write_text(text)
-    write_samples(out / "soak_samples.csv", progress, probes, rss)
+    write_samples(out / "soak_samples.csv", progress, rss)
     print(text)
     return 0 if all(ok for _, ok, _ in checks) else 1
 

@@ -21,7 +21,7 @@ def test_soak_script_runs_the_graph_and_passes_its_checks(tmp_path):
     # The samples behind the memory and rate checks: one row every 2 s of wall time, sim time
     # rising to the run's end, every node's CPU and VmRSS.
     rows = (tmp_path / "soak_samples.csv").read_text().splitlines()
-    assert rows[0].startswith("wall_s,sim_s,probe_ms,plant_cpu_s,plant_rss_kib,"), rows[0]
+    assert rows[0].startswith("wall_s,sim_s,plant_cpu_s,plant_rss_kib,"), rows[0]
     sims = [float(r.split(",")[1]) for r in rows[1:]]
     assert len(sims) >= 10 and sims == sorted(sims) and sims[-1] >= 0.04 * 3600, sims
     assert all(len(r.split(",")) == len(rows[0].split(",")) for r in rows[1:])
