@@ -69,7 +69,7 @@ $(ROS_STAMP): requirements-ros.txt $(STAMP) scripts/fix_ros_cmake_paths.py
 	touch $@
 
 $(ROS_BUILT): $(ROS_STAMP) $(ROS_SOURCES)
-	@command -v cmake >/dev/null || { echo "setup-ros: cmake is missing; install Debian's: apt-get install cmake" >&2; exit 1; }
+	@[ -x $(VENV)/bin/cmake ] || { echo "setup-ros: $(VENV)/bin/cmake is missing (the cmake wheel of requirements-ros.txt); rm $(ROS_STAMP) and rerun" >&2; exit 1; }
 	@command -v c++ >/dev/null || { echo "setup-ros: no C++ compiler (c++); install Debian's: apt-get install g++" >&2; exit 1; }
 	cd $(ROS_WS) && $(ROS_BUILD_ENV) colcon build --base-paths src --packages-select $(ROS_PKGS) \
 	  --symlink-install --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$(CURDIR)/$(PY)"
