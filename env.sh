@@ -8,7 +8,6 @@ else
   # shellcheck disable=SC1091
   . "$_drill_root/.venv/bin/activate"
   export PATH="$_drill_root/target/release:$PATH"
-  export PYTHONPATH="$_drill_root/ros_ws/src/drill_experiments${PYTHONPATH:+:$PYTHONPATH}"
   # ament_index lookups (rclpy's type support, rmw) and builds search AMENT_PREFIX_PATH; the
   # wheels' .pth bootstrapper sets LD_LIBRARY_PATH for the venv's own libraries by itself.
   case ":${AMENT_PREFIX_PATH:-}:" in

@@ -30,6 +30,3 @@ def _binaries_on_path(monkeypatch):
     release = ROOT / "target" / "release"
     if shutil.which("drill_sim") is None and (release / "drill_sim").exists():
         monkeypatch.setenv("PATH", f"{release}{os.pathsep}{os.environ['PATH']}")
-    pp = str(ROOT / "ros_ws" / "src" / "drill_experiments")
-    if pp not in os.environ.get("PYTHONPATH", ""):
-        monkeypatch.setenv("PYTHONPATH", os.pathsep.join(filter(None, [pp, os.environ.get("PYTHONPATH")])))

@@ -15,17 +15,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
-# `make test` sets PYTHONPATH; a bare `python -m pytest tests/test_analyze.py` gets the same here
-# (conftest.py sets it for subprocesses only).
-if str(ROOT / "ros_ws" / "src" / "drill_experiments") not in sys.path:
-    sys.path.insert(0, str(ROOT / "ros_ws" / "src" / "drill_experiments"))
+from drill_experiments.analysis import analyze
+from drill_experiments.analysis.bag_analysis import analyze_bag, rig_pairs, table_4_6
+from drill_experiments.analysis.bagdata import find_bags, read_bag
+from drill_experiments.analysis.oscillation import percent_change
+from drill_experiments.programme.thesis_values import TABLE_4_6_PEAK_HZ
 
-from drill_experiments import analyze  # noqa: E402
-from drill_experiments.bag_analysis import analyze_bag, rig_pairs, table_4_6  # noqa: E402
-from drill_experiments.bagdata import find_bags, read_bag  # noqa: E402
-from drill_experiments.oscillation import percent_change  # noqa: E402
-from drill_experiments.thesis_values import TABLE_4_6_PEAK_HZ  # noqa: E402
+ROOT = Path(__file__).resolve().parent.parent
 
 MSG_DIR = ROOT / "drill_msgs" / "msg"
 WALL0 = 1_700_000_000  # [s] a wall-clock start for log times, unrelated to the stamps
@@ -213,7 +209,7 @@ def make_run(run: Path) -> None:
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "drill_experiments.analyze", *args],
+    return subprocess.run([sys.executable, "-m", "drill_experiments.analysis.analyze", *args],
                           capture_output=True, text=True, timeout=600)
 
 
@@ -313,7 +309,7 @@ def test_killed_bag_is_read_up_to_its_cut(run_dir: Path, tmp_path: Path, keep_me
 
 
 def test_daq_samples_are_every_nth_sample_or_the_signal_at_the_ticks():
-    from drill_experiments.spectra import daq_samples
+    from drill_experiments.analysis.spectra import daq_samples
     t = np.arange(3000) / 300.0
     x = np.sin(2 * np.pi * 22.17 * t)
     td, xd = daq_samples(t, x, 30.0)
@@ -327,7 +323,7 @@ def test_daq_samples_are_every_nth_sample_or_the_signal_at_the_ticks():
 
 
 def test_scenario_metrics_of_a_known_signal(run_dir: Path):
-    from drill_experiments.bag_analysis import scenario_metrics
+    from drill_experiments.analysis.bag_analysis import scenario_metrics
     r = analyze_bag(read_bag(run_dir / "scenario_open_loop_load"))
     m = scenario_metrics(r)
     assert m["bit_max"] == pytest.approx(11.0, abs=0.01) and m["bit_min"] == pytest.approx(1.0, abs=0.01)

@@ -1,4 +1,4 @@
-"""The benchmark's SciPy model (scripts/bench/scipy_model.py) is drill_sim's model.
+"""The benchmark's SciPy model (drill_experiments.bench.scipy_model) is drill_sim's model.
 
 Both integrate the same open-loop run tightly and independently; their trajectories must agree
 far below the errors the benchmark compares at (1e-3 and 1e-5 rad/s), and a model that differs
@@ -9,15 +9,12 @@ from __future__ import annotations
 
 import io
 import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 from conftest import ROOT
-
-sys.path.insert(0, str(ROOT / "scripts" / "bench"))
-from scipy_model import Plant, load_plant_params, simulate_open_loop  # noqa: E402
+from drill_experiments.bench.scipy_model import Plant, load_plant_params, simulate_open_loop
 
 GRID = 0.01
 COLUMNS = ("omega_top", "twist", "omega_bit", "current")
@@ -92,7 +89,7 @@ def test_every_tool_is_tried_on_the_same_tolerance_grid():
     """Each tool's fastest setting that meets an error target is found on one grid of
     tolerances, four to a decade: where the ranges overlap, drill_sim's and SciPy's candidates
     are the very same numbers, so neither side is searched more finely than the other."""
-    import bench
+    from drill_experiments.bench import bench
     grid = bench.tolerance_grid(1e-4, 1e-12)
     assert len(grid) == 33 and grid[0] == 1e-4 and grid[-1] == 1e-12
     ratios = np.array(grid[:-1]) / np.array(grid[1:])

@@ -12,9 +12,7 @@ from pathlib import Path
 import pytest
 
 from conftest import ROOT
-
-sys.path.insert(0, str(ROOT / "ros_ws/src/drill_experiments"))
-from drill_experiments import maps_table  # noqa: E402
+from drill_experiments.batch import maps_table
 
 README = (ROOT / "README.md").read_text()
 
@@ -67,7 +65,7 @@ def test_maps_table_names_the_line_of_a_malformed_row(tmp_path: Path):
     p.write_text("# comment\nsetpoint,severity,stall_time,stick_slip\n3,0.1,0,false\n4,oops,0,true\n")
     with pytest.raises(ValueError, match=r"map_field_stiff_pi.csv:4"):
         maps_table.summarise(p)
-    r = subprocess.run([sys.executable, "-m", "drill_experiments.maps_table", str(tmp_path)],
+    r = subprocess.run([sys.executable, "-m", "drill_experiments.batch.maps_table", str(tmp_path)],
                        capture_output=True, text=True)
     assert r.returncode == 2 and ":4:" in r.stderr
 

@@ -6,7 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from drill_experiments.timeseries import read_run
+from drill_experiments.batch.timeseries import read_run
 
 
 def run_sim(csv: Path, *extra: str) -> None:
@@ -31,7 +31,7 @@ def test_plots_a_png(tmp_path: Path):
     run_sim(csv, "--brake", "5:ramp:10:2")
     png = tmp_path / "out" / "run.png"
     r = subprocess.run(
-        [sys.executable, "-m", "drill_experiments.plot_run", str(csv), "-o", str(png),
+        [sys.executable, "-m", "drill_experiments.batch.plot_run", str(csv), "-o", str(png),
          "--title", "test"], capture_output=True, text=True,
     )
     assert r.returncode == 0, r.stderr
@@ -43,7 +43,7 @@ def test_malformed_csv_names_the_line(tmp_path: Path):
     csv = tmp_path / "bad.csv"
     csv.write_text("t,omega_top,omega_bit,twist,tob,motor_torque,wob\n0,1,2,3,4,5,6\n0.1,1,x,3,4,5,6\n")
     r = subprocess.run(
-        [sys.executable, "-m", "drill_experiments.plot_run", str(csv)], capture_output=True,
+        [sys.executable, "-m", "drill_experiments.batch.plot_run", str(csv)], capture_output=True,
         text=True,
     )
     assert r.returncode == 2
@@ -51,7 +51,7 @@ def test_malformed_csv_names_the_line(tmp_path: Path):
     missing = tmp_path / "missing.csv"
     missing.write_text("t,omega_top\n0,1\n")
     r = subprocess.run(
-        [sys.executable, "-m", "drill_experiments.plot_run", str(missing)], capture_output=True,
+        [sys.executable, "-m", "drill_experiments.batch.plot_run", str(missing)], capture_output=True,
         text=True,
     )
     assert r.returncode == 2 and "missing columns" in r.stderr

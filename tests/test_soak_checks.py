@@ -5,12 +5,7 @@ does not hold the whole graph over windows too short to average out a VM's swing
 
 from __future__ import annotations
 
-import sys
-
-from conftest import ROOT
-
-sys.path.insert(0, str(ROOT / "scripts"))
-import soak  # noqa: E402
+from drill_experiments import soak
 
 NODES = ("plant", "controller", "spectrum", "recorder")
 

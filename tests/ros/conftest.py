@@ -92,4 +92,4 @@ def node(rclpy_ctx, request):
 
 
 # The product's own rclpy helpers, as a user's script uses them.
-from drill_experiments.rclpy_tools import call, spin_until  # noqa: E402,F401
+from drill_experiments.live.rclpy_tools import call, spin_until  # noqa: E402,F401

@@ -1,4 +1,4 @@
-"""scripts/soak.py (`make soak`) on a short run: it drives the real graph at 1 kHz, and each of
+"""drill_experiments.soak (`make soak`) on a short run: it drives the real graph at 1 kHz, and each of
 its checks can fail on what it measures (a node that died, left normal service, grew, slowed,
 or a gap in the bag). The long run's figures are in the README."""
 
@@ -11,7 +11,7 @@ from conftest import ROOT
 
 
 def test_soak_script_runs_the_graph_and_passes_its_checks(tmp_path):
-    r = subprocess.run([sys.executable, str(ROOT / "scripts/soak.py"), "--sim-hours", "0.04",
+    r = subprocess.run([sys.executable, "-m", "drill_experiments.soak", "--sim-hours", "0.04",
                         "--step-every", "20", "--out", str(tmp_path)],
                        cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr[-3000:]
@@ -28,6 +28,6 @@ def test_soak_script_runs_the_graph_and_passes_its_checks(tmp_path):
 
 
 def test_soak_script_refuses_bad_arguments():
-    r = subprocess.run([sys.executable, str(ROOT / "scripts/soak.py"), "--sim-hours", "-1"],
+    r = subprocess.run([sys.executable, "-m", "drill_experiments.soak", "--sim-hours", "-1"],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "must be positive" in r.stderr

@@ -8,8 +8,11 @@ import os
 import sys
 from pathlib import Path
 
+import rclpy
+from tqdm import tqdm
+
+from ..live.graph import CONTROLLER, PLANT, DrillGraph, GraphError
 from .experiments import Case, run_case
-from .graph import CONTROLLER, PLANT, DrillGraph, GraphError
 
 
 def add_common_options(p: argparse.ArgumentParser, default_out: str) -> None:
@@ -32,8 +35,6 @@ def add_common_options(p: argparse.ArgumentParser, default_out: str) -> None:
 
 def run_cases(cases: list[Case], args: argparse.Namespace, prog: str) -> int:
     """Runs every case in order; returns the process exit status."""
-    import rclpy
-    from tqdm import tqdm
     if os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE") is None:
         print(f"{prog}: note: ROS_AUTOMATIC_DISCOVERY_RANGE is unset; `source env.sh` keeps DDS "
               "on this machine", file=sys.stderr)

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import yaml
 
-from .graph import CONTROLLER, PLANT, DrillGraph, Recorder
+from ..live.graph import CONTROLLER, PLANT, DrillGraph, Recorder
 
 RPM = 2.0 * math.pi / 60.0  # rad/s per rpm
 

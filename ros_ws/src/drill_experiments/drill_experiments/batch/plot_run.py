@@ -3,7 +3,7 @@
 Three stacked panels on one time axis: top-drive and bit speed with the setpoint, string and
 bit torque, and the weight on bit.
 
-    python -m drill_experiments.plot_run RUN.csv -o RUN.png --title "Open loop, load at 2 s"
+    python -m drill_experiments.batch.plot_run RUN.csv -o RUN.png --title "Open loop, load at 2 s"
 """
 
 from __future__ import annotations

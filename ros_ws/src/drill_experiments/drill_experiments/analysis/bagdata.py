@@ -21,6 +21,8 @@ from typing import Any, Iterable, Iterator
 
 import numpy as np
 
+from ..live import topics
+
 BRAKE_MODES = ("none", "sudden", "ramped")
 # Spellings the recorder scripts or the thesis might use for the same brake mode
 # (Table 4.6 calls the linear-actuator brake "force brake").
@@ -29,8 +31,8 @@ _BRAKE_ALIASES = {"": "none", "off": "none", "no": "none", "ramp": "ramped",
 
 JOINT_TOP = "top_drive_joint"
 JOINT_BIT = "bit_joint"
-TOPICS = ("/joint_states", "/drill/string_torsion", "/drill/torque_on_bit",
-          "/drill/weight_on_bit", "/drill/speed_setpoint", "/drill/armature_voltage")
+TOPICS = (topics.JOINT_STATES, topics.STRING_TORSION, topics.TORQUE_ON_BIT,
+          topics.WEIGHT_ON_BIT, topics.SPEED_SETPOINT, topics.ARMATURE_VOLTAGE)
 
 
 class BagError(Exception):
@@ -199,7 +201,7 @@ def _joint_values(msg: Any) -> tuple[float, ...]:
     try:
         top, bit = names.index(JOINT_TOP), names.index(JOINT_BIT)
     except ValueError:
-        raise BagError(f"/joint_states lacks {JOINT_TOP} or {JOINT_BIT} (names: {names})") from None
+        raise BagError(f"{topics.JOINT_STATES} lacks {JOINT_TOP} or {JOINT_BIT} (names: {names})") from None
 
     def get(arr: Any, i: int) -> float:
         return float(arr[i]) if len(arr) > i else math.nan
@@ -307,15 +309,16 @@ def _collect(messages: Iterator[tuple[str, int, Any]]) -> tuple[tuple, list[floa
     joints = _Columns("omega_top", "omega_bit", "theta_top", "theta_bit", "motor_torque", "bit_torque")
     torsion = _Columns("twist", "string_torque")
     tob = _Columns("torque_on_bit", "weight_on_bit", "bit_speed")
-    floats: dict[str, list[tuple[float, float]]] = {"/drill/speed_setpoint": [], "/drill/weight_on_bit": []}
+    floats: dict[str, list[tuple[float, float]]] = {topics.SPEED_SETPOINT: [],
+                                                    topics.WEIGHT_ON_BIT: []}
     js_log: list[float] = []
     for topic, log_ns, msg in messages:
-        if topic == "/joint_states":
+        if topic == topics.JOINT_STATES:
             joints.add(_stamp(msg), *_joint_values(msg))
             js_log.append(log_ns * 1e-9)
-        elif topic == "/drill/string_torsion":
+        elif topic == topics.STRING_TORSION:
             torsion.add(_stamp(msg), msg.twist_angle, msg.string_torque)
-        elif topic == "/drill/torque_on_bit":
+        elif topic == topics.TORQUE_ON_BIT:
             tob.add(_stamp(msg), msg.torque_on_bit, msg.weight_on_bit, msg.bit_speed)
         elif topic in floats:
             floats[topic].append((log_ns * 1e-9, float(msg.data)))
@@ -345,7 +348,7 @@ def read_bag(bag_dir: Path) -> BagData:
             notes.append(f"{how} refused the bag ({reason}); read its MCAP records directly")
     joints, torsion, tob, floats = cols
     if len(joints.rows) < 2:
-        raise BagError(f"{len(joints.rows)} /joint_states messages, need at least 2")
+        raise BagError(f"{len(joints.rows)} {topics.JOINT_STATES} messages, need at least 2")
     j = joints.arrays()
     slope, offset = _log_to_sim(np.asarray(js_log), np.asarray([r[0] for r in joints.rows]))
 
@@ -354,5 +357,5 @@ def read_bag(bag_dir: Path) -> BagData:
         return {"t": slope * rows[:, 0] + offset, name: rows[:, 1]}
 
     return BagData(path=bag_dir, experiment=experiment, joints=j, torsion=torsion.arrays(),
-                   tob=tob.arrays(), setpoint=mapped("/drill/speed_setpoint", "setpoint"),
-                   wob=mapped("/drill/weight_on_bit", "wob"), notes=notes)
+                   tob=tob.arrays(), setpoint=mapped(topics.SPEED_SETPOINT, "setpoint"),
+                   wob=mapped(topics.WEIGHT_ON_BIT, "wob"), notes=notes)

@@ -2,8 +2,8 @@
 """`make soak`: the closed-loop graph at 1 kHz of sim time for hours of simulated time, then
 checks that nothing grew, slowed, tripped or was lost.
 
-Run only on loopback: `scripts/loopback.sh .venv/bin/python scripts/soak.py [--sim-hours H]
-[--rtf R] [--out DIR]`. The graph is the field set's: drill_plant with node.publish_rate 1000
+Run only on loopback: `scripts/loopback.sh .venv/bin/python -m drill_experiments.soak
+[--sim-hours H] [--rtf R] [--out DIR]`. The graph is the field set's: drill_plant with node.publish_rate 1000
 (one /joint_states per sim.dt step), node.publish_clock and node.lockstep (so the loop's
 physics does not depend on how busy the machine is, and the run goes as fast as the loop
 answers, at most --rtf times real time); drill_controller (gain_scheduled, 6 rad/s);
@@ -57,8 +57,7 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent / "bench"))
-from graph_bench import BIN, ROOT, Graph, Ros, cpu_seconds, memory_kib  # noqa: E402
+from .bench.graph_bench import BIN, ROOT, Graph, Ros, cpu_seconds, memory_kib
 
 FIELD = "params/field.yaml"
 RATE = 1000.0  # [Hz] node.publish_rate

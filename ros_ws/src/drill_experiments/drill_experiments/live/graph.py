@@ -19,6 +19,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable
 
+from drill_msgs.srv import TriggerBrake
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import GetParameters, ListParameters, SetParametersAtomically
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+from . import topics
 from .rclpy_tools import call, spin_until
 
 PLANT = "drill_plant"
@@ -45,7 +52,6 @@ class State:
 
 
 def _param_value(v):
-    from rcl_interfaces.msg import ParameterType, ParameterValue
     if isinstance(v, bool):
         return ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=v)
     if isinstance(v, int):
@@ -61,7 +67,7 @@ def _param_value(v):
 
 
 def _from_param_value(p):
-    from rcl_interfaces.msg import ParameterType as T
+    T = ParameterType
     return {T.PARAMETER_BOOL: lambda: p.bool_value,
             T.PARAMETER_INTEGER: lambda: p.integer_value,
             T.PARAMETER_DOUBLE: lambda: p.double_value,
@@ -77,22 +83,18 @@ class DrillGraph:
     """An rclpy node connected to the drill graph in `namespace` ("" for the root)."""
 
     def __init__(self, node, namespace: str = ""):
-        from drill_msgs.srv import TriggerBrake
-        from sensor_msgs.msg import JointState
-        from std_msgs.msg import Float64
         self.node = node
         self.ns = namespace.rstrip("/")
         self.state = State()
-        self._Float64 = Float64
-        self._TriggerBrake = TriggerBrake
-        self._setpoint = node.create_publisher(Float64, self.topic("drill/speed_setpoint"), 10)
-        self._wob = node.create_publisher(Float64, self.topic("drill/wob_command"), 10)
-        self._brake = node.create_client(TriggerBrake, self.topic("drill/trigger_brake"))
-        node.create_subscription(JointState, self.topic("joint_states"), self._on_joints, 10)
+        self._setpoint = node.create_publisher(Float64, self.topic(topics.SPEED_SETPOINT), 10)
+        self._wob = node.create_publisher(Float64, self.topic(topics.WOB_COMMAND), 10)
+        self._brake = node.create_client(TriggerBrake, self.topic(topics.TRIGGER_BRAKE))
+        node.create_subscription(JointState, self.topic(topics.JOINT_STATES), self._on_joints, 10)
         self._clients: dict[tuple[str, str], object] = {}
 
     def topic(self, name: str) -> str:
-        return f"{self.ns}/{name}"
+        """A name of the topic table (`topics.JOINT_STATES`, ...) in this graph's namespace."""
+        return topics.in_namespace(name, self.ns)
 
     def _on_joints(self, m) -> None:
         try:
@@ -112,23 +114,24 @@ class DrillGraph:
         if not ok:
             missing = []
             if math.isnan(self.state.t):
-                missing.append(f"no {self.topic('joint_states')} from {PLANT}")
+                missing.append(f"no {self.topic(topics.JOINT_STATES)} from {PLANT}")
             if self._setpoint.get_subscription_count() == 0:
-                missing.append(f"nobody subscribes to {self.topic('drill/speed_setpoint')} ({CONTROLLER})")
+                missing.append(f"nobody subscribes to {self.topic(topics.SPEED_SETPOINT)} "
+                               f"({CONTROLLER})")
             raise GraphError(f"the drill graph is not up after {timeout:.0f} s: " + "; ".join(missing)
                              + f" (ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')})")
 
     # -- inputs ------------------------------------------------------------------------------
 
     def set_speed(self, rad_per_s: float) -> None:
-        self._setpoint.publish(self._Float64(data=float(rad_per_s)))
+        self._setpoint.publish(Float64(data=float(rad_per_s)))
 
     def set_wob(self, newton: float) -> None:
-        self._wob.publish(self._Float64(data=float(newton)))
+        self._wob.publish(Float64(data=float(newton)))
 
     def brake(self, mode: str, force: float = 0.0, ramp_time: float = 0.0) -> str:
         """`mode` is sudden, ramp or release; returns the plant's message, raises if refused."""
-        R = self._TriggerBrake.Request
+        R = TriggerBrake.Request
         modes = {"sudden": R.MODE_SUDDEN, "ramp": R.MODE_RAMP, "release": R.MODE_RELEASE}
         if mode not in modes:
             raise GraphError(f"unknown brake mode {mode!r} (one of {', '.join(modes)})")
@@ -147,8 +150,6 @@ class DrillGraph:
     def set_params(self, node_name: str, values: dict) -> None:
         """Sets `values` on `node_name` all at once; raises with the node's reason if refused
         (the node then keeps every old value)."""
-        from rcl_interfaces.msg import Parameter
-        from rcl_interfaces.srv import SetParametersAtomically
         if not values:
             return
         req = SetParametersAtomically.Request(
@@ -159,7 +160,6 @@ class DrillGraph:
 
     def get_params(self, node_name: str, names: Iterable[str] | None = None) -> dict:
         """The node's parameter values (all of them if `names` is None)."""
-        from rcl_interfaces.srv import GetParameters, ListParameters
         if names is None:
             r = call(self.node, self._client(node_name, "list_parameters", ListParameters),
                      ListParameters.Request())
@@ -187,7 +187,7 @@ class DrillGraph:
                                  f"(waiting for {t_sim:.3f} s)")
             elif not warned and time.monotonic() - last_wall > 5.0:
                 warned = True
-                print(f"warning: no /joint_states for 5 s at plant time {self.state.t:.3f} s; "
+                print(f"warning: no {self.topic(topics.JOINT_STATES)} for 5 s at plant time {self.state.t:.3f} s; "
                       "waiting", file=sys.stderr)
 
     def wait_for(self, seconds: float) -> float:
@@ -248,20 +248,19 @@ class DrillGraph:
         return self.state.t
 
 
+def _recorded(graph: DrillGraph) -> list[str]:
+    """What a run records: every stream of the graph and the latched gain schedule (the run's
+    provenance); not /clock, which the stamps already carry."""
+    return [graph.topic(t) for t in topics.TOPICS if t != topics.CLOCK]
+
+
 class Recorder:
     """`drill_bag record -o DIR` for one run, stopped with SIGINT (its clean finish) by PID."""
 
     def __init__(self, graph: DrillGraph, out: Path, topics: list[str] | None = None,
                  binary: str = "drill_bag"):
         self.graph, self.out = graph, out
-        # Every stream of the graph and the latched gain schedule (the run's provenance); not
-        # /clock, which the stamps already carry.
-        self.topics = topics or [graph.topic(t) for t in
-                                 ("joint_states", "drill/torque_on_bit", "drill/string_torsion",
-                                  "drill/weight_on_bit", "drill/armature_voltage",
-                                  "drill/speed_setpoint", "drill/wob_command", "drill/wob_applied",
-                                  "drill/spectrum/bit_speed", "drill/spectrum/string_torsion",
-                                  "drill/active_schedule", "drill/safety")]
+        self.topics = topics or _recorded(graph)
         self.binary = binary
         self.proc: subprocess.Popen | None = None
         self.log = out.parent / f"{out.name}.record.log"

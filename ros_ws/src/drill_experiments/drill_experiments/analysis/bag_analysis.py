@@ -15,11 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..live import topics
+from ..programme.thesis_values import (RIG_CONTROL_CHANGE_PCT, RIG_UNCONTROLLED_100RPM,
+                                       TABLE_4_6_PEAK_HZ, table_4_6_row, torsional_mode_hz)
 from .bagdata import BRAKE_MODES, BagData, BagError
 from .oscillation import Oscillation, oscillation, percent_change
 from .spectra import Peak, Spectrum, sample_rate, thesis_spectrum, to_uniform, welch_spectrum
-from .thesis_values import (RIG_CONTROL_CHANGE_PCT, RIG_UNCONTROLLED_100RPM, TABLE_4_6_PEAK_HZ,
-                            table_4_6_row, torsional_mode_hz)
 
 SIGNALS = ("bit_speed", "string_torque")
 METHODS = ("thesis", "welch")
@@ -109,7 +110,7 @@ def analyze_bag(bag: BagData, settings: Settings = Settings()) -> BagResult:
     fs = sample_rate(bag.joints["t"])
     _, _, filled = to_uniform(t, w_bit, fs)
     if filled:
-        notes.append(f"{filled} /joint_states samples missing in the window "
+        notes.append(f"{filled} {topics.JOINT_STATES} samples missing in the window "
                      "(filled by linear interpolation for Welch)")
     try:
         spectra = {"bit_speed": {"thesis": thesis_spectrum(t, w_bit, settings.fs_thesis),
@@ -123,7 +124,7 @@ def analyze_bag(bag: BagData, settings: Settings = Settings()) -> BagResult:
                                     "welch": welch_spectrum(tt, torque, settings.welch_resolution)}
         result_torque = (float(np.max(np.abs(torque))), float(np.mean(torque)))
     else:
-        notes.append("no /drill/string_torsion in the window: no torsion spectra")
+        notes.append(f"no {topics.STRING_TORSION} in the window: no torsion spectra")
     peaks = {s: {m: sp.peak(settings.fmin) for m, sp in by.items()} for s, by in spectra.items()}
     welch = spectra["bit_speed"]["welch"]
     return BagResult(

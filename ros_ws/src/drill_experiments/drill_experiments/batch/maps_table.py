@@ -4,7 +4,7 @@ grid free of stick-slip, the worst severity and the cells where the bit stalled 
 Reads the CSVs `drill_sim map` writes (`map_<params>_<controller>[_rest].csv`) and prints
 Markdown, so the README's table is regenerated from real maps, never typed in.
 
-    python -m drill_experiments.maps_table bags/maps
+    python -m drill_experiments.batch.maps_table bags/maps
 """
 
 from __future__ import annotations

@@ -40,12 +40,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import scipy
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import scipy  # noqa: E402
-from scipy_model import Plant, load_plant_params, simulate_open_loop  # noqa: E402
+from ..repo import ROOT
+from .scipy_model import Plant, load_plant_params, simulate_open_loop
 
-ROOT = Path(__file__).resolve().parents[2]
 DRILL_SIM = ROOT / "target" / "release" / "drill_sim"
 FIELD = "params/field.yaml"
 RIG = "params/lab_rig.yaml"
@@ -404,7 +403,7 @@ def main() -> int:
         f"Command: `make bench` (`{rel(sh([sys.executable, *sys.argv]))}`), {time.strftime('%Y-%m-%d %H:%M')}, "
         f"{time.perf_counter() - started:.0f} s; 1-min load average {load_before} before, "
         f"{Path('/proc/loadavg').read_text().split()[0]} after (other work on the machine slows the figures).  ",
-        f"Simulation-speed case: `drill_sim run {' '.join(FIG_ARGS)}` against `scripts/bench/scipy_model.py`; "
+        f"Simulation-speed case: `drill_sim run {' '.join(FIG_ARGS)}` against `drill_experiments.bench.scipy_model`; "
         f"error = max |omega_bit - reference| on a {GRID * 1e3:g} ms grid, reference drill_sim dopri5 "
         f"rel/abs tol {REF_TOL:g}.  ",
         "Programme, maps: " + "; ".join(f"`{rel(c)}`" for c in prog_cmds + map_cmds) + ".  ",

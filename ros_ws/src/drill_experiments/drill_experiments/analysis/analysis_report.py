@@ -8,11 +8,12 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..live import topics
+from ..programme.thesis_values import FIG_3_13, TABLE_4_6_PEAK_HZ, table_4_6_row
 from .bag_analysis import (BagResult, RigPair, Settings, rig_pairs, scenario_metrics,
                            sweep_results, table_4_6)
 from .bagdata import BRAKE_MODES
 from .spectra import alias_frequency
-from .thesis_values import FIG_3_13, TABLE_4_6_PEAK_HZ, table_4_6_row
 
 # A spectral peak below this fraction of the signal's mean is the largest ripple of a flat
 # spectrum -- integration and rounding noise of a speed that is constant to within 1 ppm --
@@ -117,8 +118,8 @@ def _header(results: list[BagResult], failures: list[Failure], settings: Setting
         "",
         "- Experiments: " + ", ".join(f"{k} × {n}" for k, n in sorted(kinds.items()))
         + "; parameter files: " + ", ".join(f"`{p}`" for p in params) + ".",
-        "- Time axis: the header stamps of `/joint_states` (the plant's simulated time), not the "
-        "recorder's log time. Sample rate from the stamps: "
+        f"- Time axis: the header stamps of `{topics.JOINT_STATES}` (the plant's simulated time), "
+        "not the recorder's log time. Sample rate from the stamps: "
         + ", ".join(f"{x:g} Hz" for x in rates) + ".",
         "- Analysis window: each bag's `window` from `experiment.yaml` (after the disturbance), "
         "listed in the table of all bags.",

@@ -17,10 +17,13 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from tqdm import tqdm
+
+from ..programme.thesis_values import TABLE_4_6_PEAK_HZ, table_4_6_row
+from .analysis_report import Failure, Figures, relpath, write_report
 from .bag_analysis import (BagResult, Settings, analyze_bag, params_torsional_mode, rig_pairs,
                            sweep_results, table_4_6)
 from .bagdata import BagError, find_bags, read_bag
-from .analysis_report import Failure, Figures, relpath, write_report
 
 PROG = "analyze"
 FIGURES = "figures"
@@ -65,7 +68,6 @@ class Outcome:
 
 
 def _error(bag: Path, reason: str) -> None:
-    from tqdm import tqdm
     # One line, however the reason was worded: the bag's path first, so it can be grepped.
     reason = " ".join(str(reason).split())
     tqdm.write(f"{PROG}: error: {bag}: {reason}", file=sys.stderr)
@@ -102,8 +104,8 @@ def _safe(name: str) -> str:
 def draw_figures(results: list[BagResult], out: Path, settings: Settings,
                  mode_hz: float | None) -> Figures:
     """All figures of the report into ``out/figures``; paths returned relative to ``out``."""
+    # matplotlib is loaded only when there is something to draw (`--no-plots` never does).
     from . import analysis_figures as af
-    from .thesis_values import TABLE_4_6_PEAK_HZ, table_4_6_row
 
     figs = Figures()
     fig_dir = out / FIGURES
@@ -133,8 +135,6 @@ def draw_figures(results: list[BagResult], out: Path, settings: Settings,
 def run(paths: list[Path], out: Path | None = None, settings: Settings = Settings(),
         plots: bool = True, progress: bool = True, traceback: bool = False) -> Outcome:
     """Analyses the bags under ``paths`` and writes the report; errors go to stderr."""
-    from tqdm import tqdm
-
     bags = find_bags(paths)
     outcome = Outcome(report=None)
     bar = tqdm(bags, desc="bags", unit="bag", file=sys.stderr,

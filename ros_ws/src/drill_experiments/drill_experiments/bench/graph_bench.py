@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """`make bench`, the live part: the ROS 2 graph at 1 kHz, as one Markdown table (also OUT/graph.md).
 
-Run only on loopback: `scripts/loopback.sh .venv/bin/python scripts/bench/graph_bench.py
+Run only on loopback: `scripts/loopback.sh .venv/bin/python -m drill_experiments.bench.graph_bench
 [--duration S] [--out bags/bench]`. Three graphs are started in turn, each node with
 subprocess.Popen and ended by its PID (SIGINT, then wait):
 
@@ -62,7 +62,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-ROOT = Path(__file__).resolve().parents[2]
+from ..repo import ROOT
+
 BIN = ROOT / "target" / "release"
 FIELD = "params/field.yaml"
 CLK_TCK = os.sysconf("SC_CLK_TCK")
@@ -104,8 +105,8 @@ class Graph:
     def wait_ready(self, timeout: float = 60.0) -> None:
         """Waits until every node started so far has logged its ready line. Create the rclpy
         node after this: rclpy joining while a node still creates its endpoints can miss some
-        of them for good (drill_experiments.graph.READY_LINES)."""
-        from drill_experiments.graph import READY_LINES
+        of them for good (drill_experiments.live.graph.READY_LINES)."""
+        from ..live.graph import READY_LINES
         end = time.monotonic() + timeout
         waiting = {n: READY_LINES[exe] for n, exe in self.exes.items()}
         while waiting:

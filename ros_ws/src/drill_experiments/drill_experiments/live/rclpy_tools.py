@@ -11,10 +11,11 @@ from __future__ import annotations
 import time
 from typing import Callable
 
+import rclpy
+
 
 def spin_until(node, cond: Callable[[], bool], timeout: float) -> bool:
     """Spins `node` until `cond()` holds or `timeout` wall seconds pass; returns `cond()`."""
-    import rclpy
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         rclpy.spin_once(node, timeout_sec=0.02)
@@ -26,7 +27,6 @@ def spin_until(node, cond: Callable[[], bool], timeout: float) -> bool:
 def call(node, client, request, timeout: float = 10.0, resend_after: float = 0.5):
     """Calls a service and returns its response, resending the request every `resend_after`
     seconds until one is answered; raises TimeoutError after `timeout` seconds."""
-    import rclpy
     if not client.wait_for_service(timeout_sec=timeout):
         raise TimeoutError(f"{client.srv_name}: no such service within {timeout} s")
     end = time.monotonic() + timeout

@@ -18,6 +18,7 @@ matplotlib.use("Agg")  # headless: files only
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .analysis_report import is_flat  # noqa: E402
 from .bag_analysis import BagResult, SweepRow  # noqa: E402
 from .spectra import alias_frequency  # noqa: E402
 
@@ -178,8 +179,6 @@ def plot_peaks_vs_rpm(rows: list[SweepRow], results: dict[str, BagResult], path:
     """Peak frequency per set speed. Our peaks that are no spectral line -- a flat spectrum
     (rounding noise) or the lowest bin searched (a transient) -- are drawn apart, or not at all,
     so they cannot be mistaken for the thesis's lines."""
-    from .analysis_report import is_flat
-
     fig, ax = plt.subplots(figsize=(12, 6.5))
     rpms = np.array([r.rpm for r in rows], dtype=float)
     line = np.linspace(0, rpms.max() * 1.05, 50)
