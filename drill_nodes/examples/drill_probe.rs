@@ -13,8 +13,8 @@
 //! Not a product node (no parameter services, no rosout), so that its permissions need no more
 //! than the commands it is testing.
 
-use drill_core::ros::security::{participant, SecurityEnv};
-use drill_core::ros::{qos, type_name, RosArgs, RosEnv};
+use drill_ros::security::{participant, SecurityEnv};
+use drill_ros::{qos, type_name, RosArgs, RosEnv};
 use drill_msgs::sensor_msgs::msg::JointState;
 use drill_msgs::srv::{TriggerBrakeRequest, TriggerBrakeResponse};
 use drill_msgs::std_msgs::msg::Float64;

@@ -1,4 +1,4 @@
-//! The params-file loader (drill_nodes/src/params/file.rs), as `drill_sim` and the nodes use it.
+//! The params-file loader (drill_core/src/params/file.rs), as `drill_sim` and the nodes use it.
 //!
 //! Arbitrary text is applied to the plant's and the controller's full parameter sets, the way
 //! `Model::load` does (the controller with a namespace, to exercise section matching). The
@@ -14,7 +14,7 @@ use std::path::Path;
 use drill_core::control::{ControlStack, ControllerParams};
 use drill_core::model::{DrillString, PlantParams};
 use drill_core::params::{apply_text, parse_entries, ParamsFileError};
-use drill_core::ros::{controller_node, plant_node};
+use drill_core::nodes::{controller as controller_node, plant as plant_node};
 use libfuzzer_sys::fuzz_target;
 
 const FILE: &str = "fuzz.yaml";

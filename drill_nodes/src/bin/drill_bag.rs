@@ -1,11 +1,11 @@
 //! `drill_bag`: rosbag2 bags of the drill graph. `drill_bag record -o DIR [TOPIC...]
-//! [--ros-args ...]` (see [`drill_core::ros::bag_node`]), `drill_bag info DIR` and `drill_bag reindex DIR`
-//! (see [`drill_core::bag`]), `drill_bag play DIR [--rate R] [--loop] [--topics T...] [--clock]`.
+//! [--ros-args ...]` (see [`drill_ros::bag_node`]), `drill_bag info DIR` and `drill_bag reindex DIR`
+//! (see [`drill_bag`]), `drill_bag play DIR [--rate R] [--loop] [--topics T...] [--clock]`.
 //! Errors exit with status 2.
 
 use clap::{Parser, Subcommand};
-use drill_core::ros::bag_node;
-use drill_core::ros::RosArgs;
+use drill_ros::bag_node;
+use drill_ros::RosArgs;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -109,7 +109,7 @@ fn main() -> ExitCode {
             };
             bag_node::play(argv, &bag, &o).map_err(|e| e.to_string())
         }
-        Command::Reindex { bag } => drill_core::bag::reindex(&bag)
+        Command::Reindex { bag } => drill_bag::reindex(&bag)
             .map(|r| {
                 for (f, n) in &r.files {
                     println!("{f}: {n} messages");
@@ -120,8 +120,8 @@ fn main() -> ExitCode {
                 println!("{}: reindexed, {} messages", bag.display(), r.messages);
             })
             .map_err(|e| e.to_string()),
-        Command::Info { bag } => drill_core::bag::info(&bag)
-            .map(|i| print!("{}", drill_core::bag::format::info_text(&i)))
+        Command::Info { bag } => drill_bag::info(&bag)
+            .map(|i| print!("{}", drill_bag::format::info_text(&i)))
             .map_err(|e| e.to_string()),
     };
     match result {

@@ -1,9 +1,9 @@
-//! `drill_controller`: see [`drill_core::ros::controller_node`]. `drill_controller --ros-args --params-file FILE ...`.
+//! `drill_controller`: see [`drill_ros::controller_node`]. `drill_controller --ros-args --params-file FILE ...`.
 
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    match drill_core::ros::controller_node::run(std::env::args().skip(1)) {
+    match drill_ros::controller_node::run(std::env::args().skip(1)) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("drill_controller: error: {e}");

@@ -1,7 +1,7 @@
 //! `drill_sim`: the headless simulator. Batch work without DDS.
 
 use clap::Parser;
-use drill_core::cli::{self, Cli};
+use drill_cli::Cli;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -14,7 +14,7 @@ fn main() -> ExitCode {
     }
     // clap exits with status 2 on unknown flags and unparsable values, naming the flag.
     let args = Cli::parse();
-    match cli::run(args) {
+    match drill_cli::run(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("drill_sim: error: {e}");

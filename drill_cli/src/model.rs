@@ -1,0 +1,37 @@
+//! The model from the command line: `--params FILE` and `-p NAME=VALUE` as the core's
+//! [`Model`] loads them, and the controller flags shared by every subcommand that simulates.
+
+use super::args::{ControllerArgs, ModelArgs};
+use super::CliError;
+use drill_core::params::Value;
+
+pub use drill_core::nodes::controller::NODE_NAME as CONTROLLER_NODE;
+pub use drill_core::nodes::plant::NODE_NAME as PLANT_NODE;
+pub use drill_core::nodes::Model;
+
+/// Defaults, then the params file's sections for each node, then the `-p` overrides.
+pub fn load(m: &ModelArgs) -> Result<Model, CliError> {
+    Ok(Model::load(m.params.as_deref(), &m.param, "--param")?)
+}
+
+/// Applies `--controller`, `--wob-regulation` and `--observer`.
+pub fn apply_controller_args(model: &mut Model, c: &ControllerArgs) -> Result<(), CliError> {
+    model.set_opt(
+        "--controller",
+        "controller.mode",
+        c.controller.clone().map(|s| Value::Str(s.into())),
+    )?;
+    model.set_opt(
+        "--wob-regulation",
+        "wob_regulation.mode",
+        c.wob_regulation.map(|m| Value::Str(m.name().into())),
+    )?;
+    if c.observer {
+        model.set(
+            "--observer",
+            "controller.bit_speed_source",
+            Value::Str("observer".into()),
+        )?;
+    }
+    Ok(())
+}

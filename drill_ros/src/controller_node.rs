@@ -1,0 +1,202 @@
+//! `drill_controller`: the core's [`ControlStack`] as a ROS 2 node, stepped once per
+//! `/joint_states` message with the period taken from the message stamps, so that the same loop
+//! runs against the simulated string at any real-time factor and against the rig.
+//!
+//! | direction | name | type |
+//! |---|---|---|
+//! | sub | `joint_states` | sensor_msgs/JointState (`top_drive_joint`, `bit_joint`) |
+//! | sub | `drill/speed_setpoint` | std_msgs/Float64 [rad/s] |
+//! | sub | `drill/wob_command` | std_msgs/Float64 [N] |
+//! | pub | `drill/armature_voltage` | std_msgs/Float64 [V] |
+//! | pub | `drill/wob_applied` | std_msgs/Float64 [N], the command after WOB regulation |
+//! | pub | `drill/active_schedule` | std_msgs/String, latched: the controller and its gains, YAML |
+//!
+//! Parameters: every `drill_controller` declaration (`drill_sim params`), live. The plant model
+//! the loop needs (inertias, stiffness, motor constants, for the observer and the baselines) is
+//! read once from the params files' `model.plant_node` section (default `drill_plant`).
+
+use super::node::{RosNode, StartError};
+use super::qos;
+use drill_core::control::{ControlStack, ControllerParams, Sensors};
+use drill_core::model::{DrillString, PlantParams};
+use drill_core::nodes::controller::{param_set, ControllerNodeParams, NODE_NAME, READ_ONLY};
+use drill_core::params::apply_file;
+use drill_core::safety::{check_setpoint, check_wob, Limits};
+use drill_msgs::sensor_msgs::msg::JointState;
+use drill_msgs::std_msgs::msg::{Float64, String as RosString};
+use ros2_client::log::LogLevel;
+use ros2_client::{Publisher, Subscription};
+use std::time::Duration;
+
+/// The active schedule as the latched topic carries it (YAML, one key per line).
+pub fn describe(cp: &ControllerParams, stack: &ControlStack) -> String {
+    let arr = |v: &[f64]| {
+        format!(
+            "[{}]",
+            v.iter()
+                .map(|x| format!("{x}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
+    format!(
+        "controller: {}\nbit_speed_source: {}\nwob_regulation: {}\nschedule:\n  variable: {}\n  interpolation: {}\n  breakpoints: {}\n  kp: {}\n  ki: {}\n  kd: {}\n  derivative_filter: {}\n",
+        stack.controller_name(),
+        cp.bit_speed_source,
+        stack.wob_regulation(),
+        cp.schedule_variable,
+        cp.schedule_interpolation,
+        arr(&cp.schedule_breakpoints),
+        arr(&cp.schedule_kp),
+        arr(&cp.schedule_ki),
+        arr(&cp.schedule_kd),
+        cp.schedule_derivative_filter,
+    )
+}
+
+/// Sensors from a JointState, or why the message is unusable.
+pub fn sensors(js: &JointState, kt: f64) -> Result<Sensors, String> {
+    let idx = |name: &str| {
+        js.name
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| format!("joint_states without '{name}'"))
+    };
+    let (top, bit) = (idx("top_drive_joint")?, idx("bit_joint")?);
+    let get = |v: &Vec<f64>, i: usize, what: &str| {
+        v.get(i)
+            .copied()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("joint_states {what}[{i}] missing or not finite"))
+    };
+    let t = js.header.stamp.sec as f64 + js.header.stamp.nanosec as f64 * 1e-9;
+    Ok(Sensors {
+        t,
+        omega_top: get(&js.velocity, top, "velocity")?,
+        omega_bit: get(&js.velocity, bit, "velocity")?,
+        motor_current: get(&js.effort, top, "effort")? / kt,
+        torque_on_bit: get(&js.effort, bit, "effort")?,
+    })
+}
+
+pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
+    let mut n = RosNode::start(NODE_NAME, argv, param_set(), READ_ONLY)?;
+    let np = ControllerNodeParams::from_set(&n.params);
+    // The plant's section of the params files: the model the loop needs and the machine's
+    // limits, which bound every setpoint and WOB command before the loop sees it.
+    let mut plant_set = drill_core::nodes::plant::param_set();
+    let ns = n.args.namespace.clone().unwrap_or_else(|| "/".into());
+    for f in n.args.params_files.clone() {
+        apply_file(&mut plant_set, &f, &np.plant_node, &ns)
+            .map_err(|e| StartError(e.to_string()))?;
+    }
+    let plant = DrillString::new(&PlantParams::from_set(&plant_set));
+    let limits = Limits::from_set(&plant_set);
+    let mut cp = ControllerParams::from_set(&n.params);
+    let mut stack = ControlStack::new(&cp, &plant);
+
+    let s = qos::stream();
+    let joint_states: Subscription<JointState> =
+        n.subscription::<JointState>("joint_states", &s)?;
+    let setpoint_in: Subscription<Float64> =
+        n.subscription::<Float64>("drill/speed_setpoint", &s)?;
+    let wob_in: Subscription<Float64> = n.subscription::<Float64>("drill/wob_command", &s)?;
+    let voltage_out: Publisher<Float64> = n.publisher::<Float64>("drill/armature_voltage", &s)?;
+    let wob_out: Publisher<Float64> = n.publisher::<Float64>("drill/wob_applied", &s)?;
+    let schedule_out: Publisher<RosString> =
+        n.publisher("drill/active_schedule", &qos::latched())?;
+    let _ = schedule_out.publish(RosString {
+        data: describe(&cp, &stack),
+    });
+
+    let mut setpoint = check_setpoint(np.setpoint, &limits).map_err(StartError)?;
+    let mut wob_command = 0.0;
+    let mut last_t: Option<f64> = None;
+    n.log(
+        LogLevel::Info,
+        &format!(
+            "controller {} ready (setpoint {setpoint} rad/s)",
+            stack.controller_name()
+        ),
+    );
+    while n.running() {
+        let changed = n.poll_params();
+        if !changed.is_empty() {
+            cp = ControllerParams::from_set(&n.params);
+            let in_place = stack.retune(&cp, &plant);
+            let _ = schedule_out.publish(RosString {
+                data: describe(&cp, &stack),
+            });
+            n.log(
+                LogLevel::Info,
+                &format!(
+                    "parameters changed ({}): {}",
+                    changed.join(", "),
+                    if in_place {
+                        "applied in place, bumpless"
+                    } else {
+                        "controller rebuilt"
+                    }
+                ),
+            );
+        }
+        while let Ok(Some((m, _))) = setpoint_in.take() {
+            match check_setpoint(m.data, &limits) {
+                Ok(v) => setpoint = v,
+                Err(e) => n.log(
+                    LogLevel::Warn,
+                    &format!("{e}: refused, keeping {setpoint} rad/s"),
+                ),
+            }
+        }
+        while let Ok(Some((m, _))) = wob_in.take() {
+            match check_wob(m.data, &limits) {
+                Ok(v) => wob_command = v,
+                Err(e) => n.log(
+                    LogLevel::Warn,
+                    &format!("{e}: refused, keeping {wob_command} N"),
+                ),
+            }
+        }
+        let mut got = false;
+        while let Ok(Some((js, _))) = joint_states.take() {
+            got = true;
+            let s = match sensors(&js, plant.kt) {
+                Ok(s) => s,
+                Err(e) => {
+                    n.log(LogLevel::Warn, &format!("{e}; message ignored"));
+                    continue;
+                }
+            };
+            let dt = match last_t {
+                Some(t0) if s.t > t0 && s.t - t0 <= np.max_period => s.t - t0,
+                Some(t0) if s.t <= t0 => {
+                    n.log(LogLevel::Warn, &format!("joint_states stamp {} s is not after {t0} s (out of order or clock reset); ignored", s.t));
+                    if t0 - s.t > np.max_period {
+                        // The plant restarted: start again from its new time.
+                        stack.reset();
+                        last_t = Some(s.t);
+                    }
+                    continue;
+                }
+                _ => {
+                    stack.reset();
+                    last_t = Some(s.t);
+                    continue;
+                }
+            };
+            last_t = Some(s.t);
+            let act = stack.step(&s, setpoint, wob_command, dt);
+            let _ = voltage_out.publish(Float64 { data: act.voltage });
+            let _ = wob_out.publish(Float64 {
+                data: act.weight_on_bit,
+            });
+        }
+        if !got {
+            // Nothing to do until the next sample; the plant publishes at >= 1 Hz.
+            std::thread::sleep(Duration::from_micros(200));
+        }
+    }
+    n.log(LogLevel::Info, "shutting down");
+    Ok(())
+}
