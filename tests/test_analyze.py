@@ -19,6 +19,8 @@ from drill_experiments.analysis import analyze
 from drill_experiments.analysis.bag_analysis import analyze_bag, rig_pairs, table_4_6
 from drill_experiments.analysis.bagdata import find_bags, read_bag
 from drill_experiments.analysis.oscillation import percent_change
+from drill_experiments.live.topics import (JOINT_STATES, SPEED_SETPOINT, STRING_TORSION,
+                                          TORQUE_ON_BIT)
 from drill_experiments.programme.thesis_values import TABLE_4_6_PEAK_HZ
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -51,10 +53,10 @@ def write_bag(bag: Path, t: np.ndarray, omega_bit: np.ndarray, *, omega_top=None
     bit_torque = np.full_like(t, 0.05) if bit_torque is None else bit_torque
     setpoint = float((experiment or {}).get("setpoint") or np.mean(omega_top))
     with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as w:
-        js = w.add_connection("/joint_states", "sensor_msgs/msg/JointState", typestore=ts)
-        tor = w.add_connection("/drill/string_torsion", "drill_msgs/msg/StringTorsion", typestore=ts)
-        tob = w.add_connection("/drill/torque_on_bit", "drill_msgs/msg/TorqueOnBit", typestore=ts)
-        sp = w.add_connection("/drill/speed_setpoint", "std_msgs/msg/Float64", typestore=ts)
+        js = w.add_connection(JOINT_STATES, "sensor_msgs/msg/JointState", typestore=ts)
+        tor = w.add_connection(STRING_TORSION, "drill_msgs/msg/StringTorsion", typestore=ts)
+        tob = w.add_connection(TORQUE_ON_BIT, "drill_msgs/msg/TorqueOnBit", typestore=ts)
+        sp = w.add_connection(SPEED_SETPOINT, "std_msgs/msg/Float64", typestore=ts)
         theta_top = theta_bit = 0.0
         for i, ti in enumerate(t):
             sec = int(math.floor(ti))

@@ -11,12 +11,14 @@ from collections import Counter
 from pathlib import Path
 
 from conftest import BIN, ROOT, spin_until
+from drill_experiments.live.topics import (JOINT_STATES, SPECTRUM_BIT_SPEED, STRING_TORSION,
+                                          TORQUE_ON_BIT, WEIGHT_ON_BIT)
 
 FIELD = str(ROOT / "params/field.yaml")
-PLANT_TOPICS = {"/joint_states": "sensor_msgs/msg/JointState",
-                "/drill/torque_on_bit": "drill_msgs/msg/TorqueOnBit",
-                "/drill/string_torsion": "drill_msgs/msg/StringTorsion",
-                "/drill/weight_on_bit": "std_msgs/msg/Float64"}
+PLANT_TOPICS = {JOINT_STATES: "sensor_msgs/msg/JointState",
+                TORQUE_ON_BIT: "drill_msgs/msg/TorqueOnBit",
+                STRING_TORSION: "drill_msgs/msg/StringTorsion",
+                WEIGHT_ON_BIT: "std_msgs/msg/Float64"}
 TOPIC_LINE = re.compile(r"Topic: (\S+) \| Type: (\S+) \| Count: (\d+) \| Serialization Format: cdr")
 
 
@@ -30,11 +32,11 @@ def record_from_plant(graph, node, bag: Path, *topics: str, joint_states: int):
     flushed chunks hold `joint_states` messages (the recorder flushes twice a second)."""
     graph.start("drill_plant", "--params-file", FIELD, "-p", "node.real_time_factor:=5.0")
     rec = graph.start_cmd("drill_bag", "record", "-o", str(bag), *topics)
-    assert spin_until(node, lambda: node.count_subscribers("/joint_states") >= 1
-                      and node.count_publishers("/joint_states") >= 1, 20), graph.log(1)
+    assert spin_until(node, lambda: node.count_subscribers(JOINT_STATES) >= 1
+                      and node.count_publishers(JOINT_STATES) >= 1, 20), graph.log(1)
     mcap = bag / f"{bag.name}_0.mcap"
     # spin_until's own spinning paces this poll; the condition is the bag's content, not a time.
-    assert spin_until(node, lambda: mcap.exists() and info(bag)[2].get("/joint_states", 0) >= joint_states, 30), \
+    assert spin_until(node, lambda: mcap.exists() and info(bag)[2].get(JOINT_STATES, 0) >= joint_states, 30), \
         graph.log(0) + graph.log(1)
     assert rec.poll() is None, graph.log(1)
     return rec, mcap
@@ -87,7 +89,7 @@ def test_a_recorded_bag_reads_the_same_in_rosbags_mcap_and_metadata(graph, node,
         by_rosbags = Counter(c.topic for c, _, _ in r.messages())
         conns = {c.topic: c for c in r.connections}
         js = [store.deserialize_cdr(raw, c.msgtype) for c, _, raw in r.messages()
-              if c.topic == "/joint_states"]
+              if c.topic == JOINT_STATES]
     assert {t: by_rosbags.get(t, 0) for t in by_meta} == by_meta
     for topic, msgtype in PLANT_TOPICS.items():
         assert conns[topic].msgtype == msgtype
@@ -102,14 +104,14 @@ def test_a_recorded_bag_reads_the_same_in_rosbags_mcap_and_metadata(graph, node,
     assert "error" not in {t for t, *_ in from_mcap}, from_mcap[-1]
     assert {t: n for t, n in Counter(t for t, *_ in from_mcap).items()} == {t: n for t, n in by_meta.items() if n}
     assert {t: s for t, s, *_ in from_mcap} == {t: s for t, s in PLANT_TOPICS.items()}
-    tob = [m for t, _, _, m in from_mcap if t == "/drill/torque_on_bit"]
+    tob = [m for t, _, _, m in from_mcap if t == TORQUE_ON_BIT]
     assert [stamp(m) for m in tob] == sorted(stamp(m) for m in tob) and tob[-1].weight_on_bit >= 0
     assert info(bag)[2] == by_meta
 
 
 def test_kill_9_of_the_recorder_leaves_a_bag_readable_to_its_last_second(graph, node, tmp_path):
     bag = tmp_path / "killed"
-    rec, mcap = record_from_plant(graph, node, bag, "/joint_states", "/drill/torque_on_bit",
+    rec, mcap = record_from_plant(graph, node, bag, JOINT_STATES, TORQUE_ON_BIT,
                                   joint_states=500)
     killed_at = time.time()
     rec.send_signal(signal.SIGKILL)
@@ -119,7 +121,7 @@ def test_kill_9_of_the_recorder_leaves_a_bag_readable_to_its_last_second(graph, 
     msgs = mcap_messages(mcap, finished=False)
     assert msgs[-1][0] == "error", "an unfinished file ends in its open chunk"
     ok = [(t, ns, m) for t, _, ns, m in msgs[:-1]]
-    js = [(ns, m) for t, ns, m in ok if t == "/joint_states"]
+    js = [(ns, m) for t, ns, m in ok if t == JOINT_STATES]
     assert len(js) >= 500
     # At most the last second is lost: the recorder closes a chunk every 0.5 s.
     assert max(ns for _, ns, _ in ok) / 1e9 > killed_at - 1.0, (killed_at, max(ns for _, ns, _ in ok) / 1e9)
@@ -140,7 +142,7 @@ def test_kill_9_of_the_recorder_leaves_a_bag_readable_to_its_last_second(graph, 
     with AnyReader([bag]) as reader:
         got = Counter(c.topic for c, _, _ in reader.messages())
         first_js = next(reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()
-                        if c.topic == "/joint_states")
+                        if c.topic == JOINT_STATES)
     assert got == Counter(t for t, _, _ in ok)
     assert stamp(first_js) == stamps[0]
     assert info(bag)[2] == dict(got)
@@ -150,7 +152,7 @@ def test_kill_9_of_the_recorder_leaves_a_bag_readable_to_its_last_second(graph, 
 
 def test_max_bag_size_splits_the_bag_by_bytes(graph, node, tmp_path):
     bag = tmp_path / "sized"
-    rec, _ = record_from_plant(graph, node, bag, "/joint_states", "--max-bag-size", "20000",
+    rec, _ = record_from_plant(graph, node, bag, JOINT_STATES, "--max-bag-size", "20000",
                                joint_states=2000)
     assert graph.stop(rec, signal.SIGINT) == 0, graph.log(1)
     import yaml
@@ -166,7 +168,7 @@ def test_max_bag_size_splits_the_bag_by_bytes(graph, node, tmp_path):
 
 def test_max_bag_duration_splits_the_bag_into_files_that_read_as_one(graph, node, tmp_path):
     bag = tmp_path / "split"
-    rec, _ = record_from_plant(graph, node, bag, "/joint_states", "--max-bag-duration", "1.0",
+    rec, _ = record_from_plant(graph, node, bag, JOINT_STATES, "--max-bag-duration", "1.0",
                                joint_states=1200)  # > 2 s at 500 Hz wall: at least 3 files
     assert graph.stop(rec, signal.SIGINT) == 0, graph.log(1)
     import yaml
@@ -200,9 +202,9 @@ def test_play_replays_the_bag_into_the_spectrum_node_and_gives_the_same_spectra(
     recorded = {}
     first_js = None
     for m in read_ros2_messages(str(bag / "bag_0.mcap")):
-        if m.channel.topic == "/joint_states" and first_js is None:
+        if m.channel.topic == JOINT_STATES and first_js is None:
             first_js = stamp(m.ros_msg)
-        if m.channel.topic == "/drill/spectrum/bit_speed":
+        if m.channel.topic == SPECTRUM_BIT_SPEED:
             recorded[stamp(m.ros_msg)] = m.ros_msg
     # Windows of 256 samples at 100 Hz: those that start after the bag's first sample.
     inside = {t: s for t, s in recorded.items() if t - 2.55 > first_js + 0.02}
@@ -210,9 +212,9 @@ def test_play_replays_the_bag_into_the_spectrum_node_and_gives_the_same_spectra(
 
     graph.start("drill_spectrum", *spec_args)
     replayed = {}
-    node.create_subscription(Spectrum, "/drill/spectrum/bit_speed",
+    node.create_subscription(Spectrum, SPECTRUM_BIT_SPEED,
                              lambda s: replayed.__setitem__(stamp(s), s), QoSProfile(depth=100))
-    player = graph.start_cmd("drill_bag", "play", str(bag), "--topics", "/joint_states",
+    player = graph.start_cmd("drill_bag", "play", str(bag), "--topics", JOINT_STATES,
                              "--rate", "2", "--wait-for-subscribers", "20")
     assert spin_until(node, lambda: player.poll() is not None, 60), graph.log(len(graph.procs) - 1)
     assert player.returncode == 0
@@ -260,10 +262,10 @@ def test_a_full_disk_stops_the_recorder_with_the_reason_and_keeps_what_was_writt
     assert rc == 2 and "No space left on device" in text, text
     bag = out / "full"
     code, info_text, counts = info(bag)
-    assert code == 0 and counts.get("/joint_states", 0) > 1000, info_text
+    assert code == 0 and counts.get(JOINT_STATES, 0) > 1000, info_text
     r = subprocess.run([str(BIN / "drill_bag"), "reindex", str(bag)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     from rosbags.rosbag2 import Reader
     with Reader(bag) as reader:
-        stamps = [t for c, t, _ in reader.messages() if c.topic == "/joint_states"]
-    assert len(stamps) == counts["/joint_states"]
+        stamps = [t for c, t, _ in reader.messages() if c.topic == JOINT_STATES]
+    assert len(stamps) == counts[JOINT_STATES]

@@ -9,6 +9,9 @@ import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from conftest import ROOT, call, spin_until
+from drill_experiments.live.topics import (ACTIVE_SCHEDULE, ARMATURE_VOLTAGE, CLOCK, JOINT_STATES,
+                                          SPECTRUM_BIT_SPEED, SPEED_SETPOINT, TORQUE_ON_BIT,
+                                          TRIGGER_BRAKE, WOB_COMMAND)
 
 FIELD = str(ROOT / "params/field.yaml")
 LAB = str(ROOT / "params/lab_rig.yaml")
@@ -23,7 +26,7 @@ def latest(node, msg_type, topic, qos=10):
 def test_plant_publishes_joint_states_at_its_rate(graph, node):
     from sensor_msgs.msg import JointState
     graph.start("drill_plant", "--params-file", FIELD, "-p", "node.publish_rate:=100.0")
-    box = latest(node, JointState, "/joint_states")
+    box = latest(node, JointState, JOINT_STATES)
     assert spin_until(node, lambda: len(box["msgs"]) >= 5, 15), graph.log(0)
     n0, t0 = len(box["msgs"]), time.monotonic()
     spin_until(node, lambda: False, 2.0)
@@ -44,9 +47,9 @@ def test_closed_loop_graph_holds_the_setpoint_under_load(graph, node):
     graph.start("drill_plant", "--params-file", FIELD, "-p", "node.real_time_factor:=5.0",
                 "-p", "node.publish_rate:=200.0")
     graph.start("drill_controller", "--params-file", FIELD)
-    box = latest(node, JointState, "/joint_states")
-    sp = node.create_publisher(Float64, "/drill/speed_setpoint", 10)
-    wob = node.create_publisher(Float64, "/drill/wob_command", 10)
+    box = latest(node, JointState, JOINT_STATES)
+    sp = node.create_publisher(Float64, SPEED_SETPOINT, 10)
+    wob = node.create_publisher(Float64, WOB_COMMAND, 10)
     assert spin_until(node, lambda: len(box["msgs"]) > 0 and sp.get_subscription_count() > 0
                       and wob.get_subscription_count() > 0, 20), graph.log(0) + graph.log(1)
 
@@ -108,14 +111,14 @@ def test_parameters_have_descriptors_and_refused_sets_keep_the_old_value(graph, 
                                         for e in events["msgs"]), 10)
     # A subscriber that comes late still gets the active schedule (transient-local).
     latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
-    sched = latest(node, String, "/drill/active_schedule", latched)
+    sched = latest(node, String, ACTIVE_SCHEDULE, latched)
     assert spin_until(node, lambda: any("kp: [1, 2, 3, 4]" in m.data for m in sched["msgs"]), 10), sched["msgs"]
 
 
 def test_brake_service_refuses_bad_requests_with_a_reason(graph, node):
     from drill_msgs.srv import TriggerBrake
     graph.start("drill_plant", "--params-file", LAB)
-    c = node.create_client(TriggerBrake, "/drill/trigger_brake")
+    c = node.create_client(TriggerBrake, TRIGGER_BRAKE)
     r = call(node, c, TriggerBrake.Request(mode=7, force=1.0))
     assert not r.success and "mode" in r.message
     r = call(node, c, TriggerBrake.Request(mode=TriggerBrake.Request.MODE_RAMP, force=1.0, ramp_time=-1.0))
@@ -161,8 +164,8 @@ def test_spectrum_node_finds_the_stick_slip_frequency(graph, node):
     graph.start("drill_controller", "--params-file", FIELD, "-p", "controller.mode:=open_loop",
                 "-p", "node.initial_setpoint:=6.0")
     graph.start("drill_spectrum", "-p", "spectrum.window_length:=2048", "-p", "spectrum.period:=2.0")
-    spectra = latest(node, Spectrum, "/drill/spectrum/bit_speed")
-    wob = node.create_publisher(Float64, "/drill/wob_command", 10)
+    spectra = latest(node, Spectrum, SPECTRUM_BIT_SPEED)
+    wob = node.create_publisher(Float64, WOB_COMMAND, 10)
     assert spin_until(node, lambda: wob.get_subscription_count() > 0, 20), graph.log(1)
     wob.publish(Float64(data=97347.0))
     # The first window that starts after the load has settled into the limit cycle.
@@ -187,12 +190,12 @@ def test_a_brake_trigger_raises_tob_and_slows_the_bit(graph, node):
     graph.start("drill_plant", "--params-file", LAB)
     graph.start("drill_controller", "--params-file", LAB, "-p", "controller.mode:=open_loop",
                 "-p", "node.initial_setpoint:=10.472")
-    js = latest(node, JointState, "/joint_states")
-    tob = latest(node, TorqueOnBit, "/drill/torque_on_bit")
+    js = latest(node, JointState, JOINT_STATES)
+    tob = latest(node, TorqueOnBit, TORQUE_ON_BIT)
     assert spin_until(node, lambda: js["msgs"] and stamp(js["msgs"][-1]) > 4.0, 30), graph.log(0)
     before = [m.velocity[1] for m in js["msgs"][-100:]]
     tob_before = max(abs(m.torque_on_bit) for m in tob["msgs"][-100:])
-    r = call(node, node.create_client(TriggerBrake, "/drill/trigger_brake"),
+    r = call(node, node.create_client(TriggerBrake, TRIGGER_BRAKE),
              TriggerBrake.Request(mode=TriggerBrake.Request.MODE_SUDDEN, force=1.5))
     assert r.success, r.message
     n0, t0 = len(js["msgs"]), stamp(js["msgs"][-1])
@@ -215,9 +218,9 @@ def test_gain_schedule_parameters_change_the_loop_live_and_bumplessly(graph, nod
     graph.start("drill_plant", "--params-file", FIELD, "-p", "node.real_time_factor:=5.0",
                 "-p", "node.publish_rate:=200.0")
     graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
-    js = latest(node, JointState, "/joint_states")
-    volts = latest(node, Float64, "/drill/armature_voltage")
-    wob = node.create_publisher(Float64, "/drill/wob_command", 10)
+    js = latest(node, JointState, JOINT_STATES)
+    volts = latest(node, Float64, ARMATURE_VOLTAGE)
+    wob = node.create_publisher(Float64, WOB_COMMAND, 10)
     assert spin_until(node, lambda: js["msgs"] and stamp(js["msgs"][-1]) > 30.0, 40), graph.log(1)
     assert abs(js["msgs"][-1].velocity[1] - 6.0) < 0.12
 
@@ -246,7 +249,7 @@ def test_nodes_started_in_any_order_find_each_other(graph, node):
     graph.start("drill_spectrum")
     graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
     graph.start("drill_plant", "--params-file", FIELD, "-p", "node.real_time_factor:=5.0")
-    js = latest(node, JointState, "/joint_states")
+    js = latest(node, JointState, JOINT_STATES)
     assert spin_until(node, lambda: js["msgs"] and stamp(js["msgs"][-1]) > 25.0, 40), graph.log(2)
     assert abs(js["msgs"][-1].velocity[1] - 6.0) < 0.12, js["msgs"][-1].velocity
 
@@ -258,8 +261,8 @@ def test_sim_time_follows_clock(graph, node):
     from sensor_msgs.msg import JointState
     graph.start("drill_plant", "--params-file", FIELD, "-p", "node.publish_clock:=true",
                 "-p", "node.real_time_factor:=4.0")
-    clock = latest(node, Clock, "/clock")
-    js = latest(node, JointState, "/joint_states")
+    clock = latest(node, Clock, CLOCK)
+    js = latest(node, JointState, JOINT_STATES)
     assert spin_until(node, lambda: len(clock["msgs"]) > 10 and js["msgs"], 20), graph.log(0)
     c0, w0 = clock["msgs"][-1].clock, time.monotonic()
     spin_until(node, lambda: False, 2.0)
@@ -310,11 +313,11 @@ def test_make_up_runs_the_three_nodes_until_ctrl_c(node, tmp_path):
     p = subprocess.Popen(["make", "--no-print-directory", "up", "PARAMS=params/lab_rig.yaml"], cwd=ROOT,
                          stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
     try:
-        js = latest(node, JointState, "/joint_states")
+        js = latest(node, JointState, JOINT_STATES)
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
-        sched = latest(node, String, "/drill/active_schedule", latched)
+        sched = latest(node, String, ACTIVE_SCHEDULE, latched)
         assert spin_until(node, lambda: js["msgs"] and sched["msgs"], 60), (tmp_path / "up.log").read_text()
-        assert node.count_subscribers("/joint_states") >= 2  # controller and spectrum (and us)
+        assert node.count_subscribers(JOINT_STATES) >= 2  # controller and spectrum (and us)
     finally:
         import os
         os.killpg(p.pid, signal.SIGINT)  # what Ctrl-C in the terminal sends to the group

@@ -11,6 +11,9 @@ import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from conftest import ROOT, call, spin_until
+from drill_experiments.live.topics import (ARMATURE_VOLTAGE, JOINT_STATES, RESET_TRIP, SAFETY,
+                                          SPECTRUM_BIT_SPEED, SPEED_SETPOINT, TRIGGER_BRAKE,
+                                          WOB_COMMAND)
 
 FIELD = str(ROOT / "params/field.yaml")
 LAB = str(ROOT / "params/lab_rig.yaml")
@@ -46,8 +49,8 @@ def test_watchdog_ramps_the_drive_down_when_the_controller_is_killed_and_recover
     from sensor_msgs.msg import JointState
     graph.start("drill_plant", "--params-file", FIELD, "-p", "node.real_time_factor:=5.0")
     ctrl = graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
-    js = subscribe(node, JointState, "/joint_states")
-    safety = subscribe(node, SafetyState, "/drill/safety", LATCHED)
+    js = subscribe(node, JointState, JOINT_STATES)
+    safety = subscribe(node, SafetyState, SAFETY, LATCHED)
     assert spin_until(node, lambda: js and stamp(js[-1]) > 25.0, 40), graph.log(0) + graph.log(1)
     assert abs(js[-1].velocity[0] - 6.0) < 0.2 and safety and safety[-1].state == SafetyState.STATE_NORMAL
     ctrl.send_signal(signal.SIGKILL)
@@ -81,9 +84,9 @@ def test_overspeed_trips_the_rig_and_a_reset_is_refused_until_the_cause_has_gone
     graph.start("drill_plant", "--params-file", LAB)
     graph.start("drill_controller", "--params-file", LAB, "-p", "controller.mode:=open_loop",
                 "-p", "node.initial_setpoint:=10.472")
-    js = subscribe(node, JointState, "/joint_states")
-    safety = subscribe(node, SafetyState, "/drill/safety", LATCHED)
-    reset = node.create_client(ResetTrip, "/drill/reset_trip")
+    js = subscribe(node, JointState, JOINT_STATES)
+    safety = subscribe(node, SafetyState, SAFETY, LATCHED)
+    reset = node.create_client(ResetTrip, RESET_TRIP)
     assert spin_until(node, lambda: js and stamp(js[-1]) > 4.0 and safety, 30), graph.log(0)
     assert js[-1].velocity[0] > 10.0 and safety[-1].state == SafetyState.STATE_NORMAL
     r = call(node, reset, ResetTrip.Request(reason="nothing tripped"))
@@ -105,7 +108,7 @@ def test_overspeed_trips_the_rig_and_a_reset_is_refused_until_the_cause_has_gone
     assert "TRIP" in graph.log(0) and "brake applied" in graph.log(0)
 
     assert set_params(node, "drill_plant", limits__max_top_drive_speed=50.0) == [True]
-    release = call(node, node.create_client(TriggerBrake, "/drill/trigger_brake"),
+    release = call(node, node.create_client(TriggerBrake, TRIGGER_BRAKE),
                    TriggerBrake.Request(mode=TriggerBrake.Request.MODE_RELEASE))
     assert release.success, release.message
     r = call(node, reset, ResetTrip.Request(reason="limit restored, test"))
@@ -127,10 +130,10 @@ def test_bad_setpoints_and_wob_commands_are_refused_and_the_loop_keeps_its_value
     from std_msgs.msg import Float64
     graph.start("drill_plant", "--params-file", FIELD, "-p", "node.real_time_factor:=5.0")
     graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
-    js = subscribe(node, JointState, "/joint_states")
-    volts = subscribe(node, Float64, "/drill/armature_voltage")
-    sp = node.create_publisher(Float64, "/drill/speed_setpoint", 10)
-    wob = node.create_publisher(Float64, "/drill/wob_command", 10)
+    js = subscribe(node, JointState, JOINT_STATES)
+    volts = subscribe(node, Float64, ARMATURE_VOLTAGE)
+    sp = node.create_publisher(Float64, SPEED_SETPOINT, 10)
+    wob = node.create_publisher(Float64, WOB_COMMAND, 10)
     assert spin_until(node, lambda: js and stamp(js[-1]) > 25.0 and sp.get_subscription_count()
                       and wob.get_subscription_count(), 40), graph.log(1)
     for v in BAD_SETPOINTS:
@@ -170,8 +173,8 @@ def test_out_of_order_and_non_finite_joint_states_are_ignored_by_the_controller(
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64
     graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
-    volts = subscribe(node, Float64, "/drill/armature_voltage")
-    js = node.create_publisher(JointState, "/joint_states", 10)
+    volts = subscribe(node, Float64, ARMATURE_VOLTAGE)
+    js = node.create_publisher(JointState, JOINT_STATES, 10)
     assert spin_until(node, lambda: js.get_subscription_count() > 0, 20), graph.log(0)
 
     def sample(t, w_bit=6.0):
@@ -194,8 +197,8 @@ def test_a_non_finite_voltage_is_refused_by_the_plant(graph, node):
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64
     graph.start("drill_plant", "--params-file", FIELD)
-    js = subscribe(node, JointState, "/joint_states")
-    va = node.create_publisher(Float64, "/drill/armature_voltage", 10)
+    js = subscribe(node, JointState, JOINT_STATES)
+    va = node.create_publisher(Float64, ARMATURE_VOLTAGE, 10)
     assert spin_until(node, lambda: js and va.get_subscription_count() > 0, 20), graph.log(0)
     for v in (math.nan, math.inf):
         va.publish(Float64(data=v))
@@ -210,9 +213,9 @@ def test_a_truncated_bag_is_refused_by_play_and_info_with_its_file_name(graph, n
     from conftest import BIN
     bag = tmp_path / "cut"
     graph.start("drill_plant", "--params-file", FIELD, "-p", "node.real_time_factor:=5.0")
-    rec = graph.start_cmd("drill_bag", "record", "-o", str(bag), "/joint_states")
+    rec = graph.start_cmd("drill_bag", "record", "-o", str(bag), JOINT_STATES)
     mcap = bag / "cut_0.mcap"
-    assert spin_until(node, lambda: node.count_subscribers("/joint_states") >= 1, 20)
+    assert spin_until(node, lambda: node.count_subscribers(JOINT_STATES) >= 1, 20)
     assert spin_until(node, lambda: mcap.exists() and mcap.stat().st_size > 20000, 30), graph.log(1)
     assert graph.stop(rec) == 0, graph.log(1)
     data = mcap.read_bytes()
@@ -244,14 +247,14 @@ def test_plant_killed_and_restarted_the_others_carry_on_and_the_bag_keeps_both_r
     plant = graph.start("drill_plant", *plant_args)
     ctrl = graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
     spec = graph.start("drill_spectrum", "-p", "spectrum.window_length:=256", "-p", "spectrum.period:=1.0")
-    rec = graph.start_cmd("drill_bag", "record", "-o", str(bag), "/joint_states",
-                          "/drill/armature_voltage", "/drill/spectrum/bit_speed")
-    js = subscribe(node, JointState, "/joint_states")
-    volts = subscribe(node, Float64, "/drill/armature_voltage", 1000)
-    spectra = subscribe(node, Spectrum, "/drill/spectrum/bit_speed")
-    safety = subscribe(node, SafetyState, "/drill/safety", LATCHED)
+    rec = graph.start_cmd("drill_bag", "record", "-o", str(bag), JOINT_STATES,
+                          ARMATURE_VOLTAGE, SPECTRUM_BIT_SPEED)
+    js = subscribe(node, JointState, JOINT_STATES)
+    volts = subscribe(node, Float64, ARMATURE_VOLTAGE, 1000)
+    spectra = subscribe(node, Spectrum, SPECTRUM_BIT_SPEED)
+    safety = subscribe(node, SafetyState, SAFETY, LATCHED)
     # A gain changed live before the fault must survive it: only the plant restarts.
-    assert spin_until(node, lambda: node.count_subscribers("/joint_states") >= 3, 20), graph.log(3)
+    assert spin_until(node, lambda: node.count_subscribers(JOINT_STATES) >= 3, 20), graph.log(3)
     assert set_params(node, "drill_controller", pid_motor__kp=2100.0) == [True]
     assert spin_until(node, lambda: js and stamp(js[-1]) > 25.0 and spectra, 40), graph.log(0) + graph.log(2)
     assert abs(js[-1].velocity[1] - 6.0) < 0.2, js[-1].velocity
@@ -283,7 +286,7 @@ def test_plant_killed_and_restarted_the_others_carry_on_and_the_bag_keeps_both_r
     assert all(finite(s.peak_frequency, s.stick_slip_severity, *s.magnitudes) for s in spectra)
 
     assert graph.stop(rec) == 0, graph.log(3)
-    stamps = [stamp(m) for topic, _, _, m in mcap_messages(bag / "both_0.mcap") if topic == "/joint_states"]
+    stamps = [stamp(m) for topic, _, _, m in mcap_messages(bag / "both_0.mcap") if topic == JOINT_STATES]
     restart = [i for i in range(1, len(stamps)) if stamps[i] < stamps[i - 1] - 10.0]
     assert len(restart) == 1, restart
     first, second = stamps[:restart[0]], stamps[restart[0]:]
@@ -300,9 +303,9 @@ def test_spectrum_node_killed_and_restarted_the_loop_never_notices(graph, node):
     graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
     spec_args = ("-p", "spectrum.window_length:=256", "-p", "spectrum.period:=1.0")
     spec = graph.start("drill_spectrum", *spec_args)
-    js = subscribe(node, JointState, "/joint_states")
-    spectra = subscribe(node, Spectrum, "/drill/spectrum/bit_speed")
-    safety = subscribe(node, SafetyState, "/drill/safety", LATCHED)
+    js = subscribe(node, JointState, JOINT_STATES)
+    spectra = subscribe(node, Spectrum, SPECTRUM_BIT_SPEED)
+    safety = subscribe(node, SafetyState, SAFETY, LATCHED)
     assert spin_until(node, lambda: js and stamp(js[-1]) > 25.0 and len(spectra) >= 2, 40), graph.log(2)
     spec.send_signal(signal.SIGKILL)
     spec.wait(10)
