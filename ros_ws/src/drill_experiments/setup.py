@@ -26,5 +26,6 @@ setup(
         "run_scenario = drill_experiments.programme.run_scenario:main",
         "speed_sweep = drill_experiments.programme.speed_sweep:main",
         "analyze = drill_experiments.analysis.analyze:main",
+        "drill_launch = drill_experiments.live.launch:main",
     ]},
 )
