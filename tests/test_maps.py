@@ -1,10 +1,9 @@
 """Stick-slip maps and scenarios as a user runs them: `drill_sim map`, `drill_sim scenario`,
-`make maps` and the README's table, which must be what `make maps` prints."""
+`make maps` and its published table (docs/results/maps.md), which must be what `make maps` prints."""
 
 from __future__ import annotations
 
 import csv
-import re
 import subprocess
 import sys
 from pathlib import Path
@@ -14,7 +13,7 @@ import pytest
 from conftest import ROOT
 from drill_experiments.batch import maps_table
 
-README = (ROOT / "README.md").read_text()
+MAPS_RESULTS = ROOT / "docs" / "results" / "maps.md"
 
 
 def drill_sim(*args: str, cwd: Path) -> subprocess.CompletedProcess:
@@ -86,13 +85,14 @@ def test_scenario_all_writes_five_csvs_and_plots(tmp_path: Path):
     assert bad.returncode == 2 and "closed_loop_load_2s" in bad.stderr
 
 
-def test_readme_maps_table_is_what_make_maps_prints(tmp_path: Path):
-    m = re.search(r"<!-- maps:start -->\n(.*?)\n<!-- maps:end -->", README, re.S)
-    assert m, "README lost its maps markers"
+def test_published_maps_table_is_what_make_maps_prints(tmp_path: Path):
+    published = MAPS_RESULTS.read_text()
     r = subprocess.run(["make", "--no-print-directory", "maps", f"MAPS_DIR={tmp_path}"], cwd=ROOT,
                        capture_output=True, text=True, timeout=1200)
     assert r.returncode == 0, r.stderr[-2000:]
+    # A run into another directory leaves the published table alone.
+    assert MAPS_RESULTS.read_text() == published, "make maps MAPS_DIR=... rewrote docs/results/maps.md"
     summary = (tmp_path / "summary.md").read_text().strip()
-    table = "\n".join(l for l in m.group(1).splitlines() if l.startswith("|"))
-    assert table == summary, "README's maps table differs from `make maps`; paste bags/maps/summary.md"
+    table = "\n".join(l for l in published.splitlines() if l.startswith("|"))
+    assert table == summary, "docs/results/maps.md differs from `make maps`; run `make maps` to rewrite it"
     assert len(list(tmp_path.glob("map_*.png"))) == 21

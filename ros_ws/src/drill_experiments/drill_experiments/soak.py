@@ -41,7 +41,8 @@ At the end (exit 1 if any check fails, each printed with its figures):
   node received would lower it);
 - the bag: every /joint_states stamp from the first recorded to the last is there, once, and
   on the plant's 1 ms step grid to the nanosecond (a clock summed step by step drifts off it).
-The table goes to stdout and OUT/soak.md; every sample the checks read (wall and sim time,
+The table goes to stdout and OUT/soak.md (and, with the default --out, to docs/results/soak.md,
+which the docs link to); every sample the checks read (wall and sim time,
 each node's CPU seconds and VmRSS) to OUT/soak_samples.csv."""
 
 from __future__ import annotations
@@ -57,9 +58,11 @@ from pathlib import Path
 
 import numpy as np
 
+from . import results
 from .bench.graph_bench import BIN, ROOT, Graph, Ros, cpu_seconds, memory_kib
 
 FIELD = "params/field.yaml"
+DEFAULT_OUT = ROOT / "bags" / "soak"
 RATE = 1000.0  # [Hz] node.publish_rate
 PERIOD_NS = round(1e9 / RATE)
 SETPOINTS = (6.0, 8.0)  # [rad/s]
@@ -84,7 +87,8 @@ def parse_args(argv=None):
                     help="node.real_time_factor: the fastest the plant may run; lockstep may hold it back")
     ap.add_argument("--step-every", type=float, default=600.0,
                     help="simulated seconds between setpoint/WOB steps (default 600)")
-    ap.add_argument("--out", type=Path, default=ROOT / "bags" / "soak", help="output directory")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT,
+                    help="output directory (default: the table also to docs/results/soak.md)")
     a = ap.parse_args(argv)
     if not a.sim_hours > 0 or not a.rtf > 0 or not a.step_every > 0:
         ap.error("--sim-hours, --rtf and --step-every must be positive")
@@ -274,6 +278,7 @@ def main(argv=None) -> int:
     lines += [f"| {name} | {'pass' if ok else 'FAIL'} | {fig} |" for name, ok, fig in checks]
     text = "\n".join(lines) + "\n"
     (out / "soak.md").write_text(text)
+    results.publish("soak.md", "soak", __spec__.name, text, out, DEFAULT_OUT)
     write_samples(out / "soak_samples.csv", progress, rss)
     print(text)
     return 0 if all(ok for _, ok, _ in checks) else 1

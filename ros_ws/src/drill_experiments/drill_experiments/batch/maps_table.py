@@ -2,7 +2,9 @@
 grid free of stick-slip, the worst severity and the cells where the bit stalled at the load.
 
 Reads the CSVs `drill_sim map` writes (`map_<params>_<controller>[_rest].csv`) and prints
-Markdown, so the README's table is regenerated from real maps, never typed in.
+Markdown, so the published table is regenerated from real maps, never typed in: the maps of
+`make maps` (its default directory, bags/maps) also go to docs/results/maps.md, which the docs
+link to.
 
     python -m drill_experiments.batch.maps_table bags/maps
 """
@@ -15,8 +17,16 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from .. import results
+from ..repo import ROOT
+
 # The order a reader compares them in: the thesis's proposal first, then the field's baselines,
 # then the simpler loops.
+DEFAULT_DIR = ROOT / "bags" / "maps"
+# Above the published table: what a cell says, and where the grids and columns are explained.
+LEGEND = ("Each cell: share of the grid free of stick-slip, worst severity, cells with a stall at the "
+          "load. The grids and columns: [controllers.md](../controllers.md#stick-slip-maps).")
+
 CONTROLLERS = ["gain_scheduled", "pid_bit", "stiff_pi", "soft_torque", "ztorque", "pid_motor", "open_loop"]
 
 
@@ -85,7 +95,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("directory", type=Path, help="directory of map_*.csv files from `drill_sim map`")
     a = ap.parse_args(argv)
     try:
-        print(table(a.directory))
+        text = table(a.directory)
+        print(text)
+        results.publish("maps.md", "maps", __spec__.name, LEGEND + "\n\n" + text, a.directory, DEFAULT_DIR)
     except (OSError, ValueError) as e:
         print(f"maps_table: {e}", file=sys.stderr)
         return 2

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""`make bench`: how fast the simulator is, as one Markdown table (also bags/bench/bench.md).
+"""`make bench`: how fast the simulator is, as one Markdown table (bags/bench/bench.md, and
+docs/results/bench.md when written to the default --out).
 
 1. Simulation speed at equal accuracy: the open-loop stick-slip run of thesis Fig. 3.13 (field
    set, setpoint 6 rad/s, mu 0.4, load at 2 s, 100 s) by drill_sim and by scipy's solve_ivp on
@@ -42,6 +43,7 @@ from pathlib import Path
 import numpy as np
 import scipy
 
+from .. import results
 from ..repo import ROOT
 from .scipy_model import Plant, load_plant_params, simulate_open_loop
 
@@ -374,7 +376,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeats", type=int, default=5, help="repeats of each drill_sim timing (best is kept)")
     ap.add_argument("--no-criterion", action="store_true", help="skip cargo bench")
-    ap.add_argument("--out", type=Path, default=ROOT / "bags" / "bench" / "bench.md")
+    default_out = ROOT / "bags" / "bench" / "bench.md"
+    ap.add_argument("--out", type=Path, default=default_out,
+                    help="the table (default: also docs/results/bench.md, which the docs link to)")
     a = ap.parse_args()
     if not DRILL_SIM.exists():
         print(f"bench: {DRILL_SIM} is missing; run `make setup` first", file=sys.stderr)
@@ -420,6 +424,11 @@ def main() -> int:
     a.out.write_text(text)
     (a.out.with_suffix(".json")).write_text(json.dumps(detail, indent=1))
     print(f"bench: written {rel(str(a.out))} and {rel(str(a.out.with_suffix('.json')))}", file=sys.stderr)
+    # Only a whole run replaces the published table.
+    published = (results.publish("bench.md", "bench", __spec__.name, text, a.out, default_out)
+                 if not a.no_criterion else None)
+    if published:
+        print(f"bench: written {rel(str(published))}", file=sys.stderr)
     return 0
 
 

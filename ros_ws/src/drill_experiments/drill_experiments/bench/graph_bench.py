@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""`make bench`, the live part: the ROS 2 graph at 1 kHz, as one Markdown table (also OUT/graph.md).
+"""`make bench`, the live part: the ROS 2 graph at 1 kHz, as one Markdown table (OUT/graph.md, and
+docs/results/graph.md after a whole run to the default --out).
 
 Run only on loopback: `scripts/loopback.sh .venv/bin/python -m drill_experiments.bench.graph_bench
 [--duration S] [--out bags/bench]`. Three graphs are started in turn, each node with
@@ -62,6 +63,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .. import results
 from ..repo import ROOT
 
 BIN = ROOT / "target" / "release"
@@ -892,7 +894,9 @@ def main() -> int:
     ap.add_argument("--ceiling-duration", type=float, default=20.0, help="wall seconds of each ceiling run")
     ap.add_argument("--ceiling-rtf", default=CEILING_RTFS,
                     help="comma-separated real-time factors of the ceiling runs (plant publishing every 1 ms of sim time)")
-    ap.add_argument("--out", type=Path, default=ROOT / "bags" / "bench")
+    default_out = ROOT / "bags" / "bench"
+    ap.add_argument("--out", type=Path, default=default_out,
+                    help="output directory (default: the table also to docs/results/graph.md, which the docs link to)")
     ap.add_argument("--parts", default="A,B,C", help="which graphs to run (A: 1 kHz graph, B: latency, C: ceiling)")
     a = ap.parse_args()
     if os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE") != "LOCALHOST" or "ROS_DOMAIN_ID" not in os.environ:
@@ -941,6 +945,11 @@ def main() -> int:
     print(text)
     (out / "graph.md").write_text(text)
     log(f"written {rel(out / 'graph.md')}")
+    # Only a whole run (all three graphs) replaces the published table.
+    if sorted(parts) == ["A", "B", "C"]:
+        published = results.publish("graph.md", "bench", __spec__.name, text, out, default_out)
+        if published:
+            log(f"written {rel(published)}")
     return 0
 
 
