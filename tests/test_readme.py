@@ -1,4 +1,5 @@
-"""The README's commands, run as a newcomer would, and its figures checked against real output."""
+"""The commands the README and docs/ show, run as a newcomer would, and their figures checked
+against real output."""
 
 from __future__ import annotations
 
@@ -13,28 +14,67 @@ import pytest
 from conftest import ROOT
 
 README = (ROOT / "README.md").read_text()
+PARAMETERS = (ROOT / "docs" / "parameters.md").read_text()
+THESIS = (ROOT / "docs" / "thesis.md").read_text()
+# The README's DDS Security block is run, line by line, by tests/ros/test_security.py.
+SECURITY = "## Running with DDS Security"
 
 
-def shell_blocks() -> list[str]:
-    return re.findall(r"```bash\n(.*?)```", README, flags=re.S)
+def shell_blocks(text: str) -> list[str]:
+    return re.findall(r"```bash\n(.*?)```", text, flags=re.S)
+
+
+def block_lines(text: str) -> list[str]:
+    lines = []
+    for block in shell_blocks(text):
+        for line in block.splitlines():
+            line = line.split("  #")[0].strip()
+            if line:
+                lines.append(line)
+    return lines
+
+
+def readme_without_security() -> str:
+    head, _, rest = README.partition(SECURITY)
+    return head + ("\n## " + rest.split("\n## ", 1)[1] if "\n## " in rest else "")
+
+
+def documented_pages() -> list[str]:
+    return [readme_without_security(), *(p.read_text() for p in sorted((ROOT / "docs").glob("*.md")))]
 
 
 def user_commands() -> list[str]:
+    """The drill_sim and python commands of every bash block in the README and docs/."""
     cmds = []
-    for block in shell_blocks():
-        for line in block.splitlines():
-            line = line.split("  #")[0].strip()
-            if line.startswith(("drill_sim ", "python -m ")):
-                cmds.append(line)
-    return cmds
+    for text in documented_pages():
+        cmds += [c for c in block_lines(text) if c.startswith(("drill_sim ", "python -m "))]
+    return list(dict.fromkeys(cmds))
 
 
 def test_readme_lists_the_commands_we_test():
-    cmds = user_commands()
+    cmds = [c for c in block_lines(readme_without_security()) if c.startswith(("drill_sim ", "python -m "))]
     assert any(c.startswith("drill_sim run") for c in cmds)
     assert any(c.startswith("drill_sim params") for c in cmds)
     assert any("plot_run" in c for c in cmds)
     assert "make test" in README and "make demo" in README
+
+
+# Every other line a README or docs/ bash block may show, and the test that runs it.
+RUN_ELSEWHERE = {
+    "source env.sh": "test_env_sh_puts_the_tools_on_path (below)",
+    "make demo": "test_make_demo_writes_what_the_readme_shows (below)",
+    "make test": ".ci/run",
+}
+
+
+def test_every_command_shown_is_run_by_a_test():
+    shown = [c for text in documented_pages() for c in block_lines(text)]
+    assert shown
+    untested = [c for c in shown if not c.startswith(("drill_sim ", "python -m ")) and c not in RUN_ELSEWHERE]
+    assert not untested, f"commands shown in a bash block that no test runs: {untested}"
+    assert "make test" in (ROOT / ".ci" / "run").read_text()
+    security = (ROOT / "tests" / "ros" / "test_security.py").read_text()
+    assert SECURITY in README and SECURITY in security and "def test_readme_commands_are_the_ones_tested" in security
 
 
 @pytest.mark.parametrize("cmd", user_commands())
@@ -70,9 +110,9 @@ def test_params_table_is_the_one_the_code_declares():
     table = subprocess.run(
         ["drill_sim", "params", "--format", "markdown"], capture_output=True, text=True, check=True
     ).stdout.strip()
-    m = re.search(r"<!-- params-table:start -->\n(.*?)\n<!-- params-table:end -->", README, re.S)
-    assert m, "README lost its params table markers"
-    assert m.group(1).strip() == table, "README's table differs from `drill_sim params --format markdown`"
+    m = re.search(r"<!-- params-table:start -->\n(.*?)\n<!-- params-table:end -->", PARAMETERS, re.S)
+    assert m, "docs/parameters.md lost its params table markers"
+    assert m.group(1).strip() == table, "docs/parameters.md's table differs from `drill_sim params --format markdown`"
 
 
 def test_make_demo_writes_what_the_readme_shows(tmp_path: Path):
@@ -89,10 +129,10 @@ def test_make_demo_writes_what_the_readme_shows(tmp_path: Path):
     png = out / "batch" / "fig_3_13.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     summary = (out / "batch" / "fig_3_13.summary.txt").read_text()
-    # The README quotes the summary; every quoted line must be what the demo really prints.
-    quoted = re.search(r"```text\n(linear natural frequency.*?)```", README, re.S).group(1)
+    # docs/thesis.md quotes the summary; every quoted line must be what the demo really prints.
+    quoted = re.search(r"```text\n(linear natural frequency.*?)```", THESIS, re.S).group(1)
     for line in quoted.strip().splitlines():
-        assert line in summary, f"README quotes a line the demo does not print:\n{line}\n---\n{summary}"
+        assert line in summary, f"docs/thesis.md quotes a line the demo does not print:\n{line}\n---\n{summary}"
     # One bag per run: 5 scenarios, 18 sweep runs, 6 section 4.12 runs, each readable by rosbags.
     bags = sorted(p.parent for p in out.glob("*/*/metadata.yaml"))
     assert len(bags) == 29, bags
@@ -103,10 +143,11 @@ def test_make_demo_writes_what_the_readme_shows(tmp_path: Path):
         assert heading in text, heading
     figures = re.findall(r"!\[[^\]]*\]\((figures/[^)]+\.png)\)", text)
     assert len(figures) >= 15 and all((out / f).read_bytes()[:4] == b"\x89PNG" for f in figures)
-    # The README shows this report first: its sweep table has the report's Table 4.6 rows.
+    # The README shows this report first, and docs/thesis.md's sweep table has the report's
+    # Table 4.6 rows.
     assert "## What `make demo` shows" in README and "bags/demo/report.md" in README
     sweep = text[text.index("## Speed sweep against Table 4.6"):]
     rpms = re.findall(r"^\| (\d+) \| (\d\.\d{3}) \|", sweep, re.M)[:6]
     assert [r for r, _ in rpms] == ["47", "100", "170", "216", "260", "340"], rpms
     for rpm, hz in rpms:
-        assert re.search(rf"^\| {rpm} \| {hz} \|", README, re.M), (rpm, hz)
+        assert re.search(rf"^\| {rpm} \| {hz} \|", THESIS, re.M), (rpm, hz)
