@@ -14,7 +14,7 @@ mkdir -p "$out/logs"
 graph() {  # PARAMS LABEL COMMAND...
   local params=$1 label=$2
   shift 2
-  python -m drill_experiments.live.launch --params "$params" --no-echo \
+  drill_launch --params "$params" --no-echo \
     --log-dir "$out/logs" --log-prefix "$label" \
     -p "plant:node.real_time_factor=$rtf" -p plant:node.lockstep=true -- "$@"
 }

@@ -14,4 +14,4 @@ set +u  # env.sh (and the ROS setup files it sources) read variables that may be
 . ./env.sh
 set -u
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-exec python -m drill_experiments.live.launch --params "$params" "$@"
+exec drill_launch --params "$params" "$@"

@@ -29,10 +29,14 @@ def pytest_configure(config):
 
 
 class Graph:
-    """Node processes started by one test; each is ended by its PID when the test ends."""
+    """Node processes started by one test, through the product's launcher
+    (drill_experiments.live.launch); each is ended by its PID when the test ends. Nodes are
+    numbered in start order: `log(i)` is the i-th started's output."""
 
     def __init__(self, tmp: Path):
+        from drill_experiments.live.launch import Graph as Launcher
         self.tmp = tmp
+        self.launcher = Launcher(tmp, bin_dir=BIN)
         self.procs: list[tuple[str, subprocess.Popen]] = []
 
     def start(self, node: str, *ros_args: str) -> subprocess.Popen:
@@ -40,32 +44,24 @@ class Graph:
 
     def start_cmd(self, node: str, *argv: str) -> subprocess.Popen:
         """Like `start`, for a tool whose own arguments come first (`drill_bag record -o DIR`)."""
-        log = self.logfile(node, len(self.procs)).open("w")
-        p = subprocess.Popen([str(BIN / node), *argv], cwd=ROOT, stdout=log,
-                             stderr=subprocess.STDOUT, text=True)
+        p = self.launcher.start(self.name(node, len(self.procs)), node, *argv)
         self.procs.append((node, p))
         return p
 
-    def logfile(self, node: str, index: int) -> Path:
-        return self.tmp / f"{node.replace('/', '_')}-{index}.log"
+    @staticmethod
+    def name(node: str, index: int) -> str:
+        return f"{node.replace('/', '_')}-{index}"
 
     def log(self, index: int) -> str:
         node, _ = self.procs[index]
-        return self.logfile(node, index).read_text()
+        return self.launcher.log(self.name(node, index))
 
     def stop(self, p: subprocess.Popen, sig=signal.SIGINT, timeout=10.0) -> int:
-        if p.poll() is None:
-            p.send_signal(sig)
-            try:
-                p.wait(timeout)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
-        return p.returncode
+        i = next(i for i, (_, q) in enumerate(self.procs) if q is p)
+        return self.launcher.stop(self.name(self.procs[i][0], i), sig, timeout)
 
     def close(self):
-        for _, p in self.procs:
-            self.stop(p)
+        self.launcher.close()
 
 
 @pytest.fixture

@@ -59,7 +59,8 @@ from pathlib import Path
 import numpy as np
 
 from . import results
-from .bench.graph_bench import BIN, ROOT, Graph, Ros, cpu_seconds, memory_kib
+from .bench.graph_bench import BIN, ROOT, Ros, cpu_seconds, memory_kib
+from .live import launch
 
 FIELD = "params/field.yaml"
 DEFAULT_OUT = ROOT / "bags" / "soak"
@@ -172,19 +173,17 @@ def main(argv=None) -> int:
     bag = out / "soak_bag"
     shutil.rmtree(bag, ignore_errors=True)
     (out / "logs").mkdir(parents=True, exist_ok=True)
-    g = Graph(out / "logs", "soak")
+    g = launch.Graph(out / "logs", "soak", bin_dir=BIN, stop_timeout=15.0, log=log)
     ros = None
     safety: list = []
     spectra: list[tuple[float, float]] = []  # (stamp, measured sample rate): a spectrum is 33 kB
     try:
-        g.start("plant", "drill_plant", "--ros-args", "--params-file", FIELD,
-                "-p", f"node.publish_rate:={RATE}", "-p", f"node.real_time_factor:={a.rtf}",
-                "-p", "node.lockstep:=true", "-p", "node.publish_clock:=true")
-        g.start("controller", "drill_controller", "--ros-args", "--params-file", FIELD,
-                "-p", f"node.initial_setpoint:={SETPOINTS[0]}")
-        g.start("spectrum", "drill_spectrum", "--ros-args")
-        g.start("recorder", "drill_bag", "record", "-o", str(bag),
-                "/joint_states", "/drill/safety", "/drill/spectrum/bit_speed")
+        g.start_node("plant", FIELD, {"node.publish_rate": RATE, "node.real_time_factor": a.rtf,
+                                      "node.lockstep": True, "node.publish_clock": True})
+        g.start_node("controller", FIELD, {"node.initial_setpoint": SETPOINTS[0]})
+        g.start_node("spectrum")
+        g.start_node("recorder", record_dir=bag,
+                     topics=["/joint_states", "/drill/safety", "/drill/spectrum/bit_speed"])
         # rclpy joins once every Rust endpoint exists. Joining while a node was still creating
         # its endpoints lost some of them in rclpy's view, for good, in 5 of 70 start-ups here
         # (README, "Known issue" under "The ROS 2 graph": Fast DDS acknowledged the endpoints'

@@ -3,8 +3,8 @@
 docs/results/graph.md after a whole run to the default --out).
 
 Run only on loopback: `scripts/loopback.sh .venv/bin/python -m drill_experiments.bench.graph_bench
-[--duration S] [--out bags/bench]`. Three graphs are started in turn, each node with
-subprocess.Popen and ended by its PID (SIGINT, then wait):
+[--duration S] [--out bags/bench]`. Three graphs are started in turn by the graph launcher
+(drill_experiments.live.launch), each node ended by its PID (SIGINT, then wait):
 
 A. The 1 kHz graph for --duration seconds: drill_plant on params/field.yaml with
    node.publish_rate 1000 and real_time_factor 1 (one /joint_states per sim.dt step),
@@ -53,7 +53,6 @@ import random
 import re
 import shlex
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -64,6 +63,7 @@ import numpy as np
 import yaml
 
 from .. import results
+from ..live import launch
 from ..repo import ROOT
 
 BIN = ROOT / "target" / "release"
@@ -85,62 +85,13 @@ def log(msg: str) -> None:
 
 # --- processes ------------------------------------------------------------------------------
 
-class Graph:
-    """Node processes of one graph; each is ended by its PID (SIGINT, then wait)."""
+class Graph(launch.Graph):
+    """One graph of this benchmark, started, supervised and stopped by the launcher (its
+    events logged as the benchmark's): `start(name, exe, *argv)`, `wait_ready()` before the
+    rclpy node joins, `check_alive()`, `stop(name)`, `close()`; logs LOGDIR/LABEL-NAME.log."""
 
     def __init__(self, logdir: Path, label: str):
-        self.logdir, self.label = logdir, label
-        self.procs: dict[str, subprocess.Popen] = {}
-        self.logs: dict[str, object] = {}
-        self.exes: dict[str, str] = {}
-
-    def start(self, name: str, exe: str, *argv: str) -> subprocess.Popen:
-        self.exes[name] = exe
-        logf = self.logs[name] = (self.logdir / f"{self.label}-{name}.log").open("w")
-        p = subprocess.Popen([str(BIN / exe), *argv], cwd=ROOT, stdout=logf, stderr=subprocess.STDOUT)
-        self.procs[name] = p
-        return p
-
-    def log(self, name: str) -> str:
-        return (self.logdir / f"{self.label}-{name}.log").read_text(errors="replace")
-
-    def wait_ready(self, timeout: float = 60.0) -> None:
-        """Waits until every node started so far has logged its ready line. Create the rclpy
-        node after this: rclpy joining while a node still creates its endpoints can miss some
-        of them for good (drill_experiments.live.graph.READY_LINES)."""
-        from ..live.graph import READY_LINES
-        end = time.monotonic() + timeout
-        waiting = {n: READY_LINES[exe] for n, exe in self.exes.items()}
-        while waiting:
-            self.check_alive()
-            waiting = {n: t for n, t in waiting.items() if t not in self.log(n)}
-            if waiting and time.monotonic() > end:
-                raise RuntimeError(f"not ready within {timeout} s: " + ", ".join(
-                    f"{n} (no '{t}' in its log)" for n, t in waiting.items()))
-            if waiting:
-                time.sleep(0.02)  # polling the log files for a line, not waiting out a race
-
-    def check_alive(self) -> None:
-        for name, p in self.procs.items():
-            if p.poll() is not None:
-                raise RuntimeError(f"{name} exited with {p.returncode}:\n{self.log(name)[-2000:]}")
-
-    def stop(self, name: str, timeout: float = 15.0) -> int:
-        p = self.procs[name]
-        if p.poll() is None:
-            p.send_signal(signal.SIGINT)
-            try:
-                p.wait(timeout)
-            except subprocess.TimeoutExpired:
-                log(f"{name} (pid {p.pid}) did not stop on SIGINT within {timeout} s; SIGKILL")
-                p.kill()
-                p.wait()
-        self.logs[name].close()
-        return p.returncode
-
-    def close(self) -> None:
-        for name in list(self.procs):
-            self.stop(name)
+        super().__init__(logdir, label, bin_dir=BIN, stop_timeout=15.0, log=log)
 
 
 def cpu_seconds(pid: int) -> float:

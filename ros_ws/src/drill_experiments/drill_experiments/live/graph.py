@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import os
-import signal
+import shutil
 import subprocess
 import sys
 import time
@@ -25,18 +25,12 @@ from rcl_interfaces.srv import GetParameters, ListParameters, SetParametersAtomi
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from . import topics
+from . import launch, topics
+from .launch import READY_LINES  # noqa: F401 (where scripts have found it)
 from .rclpy_tools import call, spin_until
 
 PLANT = "drill_plant"
 CONTROLLER = "drill_controller"
-
-# What each node logs once every endpoint of its exists (drill_bag: `record`). A script that
-# starts a node should wait for its line rather than for rclpy to see the node's endpoints:
-# rclpy can miss, for good, an endpoint of a node that starts beside it (README, "Known issue"
-# under "The ROS 2 graph").
-READY_LINES = {"drill_plant": "plant: natural frequency", "drill_controller": "ready (setpoint",
-               "drill_spectrum": "spectrum ready", "drill_bag": "recording "}
 
 
 class GraphError(RuntimeError):
@@ -255,7 +249,8 @@ def _recorded(graph: DrillGraph) -> list[str]:
 
 
 class Recorder:
-    """`drill_bag record -o DIR` for one run, stopped with SIGINT (its clean finish) by PID."""
+    """`drill_bag record -o DIR` for one run, started by the graph launcher and stopped with
+    SIGINT (its clean finish) by PID. `binary` is a name on PATH or a path."""
 
     def __init__(self, graph: DrillGraph, out: Path, topics: list[str] | None = None,
                  binary: str = "drill_bag"):
@@ -263,37 +258,34 @@ class Recorder:
         self.topics = topics or _recorded(graph)
         self.binary = binary
         self.proc: subprocess.Popen | None = None
-        self.log = out.parent / f"{out.name}.record.log"
+        self.name = f"{out.name}.record"
+        self.log = out.parent / f"{self.name}.log"
+        self._launcher: launch.Graph | None = None
 
     def __enter__(self) -> "Recorder":
         self.out.parent.mkdir(parents=True, exist_ok=True)
-        name = "record_" + "".join(c if c.isalnum() else "_" for c in self.out.name)
-        with self.log.open("w") as log:
-            self.proc = subprocess.Popen(
-                [self.binary, "record", "-o", str(self.out), *self.topics,
-                 "--ros-args", "-r", f"__node:={name}"],
-                stdout=log, stderr=subprocess.STDOUT)
+        node_name = "record_" + "".join(c if c.isalnum() else "_" for c in self.out.name)
+        exe = str(Path(shutil.which(self.binary) or self.binary).resolve())
+        self._launcher = launch.Graph(self.out.parent, stop_timeout=20.0, log=None)
+        self.proc = self._launcher.start(self.name, exe, "record", "-o", str(self.out), *self.topics,
+                                         "--ros-args", "-r", f"__node:={node_name}")
         # Ready once the recorder logs that its readers exist, not once this node sees its
         # subscription (READY_LINES says why); the recorder hears the plant directly. The run's
         # first second (before any action) is recorded as its baseline anyway.
-        ready = READY_LINES["drill_bag"]
         ok = spin_until(self.graph.node, lambda: self.proc.poll() is not None
-                        or ready in self.log.read_text(errors="replace"), 20)
+                        or self._launcher.is_ready(self.name), 20)
         if self.proc.poll() is not None or not ok:
             self.stop()
             raise GraphError(f"drill_bag record did not start: {self.log.read_text().strip()}")
         return self
 
     def stop(self) -> None:
-        if self.proc and self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(20)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-                raise GraphError(f"drill_bag record did not stop on SIGINT; see {self.log}")
-        if self.proc and self.proc.returncode not in (0, None):
+        if self._launcher is None:
+            return
+        self._launcher.stop(self.name)
+        if self._launcher.nodes[self.name].run.killed:
+            raise GraphError(f"drill_bag record did not stop on SIGINT; see {self.log}")
+        if self.proc.returncode != 0:
             raise GraphError(f"drill_bag record exited {self.proc.returncode}: "
                              f"{self.log.read_text().strip()[-500:]}")
 
