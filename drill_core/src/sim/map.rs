@@ -5,136 +5,20 @@
 //! (the caller picks its size); the result is in grid order whatever the pool, so the output
 //! does not depend on how many threads computed it.
 
-use super::record::Sample;
+pub use super::metrics::{
+    stuck_time, window_metrics, Metrics, StickSlipRule, SEVERITY_LIMIT, STICK_THRESHOLD,
+};
 use super::run::{simulate, RunSpec, SimError};
-use super::scenarios::{find_settling, Settled, Settling, LOAD_DELAY};
+use super::settling::{find_settling, Settled, Settling, LOAD_DELAY};
 use crate::control::{ControlStack, ControllerParams};
 use crate::model::{BrakeCommand, DrillString, PlantParams};
-use crate::spectra::{amplitude_spectrum, stick_slip_severity, stick_time_fraction, Window};
 use rayon::prelude::*;
 use std::io::Write;
 
-/// |ω_bit| below this counts as stuck [rad/s].
-pub const STICK_THRESHOLD: f64 = 0.1;
-/// Severity above which a cell counts as stick-slip even if the bit never sticks.
-pub const SEVERITY_LIMIT: f64 = 0.5;
 /// Default time from the load to the metrics window [s]. Long enough that a single stall at the
 /// load (which takes up to ~15 s to clear at low speed and high μ on the field string) is over,
 /// so the window sees the limit cycle, if any; the stall itself is reported as `stall_time`.
 pub const DEFAULT_TRANSIENT: f64 = 40.0;
-
-/// The rule that flags a cell as stick-slip: the bit sticks (|ω_bit| < `stick_threshold`
-/// for any sample of the window) or the severity exceeds `severity_limit`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StickSlipRule {
-    pub stick_threshold: f64,
-    pub severity_limit: f64,
-}
-
-impl Default for StickSlipRule {
-    fn default() -> Self {
-        Self {
-            stick_threshold: STICK_THRESHOLD,
-            severity_limit: SEVERITY_LIMIT,
-        }
-    }
-}
-
-impl StickSlipRule {
-    pub fn applies(&self, m: &Metrics) -> bool {
-        m.stick_fraction > 0.0 || !(m.severity <= self.severity_limit)
-    }
-
-    /// The rule in words, for CSV headers and help texts.
-    pub fn describe(&self) -> String {
-        format!(
-            "stick_slip = stick_fraction > 0 (|omega_bit| < {} rad/s at any sample) or severity > {}",
-            self.stick_threshold, self.severity_limit
-        )
-    }
-}
-
-/// The metrics of one window of one run.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Metrics {
-    /// First and last sample time of the window [s].
-    pub from: f64,
-    pub to: f64,
-    /// Bit speed extremes and mean over the window [rad/s].
-    pub omega_min: f64,
-    pub omega_max: f64,
-    pub omega_mean: f64,
-    /// SSI = (ω_max − ω_min) / (2 ω_mean).
-    pub severity: f64,
-    /// Share of the window with |ω_bit| below the stick threshold.
-    pub stick_fraction: f64,
-    /// Peak of the single-sided amplitude spectrum of ω_bit (Hann window, mean removed) [Hz]
-    /// and its amplitude [rad/s].
-    pub dominant_frequency: f64,
-    pub dominant_amplitude: f64,
-    /// Largest |motor torque| in the window [N m].
-    pub max_motor_torque: f64,
-    /// Largest |string torque| in the window [N m].
-    pub max_string_torque: f64,
-}
-
-/// The metrics over the samples with `from <= t <= to` (`to` = infinity for "to the end").
-/// `None` when the window holds fewer than four samples.
-pub fn window_metrics(
-    samples: &[Sample],
-    from: f64,
-    to: f64,
-    stick_threshold: f64,
-) -> Option<Metrics> {
-    let w: Vec<&Sample> = samples
-        .iter()
-        .filter(|s| s.t >= from && s.t <= to)
-        .collect();
-    if w.len() < 4 {
-        return None;
-    }
-    let omega: Vec<f64> = w.iter().map(|s| s.omega_bit).collect();
-    let dt = w[1].t - w[0].t;
-    let (lo, hi) = omega
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
-            (l.min(x), h.max(x))
-        });
-    let mean = omega.iter().sum::<f64>() / omega.len() as f64;
-    let (f, a) = amplitude_spectrum(&omega, 1.0 / dt, Window::Hann).peak();
-    Some(Metrics {
-        from: w[0].t,
-        to: w[w.len() - 1].t,
-        omega_min: lo,
-        omega_max: hi,
-        omega_mean: mean,
-        severity: stick_slip_severity(&omega),
-        stick_fraction: stick_time_fraction(&omega, stick_threshold),
-        dominant_frequency: f,
-        dominant_amplitude: a,
-        max_motor_torque: w.iter().map(|s| s.motor_torque.abs()).fold(0.0, f64::max),
-        max_string_torque: w.iter().map(|s| s.string_torque.abs()).fold(0.0, f64::max),
-    })
-}
-
-/// Time with |ω_bit| < `threshold` among the samples with `from <= t < to`, counted from the
-/// first sample there at which the bit turns [s]. A bit that starts at rest under load is
-/// breaking away, not stalling, so its first stuck stretch does not count.
-pub fn stuck_time(samples: &[Sample], from: f64, to: f64, threshold: f64) -> f64 {
-    let mut total = 0.0;
-    let mut turned = false;
-    for w in samples.windows(2) {
-        if w[0].t < from || w[0].t >= to {
-            continue;
-        }
-        let stuck = w[0].omega_bit.abs() < threshold;
-        turned |= !stuck;
-        if turned && stuck {
-            total += w[1].t - w[0].t;
-        }
-    }
-    total
-}
 
 /// How each cell's load arrives.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -425,64 +309,4 @@ pub fn describe_config(cfg: &MapConfig) -> Vec<String> {
         cfg.rule.describe(),
         "units: setpoint, omega_* rad/s; mu -; wob, brake_force N; times s".to_string(),
     ]
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn samples(omega: impl Fn(f64) -> f64, n: usize, dt: f64) -> Vec<Sample> {
-        (0..n)
-            .map(|i| {
-                let t = i as f64 * dt;
-                Sample {
-                    t,
-                    omega_bit: omega(t),
-                    motor_torque: -2.0 * omega(t),
-                    ..Default::default()
-                }
-            })
-            .collect()
-    }
-
-    #[test]
-    fn window_metrics_of_a_tone() {
-        let s = samples(
-            |t| 6.0 + 3.0 * (2.0 * std::f64::consts::PI * 0.5 * t).sin(),
-            40_000,
-            0.001,
-        );
-        let m = window_metrics(&s, 10.0, f64::INFINITY, 0.1).unwrap();
-        assert!((m.severity - 0.5).abs() < 1e-3, "{}", m.severity);
-        assert_eq!(m.stick_fraction, 0.0);
-        assert!((m.dominant_frequency - 0.5).abs() < 0.05);
-        assert!((m.max_motor_torque - 18.0).abs() < 1e-3);
-        assert_eq!(m.from, 10.0);
-        let rule = StickSlipRule::default();
-        assert!(!rule.applies(&m), "SSI 0.5 is at the limit, not over it");
-    }
-
-    #[test]
-    fn a_stuck_bit_is_stick_slip_and_a_short_window_has_no_metrics() {
-        let s = samples(|_| 0.0, 100, 0.01);
-        let m = window_metrics(&s, 0.0, f64::INFINITY, 0.1).unwrap();
-        assert_eq!(m.stick_fraction, 1.0);
-        assert!(StickSlipRule::default().applies(&m));
-        assert!(window_metrics(&s, 0.975, f64::INFINITY, 0.1).is_none());
-    }
-
-    #[test]
-    fn stuck_time_counts_only_the_stuck_samples_in_its_interval() {
-        // Stuck for 1 <= t < 3 s, turning otherwise; 10 ms samples.
-        let s = samples(
-            |t| if (1.0..3.0).contains(&t) { 0.0 } else { 5.0 },
-            500,
-            0.01,
-        );
-        assert!((stuck_time(&s, 0.0, 5.0, 0.1) - 2.0).abs() < 0.011);
-        assert!((stuck_time(&s, 0.5, 2.0, 0.1) - 1.0).abs() < 0.011);
-        assert_eq!(stuck_time(&s, 3.5, 5.0, 0.1), 0.0);
-        // From rest: the first stuck stretch is the break-away, not a stall.
-        assert_eq!(stuck_time(&s, 1.5, 5.0, 0.1), 0.0);
-    }
 }

@@ -3,9 +3,13 @@
 
 pub mod live;
 pub mod map;
+pub mod metrics;
 mod record;
 mod run;
 pub mod scenarios;
+pub mod settling;
+pub mod sweep;
+pub mod tune;
 
 pub use map::{
     compute_map, window_metrics, Cell, MapConfig, MapGrid, Metrics, Start, StickSlipRule,

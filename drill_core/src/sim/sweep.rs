@@ -1,0 +1,291 @@
+//! The rig's brake sweep of thesis Table 4.4: every motor speed runs from rest with no brake, a
+//! sudden brake (the solenoid) and a ramped brake (the linear actuator), and each case is
+//! reduced to the metrics of one window.
+//!
+//! Pure core: no files, no command line. The cases run in parallel on the current rayon pool
+//! (the caller picks its size) and come back in case order, so the result, and the CSV written
+//! from it, do not depend on how many threads computed them.
+
+use super::map::{window_metrics, Metrics, StickSlipRule};
+use super::run::{simulate, RunSpec, SimError};
+use crate::control::{ControlStack, ControllerParams};
+use crate::model::{BrakeCommand, DrillString, PlantParams};
+use rayon::prelude::*;
+use std::fmt;
+use std::io::{self, Write};
+use std::str::FromStr;
+use thiserror::Error;
+
+/// How the brake is applied in one case.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BrakeMode {
+    None,
+    Sudden,
+    Ramp,
+}
+
+impl BrakeMode {
+    /// The three modes in the order each speed's rows come.
+    pub const ALL: [BrakeMode; 3] = [BrakeMode::None, BrakeMode::Sudden, BrakeMode::Ramp];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            BrakeMode::None => "none",
+            BrakeMode::Sudden => "sudden",
+            BrakeMode::Ramp => "ramp",
+        }
+    }
+}
+
+impl fmt::Display for BrakeMode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A brake mode name that is none of `none`, `sudden`, `ramp` (or its alias `ramped`).
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("unknown brake mode '{0}'; known: none, sudden, ramp (alias ramped)")]
+pub struct UnknownBrakeMode(pub String);
+
+impl FromStr for BrakeMode {
+    type Err = UnknownBrakeMode;
+
+    /// `ramped` is accepted for `ramp`: the experiment programme and the bag metadata of the
+    /// rig's runs spell the linear actuator's mode so.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "none" => Ok(BrakeMode::None),
+            "sudden" => Ok(BrakeMode::Sudden),
+            "ramp" | "ramped" => Ok(BrakeMode::Ramp),
+            _ => Err(UnknownBrakeMode(s.to_string())),
+        }
+    }
+}
+
+/// What one sweep runs: the speeds, the brake, the run and the metrics window.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepConfig {
+    /// Motor speeds [rpm], in the order of the rows.
+    pub rpms: Vec<f64>,
+    /// Normal force of the sudden and the ramped brake [N].
+    pub brake_force: f64,
+    /// When the brake is applied [s].
+    pub brake_at: f64,
+    /// Rise time of the ramped brake [s].
+    pub ramp_time: f64,
+    /// Simulated time of each case [s].
+    pub duration: f64,
+    /// Start of the metrics window [s]; it runs to the end of the run.
+    pub window_from: f64,
+    /// Rate at which the bit speed is recorded [Hz]; at most 1/sim.dt.
+    pub sample_rate: f64,
+    pub rule: StickSlipRule,
+}
+
+/// Why a sweep cannot run, or a case failed.
+#[derive(Debug, Error)]
+pub enum SweepError {
+    #[error("brake force {force} N exceeds brake.max_force {max} N")]
+    BrakeOverLimit { force: f64, max: f64 },
+    #[error("the metrics window from {from} s must start before the end of the run ({duration} s)")]
+    WindowAfterEnd { from: f64, duration: f64 },
+    #[error("sample rate {rate} Hz is above 1/sim.dt = {max} Hz")]
+    SampleRateTooHigh { rate: f64, max: f64 },
+    #[error("the window from {from} s to {to} s holds fewer than 4 samples at {rate} Hz")]
+    WindowTooShort { from: f64, to: f64, rate: f64 },
+    #[error(transparent)]
+    Sim(#[from] SimError),
+}
+
+/// One computed case.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Case {
+    pub rpm: f64,
+    pub brake: BrakeMode,
+    pub metrics: Metrics,
+    pub stick_slip: bool,
+}
+
+/// Motor speed [rpm] to rad/s.
+pub fn rad_per_s(rpm: f64) -> f64 {
+    rpm * 2.0 * std::f64::consts::PI / 60.0
+}
+
+impl SweepConfig {
+    /// Refuses a brake beyond the actuator, a window after the run and a recording faster than
+    /// the control period, in that order.
+    pub fn check(&self, p: &PlantParams) -> Result<(), SweepError> {
+        if self.brake_force > p.brake_max_force {
+            return Err(SweepError::BrakeOverLimit {
+                force: self.brake_force,
+                max: p.brake_max_force,
+            });
+        }
+        if self.window_from >= self.duration {
+            return Err(SweepError::WindowAfterEnd {
+                from: self.window_from,
+                duration: self.duration,
+            });
+        }
+        if self.sample_rate * p.sim_dt > 1.0 + 1e-9 {
+            return Err(SweepError::SampleRateTooHigh {
+                rate: self.sample_rate,
+                max: 1.0 / p.sim_dt,
+            });
+        }
+        Ok(())
+    }
+
+    /// Control periods per recorded sample.
+    pub fn record_every(&self, p: &PlantParams) -> usize {
+        ((1.0 / (self.sample_rate * p.sim_dt)).round() as usize).max(1)
+    }
+
+    /// The rate the samples are actually recorded at [Hz]: `sample_rate` rounded to a whole
+    /// number of control periods.
+    pub fn recorded_rate(&self, p: &PlantParams) -> f64 {
+        1.0 / (self.record_every(p) as f64 * p.sim_dt)
+    }
+
+    /// Every case: each speed in turn with the modes of [`BrakeMode::ALL`].
+    pub fn cases(&self) -> Vec<(f64, BrakeMode)> {
+        self.rpms
+            .iter()
+            .flat_map(|&rpm| BrakeMode::ALL.map(|b| (rpm, b)))
+            .collect()
+    }
+
+    /// The brake commands of one mode.
+    pub fn brake_events(&self, brake: BrakeMode) -> Vec<(f64, BrakeCommand)> {
+        let force = self.brake_force;
+        match brake {
+            BrakeMode::None => vec![],
+            BrakeMode::Sudden => vec![(self.brake_at, BrakeCommand::Sudden { force })],
+            BrakeMode::Ramp => vec![(
+                self.brake_at,
+                BrakeCommand::Ramp {
+                    force,
+                    ramp_time: self.ramp_time,
+                },
+            )],
+        }
+    }
+
+    /// The run of one case; public so that a test (or another tool) can repeat it exactly.
+    pub fn spec(&self, p: &PlantParams, rpm: f64, brake: BrakeMode) -> RunSpec {
+        let mut spec = RunSpec::new(p, rad_per_s(rpm), self.duration);
+        spec.record_every = self.record_every(p);
+        spec.brake_events = self.brake_events(brake);
+        spec
+    }
+
+    /// The brake columns of a row: force, when, ramp time (zeros where the mode has none).
+    pub fn brake_columns(&self, brake: BrakeMode) -> (f64, f64, f64) {
+        match brake {
+            BrakeMode::None => (0.0, 0.0, 0.0),
+            BrakeMode::Sudden => (self.brake_force, self.brake_at, 0.0),
+            BrakeMode::Ramp => (self.brake_force, self.brake_at, self.ramp_time),
+        }
+    }
+
+    /// The brake and the stick-slip rule in words, for the CSV's header comments.
+    pub fn describe(&self) -> String {
+        format!(
+            "brake: none; sudden {} N at {} s; ramp 0 -> {} N from {} s over {} s. No WOB. {}",
+            self.brake_force,
+            self.brake_at,
+            self.brake_force,
+            self.brake_at,
+            self.ramp_time,
+            self.rule.describe()
+        )
+    }
+}
+
+/// Runs every case of `cfg` on the current rayon pool, after [`SweepConfig::check`]. The plant
+/// has the parameters `p` and no weight on bit; the controller is `cp`'s. Deterministic: the
+/// same inputs give the same cases in the same order with any number of threads.
+pub fn run_sweep(
+    p: &PlantParams,
+    cp: &ControllerParams,
+    cfg: &SweepConfig,
+) -> Result<Vec<Case>, SweepError> {
+    cfg.check(p)?;
+    cfg.cases()
+        .par_iter()
+        .map(|&(rpm, brake)| {
+            let plant = DrillString::new(p);
+            let mut stack = ControlStack::new(cp, &plant);
+            let run = simulate(&plant, &mut stack, &cfg.spec(p, rpm, brake))?;
+            let metrics = window_metrics(
+                &run.samples,
+                cfg.window_from,
+                f64::INFINITY,
+                cfg.rule.stick_threshold,
+            )
+            .ok_or(SweepError::WindowTooShort {
+                from: cfg.window_from,
+                to: cfg.duration,
+                rate: cfg.sample_rate,
+            })?;
+            Ok(Case {
+                rpm,
+                brake,
+                stick_slip: cfg.rule.applies(&metrics),
+                metrics,
+            })
+        })
+        .collect()
+}
+
+/// The columns of the sweep's CSV.
+pub const CSV_HEADER: &str = "rpm,setpoint,brake,brake_force,brake_at,ramp_time,window_from,window_to,\
+omega_mean,omega_min,omega_max,severity,stick_fraction,dominant_frequency,dominant_amplitude,\
+rotary_frequency,max_motor_torque,max_string_torque,stick_slip";
+
+/// One case as a CSV row (no line end), in the columns of [`CSV_HEADER`]; `rotary_frequency`
+/// is rpm/60 (eq. 3.22).
+pub fn csv_row(c: &Case, cfg: &SweepConfig) -> String {
+    let m = &c.metrics;
+    let (force, at, ramp) = cfg.brake_columns(c.brake);
+    format!(
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        c.rpm,
+        rad_per_s(c.rpm),
+        c.brake.name(),
+        force,
+        at,
+        ramp,
+        m.from,
+        m.to,
+        m.omega_mean,
+        m.omega_min,
+        m.omega_max,
+        m.severity,
+        m.stick_fraction,
+        m.dominant_frequency,
+        m.dominant_amplitude,
+        c.rpm / 60.0,
+        m.max_motor_torque,
+        m.max_string_torque,
+        c.stick_slip
+    )
+}
+
+/// The CSV: each comment line behind `# `, the header, one row per case.
+pub fn write_sweep_csv<W: Write>(
+    mut out: W,
+    comments: &[String],
+    cases: &[Case],
+    cfg: &SweepConfig,
+) -> io::Result<()> {
+    for c in comments {
+        writeln!(out, "# {c}")?;
+    }
+    writeln!(out, "{CSV_HEADER}")?;
+    for c in cases {
+        writeln!(out, "{}", csv_row(c, cfg))?;
+    }
+    out.flush()
+}
