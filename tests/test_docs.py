@@ -4,6 +4,7 @@ short with its prerequisites, and the tables that come from runs are the runs' o
 from __future__ import annotations
 
 import re
+import subprocess
 import unicodedata
 from pathlib import Path
 
@@ -134,3 +135,42 @@ def test_results_tables_are_linked_not_pasted():
         pasted = [r for r in rows[1:] if r in elsewhere]
         assert not pasted, f"rows of {result.name} pasted into README/docs:\n" + "\n".join(pasted)
         assert f"results/{result.name}" in elsewhere, f"nothing links to docs/results/{result.name}"
+
+
+def _close(shown: str, measured: float) -> bool:
+    """`shown` is `measured` rounded to the digits it has."""
+    decimals = len(shown.split(".")[1]) if "." in shown else 0
+    return abs(float(shown) - measured) <= 0.5 * 10 ** -decimals + 1e-9
+
+
+def test_scenario_table_is_what_drill_sim_scenario_all_prints(tmp_path: Path):
+    """docs/controllers.md quotes `drill_sim scenario all`: each row's figures, rounded as shown."""
+    r = subprocess.run(["drill_sim", "scenario", "all", "--params", "params/field.yaml", "--no-png",
+                        "--out", str(tmp_path)], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    runs = {}
+    for block in re.split(r"^(?=scenario \w+:)", r.stdout, flags=re.M):
+        m = re.match(r"scenario (\w+): (\w+) controller", block)
+        if not m:
+            continue
+        num = lambda pat: float(re.search(pat, block).group(1))  # noqa: E731
+        runs[m.group(1)] = dict(
+            controller=m.group(2), settled=num(r"settled at ([\d.]+) s"),
+            window=(num(r"window ([\d.]+)\.\."), num(r"window [\d.]+\.\.([\d.]+) s")),
+            severity=num(r"severity \(max-min\)/\(2 mean\) = ([\d.]+)"), stick=num(r"stick time .* = ([\d.]+) %"),
+            bit=(num(r"bit speed min (-?[\d.]+)"), num(r"bit speed min -?[\d.]+ max (-?[\d.]+)")),
+            torque=num(r"max \|motor torque\| ([\d.]+) N m") / 1000)
+    text = (ROOT / "docs" / "controllers.md").read_text()
+    rows = re.findall(r"^\| `(\w+)`[^|]* \| (\w+) \| ([^|]+) \| ([^|]+) \| ([^|]+) \| ([^|]+) \| ([^|]+) \|$", text, re.M)
+    rows = [row for row in rows if row[0] in runs]
+    assert sorted(row[0] for row in rows) == sorted(runs), (rows, sorted(runs))
+    for name, controller, settled, window, severity, bit, torque in rows:
+        got = runs[name]
+        nums = lambda cell: re.findall(r"-?\d+(?:\.\d+)?", cell.replace("−", "-"))  # noqa: E731
+        checks = [(nums(settled)[0], got["settled"]), *zip(nums(window), got["window"]),
+                  (nums(severity)[0], got["severity"]), *zip(nums(bit), got["bit"]), (nums(torque)[0], got["torque"])]
+        if "stick" in severity:
+            checks.append((nums(severity)[1], got["stick"]))
+        assert controller == got["controller"], (name, controller, got["controller"])
+        bad = [(shown, measured) for shown, measured in checks if not _close(shown, measured)]
+        assert not bad, f"docs/controllers.md's {name} row differs from drill_sim: {bad}"
