@@ -157,10 +157,10 @@ def test_respawn_restarts_a_dead_node_with_the_same_arguments_but_not_a_stopped_
         first = g.pid("plant")
         os.kill(first, signal.SIGTERM)  # a clean exit is respawned too: the node was not asked to stop
         second = g.wait_respawned("plant", first, timeout=10)
-        g.wait_ready(["plant"], timeout=10)
+        g.wait_ready(names=["plant"], timeout=10)
         os.kill(second, signal.SIGKILL)
         third = g.wait_respawned("plant", second, timeout=10)
-        g.wait_ready(["plant"], timeout=10)
+        g.wait_ready(names=["plant"], timeout=10)
         assert len({first, second, third}) == 3
         runs = g.log("plant").split("--- drill_launch: respawn")
         assert len(runs) == 3 and len({r.split("(args: ")[1].splitlines()[0] for r in runs}) == 1, runs

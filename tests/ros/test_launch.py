@@ -163,7 +163,7 @@ def test_respawn_brings_back_a_killed_controller_and_a_killed_plant(tmp_path):
             # The plant noticed the silence (0.2 s of sim time, 40 ms at 5x: well inside the
             # respawn delay) and returns to normal service on the new controller's commands.
             assert w.spin_until(lambda: any(s.state == SafetyState.STATE_WATCHDOG for s in safety), 10), logs(g)
-            g.wait_ready(["controller"], timeout=30)
+            g.wait_ready(names=["controller"], timeout=30)
             assert w.spin_until(lambda: safety[-1].state == SafetyState.STATE_NORMAL, 20), logs(g)
             assert "controller back" in g.log("plant")
             t_back = stamp(js[-1])
@@ -185,7 +185,7 @@ def test_respawn_brings_back_a_killed_controller_and_a_killed_plant(tmp_path):
         os.kill(old_plant, signal.SIGKILL)
         new_plant = g.wait_respawned("plant", old_plant, timeout=20)
         assert cmdline(new_plant) == argv
-        g.wait_ready(["plant"], timeout=30)
+        g.wait_ready(names=["plant"], timeout=30)
         with watcher("launch_watch_plant") as w3:
             js2 = w3.subscribe(JointState, "/joint_states")
             safety2 = w3.subscribe(SafetyState, "/drill/safety", LATCHED)

@@ -176,8 +176,11 @@ class Graph:
         `respawn` overrides the graph's setting for this node; `ready_line` the line
         `wait_ready` looks for (READY_LINES by default)."""
         with self._lock:
-            if name in self.nodes and self.nodes[name].wanted and self.nodes[name].run.popen.poll() is None:
-                raise GraphError(f"{name} is already running (pid {self.nodes[name].run.pid})")
+            if name in self.nodes:
+                old = self.nodes[name]
+                if old.wanted and old.run.popen.poll() is None:
+                    raise GraphError(f"{name} is already running (pid {old.run.pid})")
+                old.wanted = False  # a respawn of the old one, if pending, is off
             path = Path(exe) if os.sep in exe and Path(exe).is_absolute() else self.bin_dir / exe
             if not path.is_file():
                 raise GraphError(f"{path} is missing; build it first (`make setup`)")
@@ -326,7 +329,7 @@ class Graph:
                 raise GraphError(f"{name} (pid {node.run.pid}) exited with {describe_status(rc)}:\n"
                                  f"{self.log(name)[-2000:]}")
 
-    def wait_ready(self, names: Iterable[str] | None = None, timeout: float = 60.0,
+    def wait_ready(self, timeout: float = 60.0, *, names: Iterable[str] | None = None,
                    cancel: threading.Event | None = None) -> bool:
         """Waits until each node (all by default) has logged its ready line. Create an rclpy
         node after this: rclpy joining while a node still creates its endpoints can miss some
@@ -518,56 +521,67 @@ def main(argv=None) -> int:
               stop_timeout=a.stop_timeout, echo=None if a.no_echo else sys.stdout, log=say)
     rc = 0
     try:
-        for role in a.node_list:
-            # The recorder gets no params file: it declares none of the nodes' parameters.
-            g.start_node(role, None if role == "recorder" else a.params, a.params_of.get(role, ()),
-                         record_dir=a.record, respawn=False if role == "recorder" else None)
-        try:
-            ready = g.wait_ready(timeout=a.ready_timeout, cancel=stop)
-        except GraphError as e:
-            say(str(e).splitlines()[0])
-            ready = False
-        if ready:
-            say("every node is ready")
-        if a.command:
-            if not ready:
-                say(f"not running {a.command[0]}: the graph is not ready")
-                return 1
-            say(f"running {' '.join(shlex.quote(x) for x in a.command)}")
-            cmd = subprocess.Popen(a.command)
-            while cmd.poll() is None and not stop.wait(0.2):
-                pass
-            if cmd.poll() is None:
-                # A Ctrl-C in the terminal reached the command as well; a SIGTERM or a signal
-                # sent to this process alone did not.
-                if got[-1] != signal.SIGINT:
-                    cmd.send_signal(got[-1])
+        rc = _run(a, g, stop, got, say)
+    except GraphError as e:
+        say(str(e))
+        rc = 1
+    finally:
+        if g.nodes:
+            say("stopping " + (", ".join(g.running()) or "nothing (no node runs)"))
+            g.close()
+            failed = [n for n, p in g.procs.items() if p.returncode not in (0, None)]
+            if failed and not a.command:
+                rc = rc or 1
+            say("stopped; " + ", ".join(f"{n} {describe_status(p.returncode)}" for n, p in g.procs.items()))
+    return rc
+
+
+def _run(a: argparse.Namespace, g: Graph, stop: threading.Event, got: list[int], say) -> int:
+    """drill_launch's work between start and stop; returns its exit status."""
+    rc = 0
+    for role in a.node_list:
+        # The recorder gets no params file: it declares none of the nodes' parameters.
+        g.start_node(role, None if role == "recorder" else a.params, a.params_of.get(role, ()),
+                     record_dir=a.record, respawn=False if role == "recorder" else None)
+    try:
+        ready = g.wait_ready(timeout=a.ready_timeout, cancel=stop)
+    except GraphError as e:
+        say(str(e).splitlines()[0])
+        ready = False
+    if ready:
+        say("every node is ready")
+    if a.command:
+        if not ready:
+            say(f"not running {a.command[0]}: the graph is not ready")
+            return 1
+        say(f"running {' '.join(shlex.quote(x) for x in a.command)}")
+        cmd = subprocess.Popen(a.command)
+        while cmd.poll() is None and not stop.wait(0.2):
+            pass
+        if cmd.poll() is None:
+            # A Ctrl-C in the terminal reached the command as well; a SIGTERM or a signal
+            # sent to this process alone did not.
+            if got[-1] != signal.SIGINT:
+                cmd.send_signal(got[-1])
+            try:
+                cmd.wait(a.stop_timeout)
+            except subprocess.TimeoutExpired:
+                say(f"{a.command[0]} (pid {cmd.pid}) is still running; SIGINT")
+                cmd.send_signal(signal.SIGINT)
                 try:
                     cmd.wait(a.stop_timeout)
                 except subprocess.TimeoutExpired:
-                    say(f"{a.command[0]} (pid {cmd.pid}) is still running; SIGINT")
-                    cmd.send_signal(signal.SIGINT)
-                    try:
-                        cmd.wait(a.stop_timeout)
-                    except subprocess.TimeoutExpired:
-                        cmd.kill()
-            rc = cmd.wait()
-            say(f"{a.command[0]} exited with {describe_status(rc)}")
-            rc = rc if rc >= 0 else 128 - rc
-        else:
-            # Until Ctrl-C, or until no node runs and none is to be respawned.
-            while not stop.wait(0.5):
-                if not g.running():
-                    say("no node is running any more")
-                    rc = 1
-                    break
-    finally:
-        say("stopping " + ", ".join(g.running() or ["nothing"]))
-        g.close()
-        failed = [n for n, p in g.procs.items() if p.returncode not in (0, None)]
-        if failed and not a.command:
-            rc = rc or 1
-        say("stopped; " + ", ".join(f"{n} {describe_status(p.returncode)}" for n, p in g.procs.items()))
+                    cmd.kill()
+        rc = cmd.wait()
+        say(f"{a.command[0]} exited with {describe_status(rc)}")
+        rc = rc if rc >= 0 else 128 - rc
+    else:
+        # Until Ctrl-C, or until no node runs and none is to be respawned.
+        while not stop.wait(0.5):
+            if not g.running():
+                say("no node is running any more")
+                rc = 1
+                break
     return rc
 
 
