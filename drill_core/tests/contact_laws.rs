@@ -1,7 +1,7 @@
 //! Friction laws inside the simulated string: the Karnopp law's real stick phase, and the
 //! brake's force profile turning into torque.
 
-use drill_core::control::ControlStack;
+use drill_core::control::{ControlStack, ControllerMode};
 use drill_core::model::{BrakeCommand, DrillString, PlantParams};
 use drill_core::params::apply_file;
 use drill_core::sim::{simulate, Integrator, RunSpec};
@@ -37,13 +37,13 @@ fn spec(setpoint: f64, duration: f64, dt: f64) -> RunSpec {
 #[test]
 fn karnopp_bit_sticks_until_the_string_reaches_the_static_torque() {
     let mut p = params("field.yaml");
-    p.bit_rock_friction_law = "karnopp".into();
+    p.bit_rock_friction_law = "karnopp".parse().expect("a declared name");
     let plant = DrillString::new(&p);
     let mut s = spec(6.0, 60.0, 1e-3);
     s.load_at = Some(10.0);
     s.weight_on_bit = p.bit_rock_weight_on_bit;
     s.friction_coefficient = 0.4;
-    let run = simulate(&plant, &mut ControlStack::named("open_loop", &plant), &s).unwrap();
+    let run = simulate(&plant, &mut ControlStack::named(ControllerMode::OpenLoop, &plant), &s).unwrap();
     let static_torque = p.bit_rock_static_ratio * 0.4 * p.bit_rock_weight_on_bit * p.bit_radius;
 
     // Longest stretch with the bit inside the stick band, after the load.
@@ -97,7 +97,7 @@ fn ramped_brake_slows_the_rig_and_release_restores_it() {
         ),
         (20.0, BrakeCommand::Release),
     ];
-    let run = simulate(&plant, &mut ControlStack::named("open_loop", &plant), &s).unwrap();
+    let run = simulate(&plant, &mut ControlStack::named(ControllerMode::OpenLoop, &plant), &s).unwrap();
     let at = |t: f64| run.samples[(t / 1e-4).round() as usize];
     assert!((at(6.5).brake_force - 0.5).abs() < 1e-9, "{:?}", at(6.5));
     assert!(

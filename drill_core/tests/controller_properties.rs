@@ -33,10 +33,10 @@ proptest! {
     ) {
         let (p, plant) = plant();
         let mut cp = ControllerParams::from_set(&ControllerParams::param_set());
-        cp.mode = mode.to_string();
-        cp.wob_regulation_mode = "on".into();
+        cp.mode = mode.parse().expect("a declared name");
+        cp.wob_regulation_mode = "on".parse().expect("a declared name");
         if observer {
-            cp.bit_speed_source = "observer".into();
+            cp.bit_speed_source = "observer".parse().expect("a declared name");
         }
         let mut stack = ControlStack::new(&cp, &plant);
         let dt = 1e-3;
@@ -110,7 +110,7 @@ fn scaled_params(mode: &str, scales: &[f64]) -> ControllerParams {
     }
     set.set_many(&changes).expect("scaled values are in range");
     let mut p = ControllerParams::from_set(&set);
-    p.mode = mode.to_string();
+    p.mode = mode.parse().expect("a declared name");
     p
 }
 
@@ -138,9 +138,9 @@ proptest! {
         let (p, plant) = plant();
         let build = |mode: &str, scales: &[f64]| {
             let mut cp = scaled_params(mode, scales);
-            cp.wob_regulation_mode = wob_mode.to_string();
+            cp.wob_regulation_mode = wob_mode.parse().expect("a declared name");
             if observer {
-                cp.bit_speed_source = "observer".into();
+                cp.bit_speed_source = "observer".parse().expect("a declared name");
             }
             cp
         };
@@ -203,9 +203,9 @@ proptest! {
     ) {
         let (p, plant) = plant();
         let mut cp = ControllerParams::from_set(&ControllerParams::param_set());
-        cp.mode = mode.to_string();
+        cp.mode = mode.parse().expect("a declared name");
         if observer {
-            cp.bit_speed_source = "observer".into();
+            cp.bit_speed_source = "observer".parse().expect("a declared name");
         }
         let mut stack = ControlStack::new(&cp, &plant);
         let mut spec = RunSpec::new(&p, setpoint, 8.0);

@@ -23,7 +23,7 @@ fn field() -> (PlantParams, ControllerParams) {
 
 fn run(mode: &str, setpoint: f64, mu: f64, load_at: f64, duration: f64) -> Vec<Sample> {
     let (p, mut c) = field();
-    c.mode = mode.into();
+    c.mode = mode.parse().expect("a declared name");
     let plant = DrillString::new(&p);
     let mut stack = ControlStack::new(&c, &plant);
     let mut spec = RunSpec::new(&p, setpoint, duration);

@@ -2,7 +2,7 @@
 //! Stick-slip at about 0.2 Hz, bit speed above 4x the setpoint, brief backward rotation, and
 //! string torque several times the steady drilling torque (Fig. 3.15: about 5x).
 
-use drill_core::control::ControlStack;
+use drill_core::control::{ControlStack, ControllerMode};
 use drill_core::model::{DrillString, PlantParams};
 use drill_core::params::apply_file;
 use drill_core::sim::{simulate, Integrator, RunSpec};
@@ -29,7 +29,7 @@ fn open_loop_with_load_sticks_and_slips_like_fig_3_13() {
         record_every: 1,
         wob_steps: vec![],
     };
-    let run = simulate(&plant, &mut ControlStack::named("open_loop", &plant), &spec).unwrap();
+    let run = simulate(&plant, &mut ControlStack::named(ControllerMode::OpenLoop, &plant), &spec).unwrap();
     let window: Vec<_> = run.samples.iter().filter(|s| s.t >= 12.0).collect();
     let omega: Vec<f64> = window.iter().map(|s| s.omega_bit).collect();
     let (f, _) = amplitude_spectrum(&omega, 1.0 / p.sim_dt, Window::Hann).peak();

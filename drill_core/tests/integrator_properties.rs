@@ -113,7 +113,7 @@ impl PlantDraw {
             motor_back_emf_constant: self.ke,
             motor_resistance: self.r,
             motor_inductance: self.r * self.tau_e,
-            bit_rock_friction_law: self.law.to_string(),
+            bit_rock_friction_law: self.law.parse().expect("a declared name"),
             bit_rock_viscous: self.contact_viscous,
             ..PlantParams::default()
         };

@@ -3,7 +3,9 @@
 //! plant's analytic Jacobian against differences of its right-hand side.
 
 use drill_core::integrate::{rk4_step, Dopri5, OdeSystem, Rosenbrock, RODAS3, RODAS4};
-use drill_core::model::{idx, DrillString, ForceProfile, HeldInputs, Inputs, PlantParams, State};
+use drill_core::model::{
+    idx, DrillString, ForceProfile, FrictionLawKind, HeldInputs, Inputs, PlantParams, State,
+};
 use drill_core::params::apply_file;
 use nalgebra::SVector;
 use std::path::Path;
@@ -231,7 +233,7 @@ fn energy_balances_with_the_brake_ramping_on_the_lab_rig() {
     // stick phase is tested in contact_laws.rs).
     let rel = energy_residual(
         "lab_rig.yaml",
-        |p| p.brake_friction_law = "thesis_tob".into(),
+        |p| p.brake_friction_law = FrictionLawKind::ThesisTob,
         |pl| Inputs {
             armature_voltage: pl.steady_voltage_unloaded(10.472),
             weight_on_bit: 0.0,
@@ -337,8 +339,9 @@ fn jacobian_cases() -> Vec<(&'static str, &'static str, DrillString, Inputs)> {
     .into_iter()
     .map(|(file, law)| {
         let mut p = params(file);
-        p.bit_rock_friction_law = law.into();
-        p.brake_friction_law = law.into();
+        let kind: FrictionLawKind = law.parse().expect("a law name");
+        p.bit_rock_friction_law = kind;
+        p.brake_friction_law = kind;
         let plant = DrillString::new(&p);
         let u = Inputs {
             armature_voltage: plant.steady_voltage_unloaded(6.0),

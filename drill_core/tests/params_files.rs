@@ -65,7 +65,7 @@ fn field_file_is_table_3_1() {
     assert_eq!(p.bit_rock_weight_on_bit, 97347.0);
     assert_eq!(p.motor_max_torque, 12474.0);
     assert_eq!(p.bit_rock_velocity_threshold, 0.3);
-    assert_eq!(p.bit_rock_friction_law, "thesis_tob");
+    assert_eq!(p.bit_rock_friction_law.name(), "thesis_tob");
     let f = DrillString::new(&p).natural_frequency_hz();
     assert!((f - 0.535).abs() < 5e-4, "{f}");
 }

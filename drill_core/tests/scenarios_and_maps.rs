@@ -74,7 +74,7 @@ fn map(
     threads: usize,
 ) -> Vec<Cell> {
     let cp = ControllerParams {
-        mode: mode.into(),
+        mode: mode.parse().expect("a declared name"),
         ..cp.clone()
     };
     let grid = MapGrid {

@@ -16,7 +16,7 @@
 use super::node::{RosNode, StartError};
 use super::qos;
 use drill_core::nodes::spectrum::{param_set, SpectrumParams, NODE_NAME, READ_ONLY};
-use drill_core::spectra::{SlidingWindow, Window};
+use drill_core::spectra::SlidingWindow;
 use drill_msgs::builtin_interfaces::msg::Time;
 use drill_msgs::msg::{Spectrum, StringTorsion};
 use drill_msgs::sensor_msgs::msg::JointState;
@@ -70,13 +70,6 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     let out_tor: Publisher<Spectrum> =
         n.publisher::<Spectrum>("drill/spectrum/string_torsion", &s)?;
     let len = |p: &SpectrumParams| p.window_length as usize;
-    let win = |p: &SpectrumParams| {
-        if p.window == "hann" {
-            Window::Hann
-        } else {
-            Window::Rectangular
-        }
-    };
     let (mut bit, mut torsion) = (SlidingWindow::new(len(&sp)), SlidingWindow::new(len(&sp)));
     let mut dropped = 0u64;
     // After every endpoint exists, as the other nodes' ready lines: a script may wait for it.
@@ -113,7 +106,7 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
             if bit.push(t, w).is_err() {
                 dropped += 1;
             }
-            if let Some((t, spec, ssi)) = bit.due(sp.period, win(&sp)) {
+            if let Some((t, spec, ssi)) = bit.due(sp.period, sp.window) {
                 let _ = out_bit.publish(msg(
                     t,
                     Spectrum::SIGNAL_BIT_SPEED,
@@ -130,7 +123,7 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
             if torsion.push(t, m.string_torque).is_err() {
                 dropped += 1;
             }
-            if let Some((t, spec, _)) = torsion.due(sp.period, win(&sp)) {
+            if let Some((t, spec, _)) = torsion.due(sp.period, sp.window) {
                 // Severity is a bit-speed measure; for torsion the field says nothing (0).
                 let _ = out_tor.publish(msg(
                     t,

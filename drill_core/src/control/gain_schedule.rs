@@ -7,11 +7,13 @@ use super::filters::LowPass1;
 use super::pid::{Pid, PidGains};
 use super::{Controller, Measurement};
 
-/// What the schedule is indexed by.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ScheduleVariable {
-    TorqueOnBit,
-    BitSpeed,
+crate::param_enum! {
+    /// What the schedule is indexed by: torque on bit (simulation, thesis Fig. 3.6) or bit
+    /// speed (the rig).
+    pub enum ScheduleVariable {
+        TorqueOnBit = "torque_on_bit",
+        BitSpeed = "bit_speed",
+    }
 }
 
 /// Gain sets at breakpoints of the scheduling variable.

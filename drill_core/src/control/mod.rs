@@ -22,7 +22,10 @@ pub use drive::{Command, Drive};
 pub use gain_schedule::{GainScheduled, Schedule, ScheduleVariable};
 pub use observer::{BitObserver, Estimate};
 pub use open_loop::OpenLoop;
-pub use params::{schedule_is_consistent, ControllerParams, CONTROLLER_NAMES};
+pub use params::{
+    schedule_is_consistent, BitSpeedSource, ControllerMode, ControllerParams, Interpolation,
+    WobRegulationMode, CONTROLLER_NAMES,
+};
 pub use pid::{Pid, PidGains, PidTerms};
 pub use speed_pid::{Feedback, SpeedPid};
 pub use wob::{WobRegulator, WobRegulatorConfig};
@@ -75,12 +78,8 @@ pub fn impedance(p: &ControllerParams, plant: &DrillString) -> f64 {
 /// The gain schedule described by the parameters.
 pub fn schedule(p: &ControllerParams) -> Schedule {
     Schedule {
-        variable: if p.schedule_variable == "bit_speed" {
-            ScheduleVariable::BitSpeed
-        } else {
-            ScheduleVariable::TorqueOnBit
-        },
-        interpolate: p.schedule_interpolation == "linear",
+        variable: p.schedule_variable,
+        interpolate: p.schedule_interpolation == Interpolation::Linear,
         breakpoints: p.schedule_breakpoints.clone(),
         gains: (0..p.schedule_breakpoints.len())
             .map(|i| PidGains {
@@ -98,9 +97,10 @@ pub fn build(p: &ControllerParams, plant: &DrillString) -> Box<dyn Controller> {
     let tmax = plant.max_torque;
     let z = impedance(p, plant);
     let pid = |kp, ki, kd, n| PidGains { kp, ki, kd, n };
-    match p.mode.as_str() {
-        "open_loop" => Box::new(OpenLoop::new(plant)),
-        "pid_motor" => Box::new(SpeedPid::new(
+    use ControllerMode as M;
+    match p.mode {
+        M::OpenLoop => Box::new(OpenLoop::new(plant)),
+        M::PidMotor => Box::new(SpeedPid::new(
             Feedback::TopDrive,
             pid(
                 p.pid_motor_kp,
@@ -110,7 +110,7 @@ pub fn build(p: &ControllerParams, plant: &DrillString) -> Box<dyn Controller> {
             ),
             tmax,
         )),
-        "pid_bit" => Box::new(SpeedPid::new(
+        M::PidBit => Box::new(SpeedPid::new(
             Feedback::Bit,
             pid(
                 p.pid_bit_kp,
@@ -120,19 +120,19 @@ pub fn build(p: &ControllerParams, plant: &DrillString) -> Box<dyn Controller> {
             ),
             tmax,
         )),
-        "gain_scheduled" => Box::new(GainScheduled::new(schedule(p), p.startup_ramp_rate, tmax)),
-        "stiff_pi" => Box::new(StiffPi::new(
+        M::GainScheduled => Box::new(GainScheduled::new(schedule(p), p.startup_ramp_rate, tmax)),
+        M::StiffPi => Box::new(StiffPi::new(
             p.stiff_pi_kp_per_impedance * z,
             p.stiff_pi_ki_per_inertia * plant.j_top,
             tmax,
         )),
-        "soft_torque" => Box::new(SoftTorque::new(
+        M::SoftTorque => Box::new(SoftTorque::new(
             p.soft_torque_kp_per_impedance * z,
             (2.0 * std::f64::consts::PI * p.soft_torque_frequency).powi(2) * plant.j_top,
             p.soft_torque_inertia_compensation * plant.j_top,
             tmax,
         )),
-        "ztorque" => Box::new(ZTorque::new(
+        M::ZTorque => Box::new(ZTorque::new(
             p.stiff_pi_kp_per_impedance * z,
             p.stiff_pi_ki_per_inertia * plant.j_top,
             plant.j_top,
@@ -145,8 +145,6 @@ pub fn build(p: &ControllerParams, plant: &DrillString) -> Box<dyn Controller> {
             },
             tmax,
         )),
-        // `controller.mode` is validated against CONTROLLER_NAMES when set.
-        other => unreachable!("unvalidated controller '{other}'"),
     }
 }
 
@@ -188,16 +186,16 @@ pub struct ControlStack {
 
 impl ControlStack {
     pub fn new(p: &ControllerParams, plant: &DrillString) -> Self {
-        let wob_on = match p.wob_regulation_mode.as_str() {
-            "on" => true,
-            "off" => false,
-            _ => p.mode == "gain_scheduled",
+        let wob_on = match p.wob_regulation_mode {
+            WobRegulationMode::On => true,
+            WobRegulationMode::Off => false,
+            WobRegulationMode::Auto => p.mode == ControllerMode::GainScheduled,
         };
         Self {
             controller: build(p, plant),
             drive: Drive::new(plant, p.drive_current_time_constant),
             observer: BitObserver::new(plant, p.observer_pole_scale),
-            use_observer: p.bit_speed_source == "observer",
+            use_observer: p.bit_speed_source == BitSpeedSource::Observer,
             wob: wob_on.then(|| {
                 WobRegulator::new(WobRegulatorConfig {
                     cutoff: p.wob_regulation_cutoff,
@@ -215,16 +213,9 @@ impl ControlStack {
     }
 
     /// The loop for controller `mode` with every other parameter at its default.
-    ///
-    /// # Panics
-    /// If `mode` is not one of [`CONTROLLER_NAMES`].
-    pub fn named(mode: &str, plant: &DrillString) -> Self {
-        assert!(
-            CONTROLLER_NAMES.contains(&mode),
-            "unknown controller '{mode}'"
-        );
+    pub fn named(mode: ControllerMode, plant: &DrillString) -> Self {
         let p = ControllerParams {
-            mode: mode.to_string(),
+            mode,
             ..ControllerParams::default()
         };
         Self::new(&p, plant)
@@ -246,7 +237,7 @@ impl ControlStack {
     /// and bumplessly (the PID's integrator absorbs the step in its proportional and derivative
     /// terms); any other change builds the loop anew. Returns whether it was in place.
     pub fn retune(&mut self, p: &ControllerParams, plant: &DrillString) -> bool {
-        let in_place = self.controller.name() == p.mode && self.controller.retune(p);
+        let in_place = self.controller.name() == p.mode.name() && self.controller.retune(p);
         let fresh = Self::new(p, plant);
         if !in_place {
             self.controller = fresh.controller;

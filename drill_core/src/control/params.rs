@@ -1,7 +1,8 @@
 //! The controllers' parameters (node `drill_controller`), each declared once. Defaults are the
 //! field-set values of `params/field.yaml`, where the way they were found is written down.
 
-use crate::declare_params;
+use crate::control::ScheduleVariable;
+use crate::{declare_params, param_enum};
 use crate::params::{DoubleArray, ParamSet, Range};
 
 const GAIN: Range = Range::Float { min: 0.0, max: 1e9 };
@@ -11,24 +12,57 @@ const POSITIVE: Range = Range::Float {
 };
 const FRACTION: Range = Range::Float { min: 0.0, max: 1.0 };
 
+param_enum! {
+    /// The controllers `controller.mode` names.
+    pub enum ControllerMode {
+        OpenLoop = "open_loop",
+        PidMotor = "pid_motor",
+        PidBit = "pid_bit",
+        GainScheduled = "gain_scheduled",
+        StiffPi = "stiff_pi",
+        SoftTorque = "soft_torque",
+        ZTorque = "ztorque",
+    }
+}
+
 /// The names `controller.mode` accepts.
-pub const CONTROLLER_NAMES: &[&str] = &[
-    "open_loop",
-    "pid_motor",
-    "pid_bit",
-    "gain_scheduled",
-    "stiff_pi",
-    "soft_torque",
-    "ztorque",
-];
+pub const CONTROLLER_NAMES: &[&str] = ControllerMode::NAMES;
+
+param_enum! {
+    /// Where the loop's bit-speed feedback comes from.
+    pub enum BitSpeedSource {
+        /// A downhole sensor (or the simulated bit).
+        Measured = "measured",
+        /// The observer, from surface signals only.
+        Observer = "observer",
+    }
+}
+
+param_enum! {
+    /// How gains between breakpoints are found.
+    pub enum Interpolation {
+        Linear = "linear",
+        Switch = "switch",
+    }
+}
+
+param_enum! {
+    /// Whether WOB regulation runs.
+    pub enum WobRegulationMode {
+        /// On for gain_scheduled only, as in the thesis.
+        Auto = "auto",
+        On = "on",
+        Off = "off",
+    }
+}
 
 declare_params! {
     /// Speed-controller, gain-schedule, WOB-regulation, baseline and observer parameters.
     pub struct ControllerParams {
         /// Which controller drives the top drive.
-        mode: String = "controller.mode", default "gain_scheduled", unit "-", range Range::OneOf(CONTROLLER_NAMES);
+        mode: ControllerMode = "controller.mode", default ControllerMode::GainScheduled, unit "-", range Range::OneOf(ControllerMode::NAMES);
         /// Where bit-speed feedback comes from: measured (downhole sensor) or observer (surface signals only).
-        bit_speed_source: String = "controller.bit_speed_source", default "measured", unit "-", range Range::OneOf(&["measured", "observer"]);
+        bit_speed_source: BitSpeedSource = "controller.bit_speed_source", default BitSpeedSource::Measured, unit "-", range Range::OneOf(BitSpeedSource::NAMES);
         /// pid_motor: proportional gain on top-drive speed error.
         pid_motor_kp: f64 = "pid_motor.kp", default 2000.0, unit "N m s/rad", range GAIN;
         /// pid_motor: integral gain.
@@ -46,9 +80,9 @@ declare_params! {
         /// pid_bit: derivative filter bandwidth N.
         pid_bit_derivative_filter: f64 = "pid_bit.derivative_filter", default 20.0, unit "1/s", range POSITIVE;
         /// Scheduling variable: torque_on_bit (simulation, thesis Fig. 3.6) or bit_speed (the rig).
-        schedule_variable: String = "schedule.variable", default "torque_on_bit", unit "-", range Range::OneOf(&["torque_on_bit", "bit_speed"]);
+        schedule_variable: ScheduleVariable = "schedule.variable", default ScheduleVariable::TorqueOnBit, unit "-", range Range::OneOf(ScheduleVariable::NAMES);
         /// Between breakpoints: linear interpolation of gains, or switch at each breakpoint.
-        schedule_interpolation: String = "schedule.interpolation", default "linear", unit "-", range Range::OneOf(&["linear", "switch"]);
+        schedule_interpolation: Interpolation = "schedule.interpolation", default Interpolation::Linear, unit "-", range Range::OneOf(Interpolation::NAMES);
         /// Breakpoints of the scheduling variable, increasing (N m for TOB, rad/s for bit speed).
         schedule_breakpoints: DoubleArray = "schedule.breakpoints", default [0.0, 100.0, 400.0, 1000.0], unit "N m | rad/s", range Range::Float { min: -1e9, max: 1e9 };
         /// Proportional gain at each breakpoint (first = start-up set, last = load set).
@@ -64,7 +98,7 @@ declare_params! {
         /// Setpoint ramp rate for a smooth start-up (0 = step).
         startup_ramp_rate: f64 = "startup.ramp_rate", default 0.5, unit "rad/s^2", range GAIN;
         /// WOB regulation: auto (on for gain_scheduled only, as in the thesis), on or off.
-        wob_regulation_mode: String = "wob_regulation.mode", default "auto", unit "-", range Range::OneOf(&["auto", "on", "off"]);
+        wob_regulation_mode: WobRegulationMode = "wob_regulation.mode", default WobRegulationMode::Auto, unit "-", range Range::OneOf(WobRegulationMode::NAMES);
         /// Cut-off of the Butterworth low-pass on motor torque.
         wob_regulation_cutoff: f64 = "wob_regulation.cutoff_frequency", default 0.5, unit "Hz", range POSITIVE;
         /// Filtered motor torque, as a fraction of the maximum, at which WOB is reduced.

@@ -168,8 +168,14 @@ impl FrictionLaw for CoulombViscous {
     }
 }
 
-/// The names accepted for `*.friction_law` parameters.
-pub const FRICTION_LAW_NAMES: &[&str] = &["thesis_tob", "karnopp", "coulomb_viscous"];
+crate::param_enum! {
+    /// The laws a `*.friction_law` parameter can name.
+    pub enum FrictionLawKind {
+        ThesisTob = "thesis_tob",
+        Karnopp = "karnopp",
+        CoulombViscous = "coulomb_viscous",
+    }
+}
 
 /// One of the laws a parameter file can name, as the plant holds it. An enum rather than an
 /// `Arc<dyn FrictionLaw>`: the set is closed (the names above), the plant stays plain data with

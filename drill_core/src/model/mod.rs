@@ -7,5 +7,6 @@ pub mod params;
 pub mod plant;
 
 pub use brake::{BrakeActuator, BrakeCommand, BrakeError, ForceProfile};
-pub use params::PlantParams;
+pub use friction::FrictionLawKind;
+pub use params::{IntegratorKind, PlantParams};
 pub use plant::{idx, DrillString, HeldInputs, Inputs, Jacobian, Outputs, State, N_STATES};

@@ -2,8 +2,18 @@
 //! `params/field.yaml` and `params/lab_rig.yaml` state every value with its source.
 
 use crate::declare_params;
-use crate::model::friction::FRICTION_LAW_NAMES;
+use crate::model::friction::FrictionLawKind;
 use crate::params::Range;
+
+crate::param_enum! {
+    /// The integrators `sim.integrator` names (`sim::Integrator` holds their tolerances).
+    pub enum IntegratorKind {
+        Rk4 = "rk4",
+        Dopri5 = "dopri5",
+        Rodas3 = "rodas3",
+        Rodas4 = "rodas4",
+    }
+}
 
 const POSITIVE: Range = Range::Float {
     min: 1e-12,
@@ -43,7 +53,7 @@ declare_params! {
         /// Bit radius Rb (Navarro-López & Cortés 2007 for this WOB).
         bit_radius: f64 = "bit.radius", default 0.155575, unit "m", range POSITIVE;
         /// Friction law of the bit-rock contact: thesis_tob, karnopp or coulomb_viscous.
-        bit_rock_friction_law: String = "bit_rock.friction_law", default "thesis_tob", unit "-", range Range::OneOf(FRICTION_LAW_NAMES);
+        bit_rock_friction_law: FrictionLawKind = "bit_rock.friction_law", default FrictionLawKind::ThesisTob, unit "-", range Range::OneOf(FrictionLawKind::NAMES);
         /// Dry friction coefficient μ of bit on rock (0.09-0.4 in Table 3.1).
         bit_rock_friction_coefficient: f64 = "bit_rock.friction_coefficient", default 0.4, unit "-", range Range::Float { min: 0.0, max: 2.0 };
         /// Weight on bit once the load is applied.
@@ -59,7 +69,7 @@ declare_params! {
         /// Viscous part of the contact for karnopp and coulomb_viscous.
         bit_rock_viscous: f64 = "bit_rock.viscous", default 0.0, unit "N m s/rad", range NON_NEGATIVE;
         /// Friction law of the brake pads on the lower disc.
-        brake_friction_law: String = "brake.friction_law", default "karnopp", unit "-", range Range::OneOf(FRICTION_LAW_NAMES);
+        brake_friction_law: FrictionLawKind = "brake.friction_law", default FrictionLawKind::Karnopp, unit "-", range Range::OneOf(FrictionLawKind::NAMES);
         /// Friction coefficient of the brake pads on the disc.
         brake_pad_friction: f64 = "brake.pad_friction", default 0.7, unit "-", range Range::Float { min: 0.0, max: 2.0 };
         /// Radius at which the pads act on the disc.
@@ -77,7 +87,7 @@ declare_params! {
         /// Viscous part of the pad contact.
         brake_viscous: f64 = "brake.viscous", default 0.0, unit "N m s/rad", range NON_NEGATIVE;
         /// Integrator: rk4 (fixed step, real time), dopri5 (adaptive, batch accuracy), rodas3 or rodas4 (adaptive Rosenbrock for the stiff stick and armature phases, continued across control periods while the inputs hold).
-        sim_integrator: String = "sim.integrator", default "rk4", unit "-", range Range::OneOf(&["rk4", "dopri5", "rodas3", "rodas4"]);
+        sim_integrator: IntegratorKind = "sim.integrator", default IntegratorKind::Rk4, unit "-", range Range::OneOf(IntegratorKind::NAMES);
         /// Control and output period; also the RK4 step.
         sim_dt: f64 = "sim.dt", default 0.001, unit "s", range Range::Float { min: 1e-7, max: 1.0 };
         /// Relative tolerance of dopri5, rodas3 and rodas4.

@@ -19,7 +19,9 @@
 
 use super::brake::ForceProfile;
 use super::damping::TwoLevelDamping;
-use super::friction::{CoulombViscous, FrictionLaw, Karnopp, NamedLaw, Partials, ThesisTob};
+use super::friction::{
+    CoulombViscous, FrictionLaw, FrictionLawKind, Karnopp, NamedLaw, Partials, ThesisTob,
+};
 use super::params::PlantParams;
 use crate::integrate::{OdeSystem, StiffSystem};
 use nalgebra::{SMatrix, SVector};
@@ -96,18 +98,16 @@ struct Reciprocals {
     l: f64,
 }
 
-fn friction_law(name: &str, karnopp: Karnopp, threshold: f64) -> NamedLaw {
-    match name {
-        "thesis_tob" => NamedLaw::ThesisTob(ThesisTob {
+fn friction_law(kind: FrictionLawKind, karnopp: Karnopp, threshold: f64) -> NamedLaw {
+    match kind {
+        FrictionLawKind::ThesisTob => NamedLaw::ThesisTob(ThesisTob {
             velocity_threshold: threshold,
         }),
-        "karnopp" => NamedLaw::Karnopp(karnopp),
-        "coulomb_viscous" => NamedLaw::CoulombViscous(CoulombViscous {
+        FrictionLawKind::Karnopp => NamedLaw::Karnopp(karnopp),
+        FrictionLawKind::CoulombViscous => NamedLaw::CoulombViscous(CoulombViscous {
             stick_velocity: karnopp.stick_velocity,
             viscous: karnopp.viscous,
         }),
-        // Names are validated against FRICTION_LAW_NAMES when parameters are set.
-        other => unreachable!("unvalidated friction law '{other}'"),
     }
 }
 
@@ -146,12 +146,12 @@ impl DrillString {
             max_torque: p.motor_max_torque,
             bit_radius: p.bit_radius,
             bit_rock: friction_law(
-                &p.bit_rock_friction_law,
+                p.bit_rock_friction_law,
                 bit_karnopp,
                 p.bit_rock_velocity_threshold,
             ),
             brake: friction_law(
-                &p.brake_friction_law,
+                p.brake_friction_law,
                 brake_karnopp,
                 p.bit_rock_velocity_threshold,
             ),

@@ -16,3 +16,40 @@ pub fn all() -> [(&'static str, crate::params::ParamSet); 3] {
         (spectrum::NODE_NAME, spectrum::param_set()),
     ]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::{ControllerMode, ControllerParams};
+    use crate::params::Value;
+
+    #[test]
+    fn a_bad_choice_names_the_parameter_the_value_and_the_choices_and_changes_nothing() {
+        let mut set = controller::param_set();
+        let e = set
+            .set("controller.mode", Value::Str("pid".into()))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("controller.mode")
+                && e.contains("'pid'")
+                && e.contains(&ControllerMode::NAMES.join(", ")),
+            "{e}"
+        );
+        assert_eq!(
+            ControllerParams::from_set(&set).mode,
+            ControllerMode::GainScheduled
+        );
+    }
+
+    #[test]
+    fn every_node_reads_its_typed_parameters_from_its_defaults() {
+        for (name, set) in all() {
+            assert!(!set.specs().is_empty(), "{name}");
+        }
+        let model = Model::default();
+        let (plant, stack) = model.build();
+        assert!(plant.max_torque > 0.0);
+        assert_eq!(stack.controller_name(), "gain_scheduled");
+    }
+}

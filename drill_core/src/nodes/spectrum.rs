@@ -2,6 +2,7 @@
 
 use crate::declare_params;
 use crate::params::{ParamSet, Range};
+use crate::spectra::Window;
 
 pub const NODE_NAME: &str = "drill_spectrum";
 
@@ -11,7 +12,7 @@ declare_params! {
         /// Samples per window (a power of two is fastest).
         window_length: i64 = "spectrum.window_length", default 4096, unit "-", range Range::Integer { min: 16, max: 1048576 };
         /// Window function: hann, or rectangular (the thesis's plain FFT).
-        window: String = "spectrum.window", default "hann", unit "-", range Range::OneOf(&["hann", "rectangular"]);
+        window: Window = "spectrum.window", default Window::Hann, unit "-", range Range::OneOf(Window::NAMES);
         /// Time between published spectra, on the message stamps.
         period: f64 = "spectrum.period", default 1.0, unit "s", range Range::Float { min: 0.001, max: 3600.0 };
     }

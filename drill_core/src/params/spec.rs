@@ -259,6 +259,87 @@ impl IntoValue for String {
     }
 }
 
+/// Declares the enum of a parameter that takes one of a fixed set of names: the names are
+/// stated once, the parameter's range is `Range::OneOf(Enum::NAMES)`, and the value is the
+/// enum from the moment a set is read, so that no code matches the text.
+///
+/// ```
+/// use drill_core::param_enum;
+///
+/// param_enum! {
+///     /// How to cut.
+///     pub enum Cut { Fast = "fast", Slow = "slow" }
+/// }
+/// assert_eq!(Cut::NAMES, &["fast", "slow"]);
+/// assert_eq!("slow".parse::<Cut>(), Ok(Cut::Slow));
+/// assert_eq!("medium".parse::<Cut>().unwrap_err(), "'medium' is not one of: fast, slow");
+/// ```
+#[macro_export]
+macro_rules! param_enum {
+    (
+        $(#[$meta:meta])*
+        pub enum $name:ident {
+            $( $(#[$vmeta:meta])* $variant:ident = $text:literal ),+ $(,)?
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum $name {
+            $( $(#[$vmeta])* $variant, )+
+        }
+
+        impl $name {
+            /// Every name the parameter accepts, in declaration order.
+            pub const NAMES: &'static [&'static str] = &[$($text),+];
+            /// Every value, in the order of [`Self::NAMES`].
+            pub const ALL: &'static [$name] = &[$($name::$variant),+];
+
+            /// The name used in params files and on the command line.
+            pub const fn name(self) -> &'static str {
+                match self {
+                    $( $name::$variant => $text, )+
+                }
+            }
+
+            pub fn from_name(s: &str) -> Option<Self> {
+                match s {
+                    $( $text => Some($name::$variant), )+
+                    _ => None,
+                }
+            }
+        }
+
+        impl std::fmt::Display for $name {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+
+        impl std::str::FromStr for $name {
+            type Err = String;
+            fn from_str(s: &str) -> Result<Self, String> {
+                Self::from_name(s)
+                    .ok_or_else(|| format!("'{s}' is not one of: {}", Self::NAMES.join(", ")))
+            }
+        }
+
+        impl $crate::params::FromValue for $name {
+            fn from_value(v: &$crate::params::Value) -> Option<Self> {
+                match v {
+                    $crate::params::Value::Str(s) => Self::from_name(s),
+                    _ => None,
+                }
+            }
+        }
+
+        impl $crate::params::IntoValue for $name {
+            fn into_value(self) -> $crate::params::Value {
+                $crate::params::Value::Str(std::borrow::Cow::Borrowed(self.name()))
+            }
+        }
+    };
+}
+
 /// Declares a parameter struct and its [`ParamSpec`] table in one place.
 ///
 /// ```
@@ -332,4 +413,6 @@ macro_rules! declare_params {
     (@value bool $e:expr) => { $crate::params::Value::Bool($e) };
     (@value String $e:expr) => { $crate::params::Value::Str(std::borrow::Cow::Borrowed($e)) };
     (@value DoubleArray $e:expr) => { $crate::params::Value::DoubleArray(std::borrow::Cow::Borrowed(&$e)) };
+    // A `param_enum!` type: the default is one of its variants.
+    (@value $enum:ident $e:expr) => { $crate::params::Value::Str(std::borrow::Cow::Borrowed($enum::name($e))) };
 }

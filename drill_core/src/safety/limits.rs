@@ -2,7 +2,7 @@
 //! `drill_plant`) parameters: the controller reads the same declarations from the plant's section
 //! of the params file, so the two can never disagree about what the machine may do.
 
-use crate::declare_params;
+use crate::{declare_params, param_enum};
 use crate::params::Range;
 
 const POSITIVE: Range = Range::Float {
@@ -10,8 +10,13 @@ const POSITIVE: Range = Range::Float {
     max: 1e9,
 };
 
-/// What the plant does when a limit trips.
-pub const TRIP_ACTIONS: &[&str] = &["cut_drive", "brake"];
+param_enum! {
+    /// What the plant does when a limit trips.
+    pub enum TripAction {
+        CutDrive = "cut_drive",
+        Brake = "brake",
+    }
+}
 
 declare_params! {
     /// Machine limits, interlock action and the controller watchdog.
@@ -23,7 +28,7 @@ declare_params! {
         /// Largest weight on bit a command may ask for; larger commands are refused.
         max_weight_on_bit: f64 = "limits.max_weight_on_bit", default 300000.0, unit "N", range Range::Float { min: 0.0, max: 1e9 };
         /// On a trip: cut_drive (armature voltage 0) or brake (cut the drive and apply the brake at brake.max_force).
-        trip_action: String = "limits.trip_action", default "cut_drive", unit "-", range Range::OneOf(TRIP_ACTIONS);
+        trip_action: TripAction = "limits.trip_action", default TripAction::CutDrive, unit "-", range Range::OneOf(TripAction::NAMES);
         /// Controller silence (no armature-voltage command) after which the plant ramps the drive down; 0 = off.
         watchdog_timeout: f64 = "watchdog.timeout", default 0.2, unit "s", range Range::Float { min: 0.0, max: 3600.0 };
         /// Time over which the watchdog ramps the armature voltage from its last command to 0.
@@ -31,21 +36,6 @@ declare_params! {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum TripAction {
-    CutDrive,
-    Brake,
-}
-
-impl Limits {
-    pub fn action(&self) -> TripAction {
-        if self.trip_action == "brake" {
-            TripAction::Brake
-        } else {
-            TripAction::CutDrive
-        }
-    }
-}
 
 /// A speed setpoint as the controller may use it: finite, not negative (a drill string turns one
 /// way; reversing it unscrews the pipe) and within the machine's top-drive speed.

@@ -129,7 +129,7 @@ impl Supervisor {
         }
         if let Some(why) = self.violation(omega_top, string_torque) {
             let brake =
-                (self.limits.action() == TripAction::Brake).then_some(BrakeCommand::Sudden {
+                (self.limits.trip_action == TripAction::Brake).then_some(BrakeCommand::Sudden {
                     force: self.brake_force,
                 });
             let action = match brake {
@@ -241,7 +241,7 @@ mod tests {
     #[test]
     fn overtwist_trips_and_a_brake_action_applies_the_brake() {
         let l = Limits {
-            trip_action: "brake".into(),
+            trip_action: TripAction::Brake,
             ..limits()
         };
         let mut s = Supervisor::new(l, 5.0);

@@ -2,8 +2,8 @@
 //! `drill_plant` node runs. Pure core, no DDS; the batch runner in `run.rs` keeps its own loop
 //! because it also owns the controller.
 
-use super::run::{Integrator, SimError};
-use crate::integrate::{rk4_step, Dopri5, Rosenbrock};
+use super::run::SimError;
+use super::stepper::{Integrator, Stepper};
 use crate::model::{
     idx, BrakeActuator, BrakeCommand, DrillString, HeldInputs, Inputs, Outputs, PlantParams, State,
 };
@@ -16,10 +16,7 @@ pub struct LivePlant {
     /// the step grid in 2 h at 1 kHz (found by the soak run), and stamps must stay on it.
     t_lost: f64,
     brake: BrakeActuator,
-    dopri: Option<Dopri5>,
-    stiff: Option<Rosenbrock<{ crate::model::N_STATES }>>,
-    /// The inputs of the last step, to tell the stiff integrator whether it may continue.
-    held: Option<Inputs>,
+    stepper: Stepper,
     /// Inputs held until the next command.
     pub armature_voltage: f64,
     pub weight_on_bit: f64,
@@ -51,16 +48,13 @@ impl Snapshot {
 
 impl LivePlant {
     pub fn new(p: &PlantParams) -> Self {
-        let (dopri, stiff) = Integrator::from_params(p).build();
         Self {
             plant: DrillString::new(p),
             x: State::zeros(),
             t: 0.0,
             t_lost: 0.0,
             brake: BrakeActuator::new(p.brake_max_force),
-            dopri,
-            stiff,
-            held: None,
+            stepper: Integrator::from_params(p).stepper(),
             armature_voltage: 0.0,
             weight_on_bit: 0.0,
             friction_coefficient: p.bit_rock_friction_coefficient,
@@ -71,8 +65,7 @@ impl LivePlant {
     pub fn reconfigure(&mut self, p: &PlantParams) {
         let profile_force = self.brake.force_at(self.t);
         self.plant = DrillString::new(p);
-        (self.dopri, self.stiff) = Integrator::from_params(p).build();
-        self.held = None;
+        self.stepper = Integrator::from_params(p).stepper();
         self.friction_coefficient = p.bit_rock_friction_coefficient;
         let mut brake = BrakeActuator::new(p.brake_max_force);
         if profile_force > 0.0 && profile_force <= p.brake_max_force {
@@ -116,19 +109,10 @@ impl LivePlant {
         };
         let dt_kept = dt - self.t_lost;
         let t1 = self.t + dt_kept;
-        let next = if let Some(r) = self.stiff.as_mut() {
-            let same = self.held == Some(sys.inputs);
-            self.held = Some(sys.inputs);
-            r.advance(&sys, self.t, &self.x, t1, same)?
-        } else {
-            match self.dopri.as_mut() {
-                None => rk4_step(&sys, self.t, &self.x, dt),
-                Some(d) => d.integrate(&sys, self.t, &self.x, t1)?,
-            }
-        };
+        let next = self.stepper.advance(&sys, self.t, &self.x, dt, t1)?;
         if !next.iter().all(|v| v.is_finite()) {
             // The integrator's own point is past a state we refuse; start afresh next time.
-            self.held = None;
+            self.stepper.restart();
             return Err(SimError::Diverged(self.t));
         }
         self.x = next;
@@ -163,7 +147,7 @@ impl LivePlant {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::ControlStack;
+    use crate::control::{ControlStack, ControllerMode};
     use crate::params::ParamSet;
     use crate::sim::{simulate, RunSpec};
 
@@ -187,13 +171,13 @@ mod tests {
     fn live_plant_matches_the_batch_runner() {
         let p = PlantParams::from_set(&ParamSet::new(PlantParams::SPECS));
         let plant = DrillString::new(&p);
-        let mut stack = ControlStack::named("pid_motor", &plant);
+        let mut stack = ControlStack::named(ControllerMode::PidMotor, &plant);
         let mut spec = RunSpec::new(&p, 6.0, 5.0);
         spec.load_at = None;
         let batch = simulate(&plant, &mut stack, &spec).unwrap().samples;
 
         let mut live = LivePlant::new(&p);
-        let mut stack = ControlStack::named("pid_motor", &plant);
+        let mut stack = ControlStack::named(ControllerMode::PidMotor, &plant);
         stack.reset();
         for s in &batch[..batch.len() - 1] {
             let snap = live.snapshot();

@@ -8,6 +8,7 @@ mod record;
 mod run;
 pub mod scenarios;
 pub mod settling;
+mod stepper;
 pub mod sweep;
 pub mod tune;
 
@@ -15,7 +16,8 @@ pub use map::{
     compute_map, window_metrics, Cell, MapConfig, MapGrid, Metrics, Start, StickSlipRule,
 };
 pub use record::{sample_buffer, write_csv, Sample, CSV_HEADER};
-pub use run::{simulate, Integrator, Run, RunSpec, SimError};
+pub use run::{simulate, Run, RunSpec, SimError};
+pub use stepper::{Integrator, Stepper};
 pub use scenarios::{
     run_scenario, Scenario, ScenarioConfig, ScenarioRun, Settled, Settling, SCENARIOS,
 };

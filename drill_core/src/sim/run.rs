@@ -1,66 +1,11 @@
 use super::record::{sample_buffer, Sample};
 use crate::control::{ControlStack, Sensors};
-use crate::integrate::{
-    rk4_step, Dopri5, Dopri5Error, Rosenbrock, RosenbrockError, StepStats, Tableau, RODAS3, RODAS4,
-};
+pub use super::stepper::Integrator;
+use crate::integrate::{Dopri5Error, RosenbrockError, StepStats};
 use crate::model::{
     idx, BrakeActuator, BrakeCommand, DrillString, HeldInputs, Inputs, PlantParams, State,
 };
 use thiserror::Error;
-
-/// Which integrator advances the plant between control instants.
-#[derive(Debug, Clone)]
-pub enum Integrator {
-    /// One RK4 step per control period.
-    Rk4,
-    /// Adaptive steps within each control period.
-    Dopri5 { rel_tol: f64, abs_tol: f64 },
-    /// Adaptive stiff steps, continued across control periods while the inputs stay the same.
-    Rosenbrock {
-        tableau: &'static Tableau,
-        rel_tol: f64,
-        abs_tol: f64,
-    },
-}
-
-impl Integrator {
-    /// The integrator a `sim.integrator` value names, with the parameters' tolerances.
-    pub fn from_params(p: &PlantParams) -> Self {
-        let (rel_tol, abs_tol) = (p.sim_rel_tol, p.sim_abs_tol);
-        match p.sim_integrator.as_str() {
-            "dopri5" => Integrator::Dopri5 { rel_tol, abs_tol },
-            "rodas3" => Integrator::Rosenbrock {
-                tableau: &RODAS3,
-                rel_tol,
-                abs_tol,
-            },
-            "rodas4" => Integrator::Rosenbrock {
-                tableau: &RODAS4,
-                rel_tol,
-                abs_tol,
-            },
-            _ => Integrator::Rk4,
-        }
-    }
-
-    /// The integrator's working state: the adaptive one it names, if any. RK4 has none.
-    pub fn build(
-        &self,
-    ) -> (
-        Option<Dopri5>,
-        Option<Rosenbrock<{ crate::model::N_STATES }>>,
-    ) {
-        match *self {
-            Integrator::Rk4 => (None, None),
-            Integrator::Dopri5 { rel_tol, abs_tol } => (Some(Dopri5::new(rel_tol, abs_tol)), None),
-            Integrator::Rosenbrock {
-                tableau,
-                rel_tol,
-                abs_tol,
-            } => (None, Some(Rosenbrock::new(tableau, rel_tol, abs_tol))),
-        }
-    }
-}
 
 /// One simulated experiment.
 #[derive(Debug, Clone)]
@@ -143,8 +88,7 @@ pub fn simulate(
     let mut events = spec.brake_events.clone();
     events.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut next_event = 0;
-    let (mut dopri, mut stiff) = spec.integrator.build();
-    let mut held: Option<Inputs> = None;
+    let mut stepper = spec.integrator.stepper();
     ctrl.reset();
     let mut last_wob = 0.0;
     for n in 0..=steps {
@@ -231,24 +175,14 @@ pub fn simulate(
             break;
         }
         let sys = HeldInputs { plant, inputs };
-        x = if let Some(r) = stiff.as_mut() {
-            let same = held == Some(inputs);
-            held = Some(inputs);
-            // (n + 1)·dt, not t + dt: the next period must start at the very time this one ends
-            // for the integrator to continue.
-            r.advance(&sys, t, &x, (n + 1) as f64 * spec.dt, same)?
-        } else {
-            match dopri.as_mut() {
-                None => rk4_step(&sys, t, &x, spec.dt),
-                Some(d) => d.integrate(&sys, t, &x, t + spec.dt)?,
-            }
-        };
+        // (n + 1)·dt, not t + dt: the next period must start at the very time this one ends.
+        x = stepper.advance(&sys, t, &x, spec.dt, (n + 1) as f64 * spec.dt)?;
         if !x.iter().all(|v| v.is_finite()) {
             return Err(SimError::Diverged(t));
         }
     }
     Ok(Run {
         samples: out,
-        integrator_stats: dopri.map(|d| d.stats).or(stiff.map(|r| r.stats)),
+        integrator_stats: stepper.stats(),
     })
 }

@@ -21,7 +21,7 @@ use super::metrics::{window_metrics, Metrics, StickSlipRule};
 pub use super::settling::{find_settling, settle_time, Settled, Settling, LOAD_DELAY};
 use super::record::Sample;
 use super::run::{simulate, RunSpec, SimError};
-use crate::control::{ControlStack, ControllerParams};
+use crate::control::{ControlStack, ControllerMode, ControllerParams, WobRegulationMode};
 use crate::model::{BrakeCommand, DrillString, PlantParams};
 
 /// Delay of the second load step after the start-up has settled [s] (Table 3.2).
@@ -173,8 +173,8 @@ pub struct ScenarioRun {
 pub fn scenario_controller(sc: &Scenario, cp: &ControllerParams) -> ControllerParams {
     let mut cp = cp.clone();
     if sc.feedback == Feedback::OpenLoop {
-        cp.mode = "open_loop".into();
-        cp.wob_regulation_mode = "off".into();
+        cp.mode = ControllerMode::OpenLoop;
+        cp.wob_regulation_mode = WobRegulationMode::Off;
     }
     cp
 }

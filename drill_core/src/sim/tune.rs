@@ -12,7 +12,7 @@ use super::Settling;
 use crate::control::tuning::{
     bin_conditions, candidate_grid, design_schedule, ranked_gains, Condition,
 };
-use crate::control::{ControllerParams, PidGains};
+use crate::control::{ControllerMode, ControllerParams, PidGains};
 use crate::model::{DrillString, PlantParams};
 use std::fmt;
 
@@ -291,11 +291,11 @@ pub fn check_schedule(
     start: Start,
 ) -> Result<Check, SimError> {
     let stiff = ControllerParams {
-        mode: "stiff_pi".into(),
+        mode: ControllerMode::StiffPi,
         ..cp.clone()
     };
     let ours = ControllerParams {
-        mode: "gain_scheduled".into(),
+        mode: ControllerMode::GainScheduled,
         ..cp.clone()
     };
     Ok(Check {

@@ -6,21 +6,16 @@ pub use sliding::SlidingWindow;
 
 use rustfft::{num_complex::Complex, FftPlanner};
 
-/// Window applied before the FFT.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Window {
-    /// No window: the thesis's method (Appendix D).
-    Rectangular,
-    Hann,
+crate::param_enum! {
+    /// Window applied before the FFT.
+    pub enum Window {
+        Hann = "hann",
+        /// No window: the thesis's method (Appendix D).
+        Rectangular = "rectangular",
+    }
 }
 
 impl Window {
-    pub fn name(self) -> &'static str {
-        match self {
-            Window::Rectangular => "rectangular",
-            Window::Hann => "hann",
-        }
-    }
 
     fn weights(self, n: usize) -> Vec<f64> {
         match self {
