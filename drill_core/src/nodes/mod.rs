@@ -45,7 +45,7 @@ mod tests {
     #[test]
     fn every_node_reads_its_typed_parameters_from_its_defaults() {
         for (name, set) in all() {
-            assert!(!set.specs().is_empty(), "{name}");
+            assert!(set.specs().next().is_some(), "{name}");
         }
         let model = Model::default();
         let (plant, stack) = model.build();
