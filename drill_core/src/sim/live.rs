@@ -2,7 +2,7 @@
 //! `drill_plant` node runs. Pure core, no DDS; the batch runner in `run.rs` keeps its own loop
 //! because it also owns the controller.
 
-use super::run::SimError;
+use super::error::SimError;
 use super::stepper::{Integrator, Stepper};
 use crate::model::{
     idx, BrakeActuator, BrakeCommand, DrillString, HeldInputs, Inputs, Outputs, PlantParams, State,

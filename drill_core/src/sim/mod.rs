@@ -1,6 +1,7 @@
 //! Batch simulation: a digital controller in closed loop with the plant, recorded at every
 //! control period. No DDS here.
 
+mod error;
 pub mod live;
 pub mod map;
 pub mod metrics;

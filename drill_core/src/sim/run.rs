@@ -1,11 +1,11 @@
 use super::record::{sample_buffer, Sample};
 use crate::control::{ControlStack, Sensors};
-pub use super::stepper::Integrator;
-use crate::integrate::{Dopri5Error, RosenbrockError, StepStats};
+pub use super::error::SimError;
+use super::stepper::Integrator;
+use crate::integrate::StepStats;
 use crate::model::{
     idx, BrakeActuator, BrakeCommand, DrillString, HeldInputs, Inputs, PlantParams, State,
 };
-use thiserror::Error;
 
 /// One simulated experiment.
 #[derive(Debug, Clone)]
@@ -52,18 +52,6 @@ impl RunSpec {
             wob_steps: Vec::new(),
         }
     }
-}
-
-#[derive(Debug, Error)]
-pub enum SimError {
-    #[error("integration failed: {0}")]
-    Integration(#[from] Dopri5Error),
-    #[error("integration failed: {0}")]
-    Stiff(#[from] RosenbrockError),
-    #[error("the simulation diverged (non-finite state) at t = {0} s")]
-    Diverged(f64),
-    #[error("brake command at t = {t} s refused: {reason}")]
-    Brake { t: f64, reason: String },
 }
 
 /// A finished run.

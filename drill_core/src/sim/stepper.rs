@@ -1,7 +1,7 @@
 //! Which integrator advances the plant between control instants, and its working state: one
 //! type for the batch runner and the live plant, so that both step the same way.
 
-use super::run::SimError;
+use super::error::SimError;
 use crate::integrate::{rk4_step, Dopri5, Rosenbrock, StepStats, Tableau, RODAS3, RODAS4};
 use crate::model::{HeldInputs, Inputs, PlantParams, State, N_STATES};
 
