@@ -1,12 +1,15 @@
 //! `drill_sim map`: stick-slip maps over setpoint × μ (or × brake force), optionally × WOB.
 
-use super::args::{ControllerArgs, ModelArgs};
-use super::plot::{self, MapLabels};
-use super::CliError;
+use crate::args::{ControllerArgs, ModelArgs};
+use crate::error::CliError;
+use crate::jobs::with_jobs;
+use crate::model;
+use crate::plot::{self, MapLabels};
+use crate::validators::{non_negative, non_negative_grid, positive, positive_grid, Grid};
+use clap::{Args, ValueEnum};
 use drill_core::params::Value;
 use drill_core::sim::map::{describe_config, write_map_csv, DEFAULT_TRANSIENT};
 use drill_core::sim::{compute_map, Cell, MapConfig, MapGrid, Settling, Start, StickSlipRule};
-use clap::{Args, ValueEnum};
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::PathBuf;
@@ -53,7 +56,7 @@ pub struct MapArgs {
     #[command(flatten)]
     pub controller: ControllerArgs,
     /// Setpoints [rad/s]: START:STOP:COUNT (evenly spaced, both ends included) or a comma list.
-    #[arg(long, default_value = "3:15:13", value_name = "GRID", value_parser = setpoint_grid)]
+    #[arg(long, default_value = "3:15:13", value_name = "GRID", value_parser = positive_grid)]
     pub setpoints: Grid,
     /// Bit-rock friction coefficients mu [-], a comma list or START:STOP:COUNT
     /// [default: 0.09,0.2,0.3,0.4].
@@ -73,10 +76,10 @@ pub struct MapArgs {
     #[arg(long, default_value_t = DEFAULT_TRANSIENT, value_name = "SECONDS", value_parser = non_negative)]
     pub transient: f64,
     /// Length of the metrics window [s]; each run ends with it.
-    #[arg(long, default_value_t = 40.0, value_name = "SECONDS", value_parser = super::scenario::positive)]
+    #[arg(long, default_value_t = 40.0, value_name = "SECONDS", value_parser = positive)]
     pub window: f64,
     /// Longest unloaded start-up searched for settling [s].
-    #[arg(long, default_value_t = 60.0, value_name = "SECONDS", value_parser = super::scenario::positive)]
+    #[arg(long, default_value_t = 60.0, value_name = "SECONDS", value_parser = positive)]
     pub settle_horizon: f64,
     /// Output directory.
     #[arg(long, default_value = "bags/maps", value_name = "DIR")]
@@ -89,89 +92,9 @@ pub struct MapArgs {
     pub no_png: bool,
 }
 
-/// A parsed list of grid values, increasing.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Grid(pub Vec<f64>);
-
-fn parse_grid(s: &str, min_exclusive: Option<f64>) -> Result<Grid, String> {
-    let num = |x: &str| -> Result<f64, String> {
-        let v: f64 = x
-            .trim()
-            .parse()
-            .map_err(|_| format!("'{}' is not a number", x.trim()))?;
-        if !v.is_finite() {
-            return Err(format!("'{}' is not a finite number", x.trim()));
-        }
-        match min_exclusive {
-            Some(m) if v <= m => Err(format!("{v} must be greater than {m}")),
-            None if v < 0.0 => Err(format!("{v} must not be negative")),
-            _ => Ok(v),
-        }
-    };
-    let values = if s.contains(':') {
-        let parts: Vec<&str> = s.split(':').collect();
-        if parts.len() != 3 {
-            return Err("expected START:STOP:COUNT or a comma list".into());
-        }
-        let (a, b) = (num(parts[0])?, num(parts[1])?);
-        let n: usize = parts[2]
-            .trim()
-            .parse()
-            .map_err(|_| format!("count '{}' is not a whole number", parts[2].trim()))?;
-        if n == 0 {
-            return Err("count must be at least 1".into());
-        }
-        if n == 1 {
-            if a != b {
-                return Err(format!("a count of 1 needs START = STOP (got {a} and {b})"));
-            }
-            vec![a]
-        } else {
-            if b <= a {
-                return Err(format!("STOP {b} must be greater than START {a}"));
-            }
-            (0..n)
-                .map(|i| {
-                    if i == n - 1 {
-                        b
-                    } else {
-                        a + (b - a) * i as f64 / (n - 1) as f64
-                    }
-                })
-                .collect()
-        }
-    } else {
-        s.split(',').map(num).collect::<Result<Vec<_>, _>>()?
-    };
-    if values.windows(2).any(|w| w[1] <= w[0]) {
-        return Err("values must increase".into());
-    }
-    if values.len() > 10_000 {
-        return Err("more than 10000 values".into());
-    }
-    Ok(Grid(values))
-}
-
-pub(crate) fn setpoint_grid(s: &str) -> Result<Grid, String> {
-    parse_grid(s, Some(0.0))
-}
-
-fn non_negative_grid(s: &str) -> Result<Grid, String> {
-    parse_grid(s, None)
-}
-
-fn non_negative(s: &str) -> Result<f64, String> {
-    let v: f64 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
-    if v.is_finite() && v >= 0.0 {
-        Ok(v)
-    } else {
-        Err(format!("'{s}' must be a finite number, not negative"))
-    }
-}
-
 pub fn map_cmd(a: MapArgs) -> Result<(), CliError> {
-    let mut model = super::model::load(&a.model)?;
-    super::model::apply_controller_args(&mut model, &a.controller)?;
+    let mut model = model::load(&a.model)?;
+    model::apply_controller_args(&mut model, &a.controller)?;
     let p = model.plant_params();
     let cp = model.controller_params();
     let mus = match (&a.mu, &a.brake_force) {
@@ -225,24 +148,14 @@ pub fn map_cmd(a: MapArgs) -> Result<(), CliError> {
     if !a.no_png {
         plot::ensure_font()?;
     }
-    let jobs = a.jobs.map_or_else(
-        || std::thread::available_parallelism().map_or(1, |n| n.get()),
-        |j| j as usize,
-    );
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .map_err(|e| CliError::Io(format!("--jobs {jobs}: {e}")))?;
     let started = std::time::Instant::now();
-    let cells = pool.install(|| compute_map(&p, &cp, &grid, &cfg))?;
+    let (cells, jobs) = with_jobs(a.jobs.map(usize::from), || {
+        compute_map(&p, &cp, &grid, &cfg)
+    })?;
+    let cells = cells?;
     let wall = started.elapsed().as_secs_f64();
 
-    let stem = a
-        .model
-        .params
-        .as_ref()
-        .and_then(|p| p.file_stem())
-        .map_or("defaults".to_string(), |s| s.to_string_lossy().into_owned());
+    let stem = a.model.stem();
     let controller = cp.mode.clone();
     let suffix = match start {
         Start::Loaded => "",
@@ -254,10 +167,7 @@ pub fn map_cmd(a: MapArgs) -> Result<(), CliError> {
     let csv = a.out.join(format!("{base}.csv"));
     let mut comments = vec![format!(
         "drill_sim map: params {}, controller {controller}, {} cells",
-        a.model
-            .params
-            .as_ref()
-            .map_or("built-in defaults".to_string(), |p| p.display().to_string()),
+        a.model.describe(),
         cells.len()
     )];
     comments.extend(describe_config(&cfg));
@@ -337,26 +247,4 @@ pub fn map_cmd(a: MapArgs) -> Result<(), CliError> {
         println!("png: {}", png.display());
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn grids_parse_and_refuse_bad_ranges() {
-        assert_eq!(setpoint_grid("3:15:13").unwrap().0.len(), 13);
-        assert_eq!(setpoint_grid("3:15:13").unwrap().0[12], 15.0);
-        assert_eq!(setpoint_grid("2,4.5").unwrap().0, vec![2.0, 4.5]);
-        assert_eq!(setpoint_grid("6:6:1").unwrap().0, vec![6.0]);
-        assert!(setpoint_grid("5:3:2").unwrap_err().contains("greater"));
-        assert!(setpoint_grid("0,1").is_err());
-        assert!(non_negative_grid("0.2,-0.1")
-            .unwrap_err()
-            .contains("negative"));
-        assert!(non_negative_grid("0.4,0.2")
-            .unwrap_err()
-            .contains("increase"));
-        assert!(non_negative_grid("0:1").is_err());
-    }
 }

@@ -1,8 +1,8 @@
 //! The model from the command line: `--params FILE` and `-p NAME=VALUE` as the core's
 //! [`Model`] loads them, and the controller flags shared by every subcommand that simulates.
 
-use super::args::{ControllerArgs, ModelArgs};
-use super::CliError;
+use crate::args::{ControllerArgs, ModelArgs};
+use crate::error::CliError;
 use drill_core::params::Value;
 
 pub use drill_core::nodes::controller::NODE_NAME as CONTROLLER_NODE;

@@ -1,13 +1,33 @@
 //! `drill_sim params`: every declaration, as a table, Markdown or a complete params file.
 
-use super::args::{ParamsArgs, ParamsFormat};
-use super::model::{CONTROLLER_NODE, PLANT_NODE};
-use super::CliError;
+use crate::args::ModelArgs;
+use crate::error::CliError;
+use crate::model::{CONTROLLER_NODE, PLANT_NODE};
+use clap::{Args, ValueEnum};
 use drill_core::params::{fmt_bound, ParamSet, Range, Value};
 use std::io::{self, Write};
 
+#[derive(Debug, Args)]
+pub struct ParamsArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "table")]
+    pub format: ParamsFormat,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ParamsFormat {
+    /// Aligned text.
+    Table,
+    /// A Markdown table (the README's).
+    Markdown,
+    /// A complete params file with the current values.
+    Yaml,
+}
+
 pub fn params_cmd(a: ParamsArgs) -> Result<(), CliError> {
-    let model = super::model::load(&a.model)?;
+    let model = crate::model::load(&a.model)?;
     let mut out = String::new();
     let range = |r: Range| match r {
         Range::Any => "any".to_string(),

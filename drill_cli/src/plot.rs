@@ -4,7 +4,7 @@
 //! `$DRILL_SIM_FONT`, else DejaVu Sans from Debian's `fonts-dejavu-core` (`make setup` installs
 //! it when missing), else a few other usual places.
 
-use super::CliError;
+use crate::error::CliError;
 use drill_core::sim::{Cell, MapGrid, ScenarioRun};
 use plotters::coord::Shift;
 use plotters::prelude::*;

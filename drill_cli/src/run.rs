@@ -1,13 +1,71 @@
 //! `drill_sim run`: one simulated experiment to CSV, with a summary of its metrics.
 
-use super::args::RunArgs;
-use super::CliError;
+use crate::args::{ControllerArgs, IntegratorArg, ModelArgs};
+use crate::error::CliError;
+use crate::model;
+use crate::validators::{finite, non_negative, positive};
+use clap::Args;
 use drill_core::model::{BrakeCommand, DrillString, PlantParams};
 use drill_core::params::Value;
-use drill_core::sim::{simulate, write_csv, RunSpec, Sample};
-use drill_core::spectra::{amplitude_spectrum, stick_slip_severity, stick_time_fraction, Window};
+use drill_core::sim::map::STICK_THRESHOLD;
+use drill_core::sim::{simulate, window_metrics, write_csv, RunSpec, Sample};
 use std::fs::File;
 use std::io::{self, BufWriter};
+use std::path::PathBuf;
+
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub controller: ControllerArgs,
+    /// Speed setpoint [rad/s].
+    #[arg(long, default_value_t = 6.0, value_name = "RAD_PER_S", value_parser = finite)]
+    pub setpoint: f64,
+    /// Bit-rock friction coefficient μ [-] (default: bit_rock.friction_coefficient).
+    #[arg(long, value_name = "MU", value_parser = finite)]
+    pub mu: Option<f64>,
+    /// Weight on bit once loaded [N] (default: bit_rock.weight_on_bit).
+    #[arg(long, value_name = "NEWTON", value_parser = finite)]
+    pub wob: Option<f64>,
+    /// Time at which the weight on bit (the load) is applied [s]; no load if absent.
+    #[arg(long, value_name = "SECONDS", value_parser = non_negative)]
+    pub load_at: Option<f64>,
+    /// Simulated time [s].
+    #[arg(long, default_value_t = 60.0, value_name = "SECONDS", value_parser = positive)]
+    pub duration: f64,
+    /// Control and output period [s] (default: sim.dt).
+    #[arg(long, value_name = "SECONDS", value_parser = positive)]
+    pub dt: Option<f64>,
+    /// Integrator (default: sim.integrator).
+    #[arg(long, value_enum, value_name = "NAME")]
+    pub integrator: Option<IntegratorArg>,
+    /// Brake command `TIME:MODE:FORCE[:RAMP_TIME]` with MODE sudden, ramp or release
+    /// (repeatable), e.g. `--brake 10:sudden:1` or `--brake 10:ramp:1:3`.
+    #[arg(long, value_name = "SPEC")]
+    pub brake: Vec<String>,
+    /// Write the time series here (`-` for standard output).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Record one row per this many control periods.
+    #[arg(long, default_value_t = 1, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub record_every: u32,
+    /// Start of the window the summary metrics are computed over [s] (default: load time + 10 s,
+    /// or 20 s without load).
+    #[arg(long, value_name = "SECONDS", value_parser = non_negative)]
+    pub metrics_from: Option<f64>,
+    /// Print one `timing:` line on standard error: the wall time of the simulation alone (no
+    /// process start, parameter loading or file output) and its work, for benchmarks.
+    #[arg(long)]
+    pub timing: bool,
+    /// Simulate N times in this process, for benchmarks: the timing line gives the fastest and
+    /// the first (a fresh process's first runs also pay the kernel for mapping new memory).
+    /// Every repeat must give the same samples, bit for bit; the files and the summary are the
+    /// first run's.
+    #[arg(long, default_value_t = 1, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub repeat: u32,
+}
 
 pub fn parse_brake(spec: &str) -> Result<(f64, BrakeCommand), CliError> {
     let bad = |why: &str| CliError::Usage(format!("--brake '{spec}': {why}"));
@@ -38,8 +96,8 @@ pub fn parse_brake(spec: &str) -> Result<(f64, BrakeCommand), CliError> {
 }
 
 pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
-    let mut model = super::model::load(&a.model)?;
-    super::model::apply_controller_args(&mut model, &a.controller)?;
+    let mut model = model::load(&a.model)?;
+    model::apply_controller_args(&mut model, &a.controller)?;
     model.set_opt(
         "--mu",
         "bit_rock.friction_coefficient",
@@ -144,27 +202,15 @@ fn same_samples(a: &[Sample], b: &[Sample]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.bits() == y.bits())
 }
 
-/// The metrics of peers.md over the samples at and after `from`.
+/// The metrics of peers.md over the samples at and after `from`: the window metrics of the
+/// maps and scenarios, with their stick threshold.
 fn summarize(plant: &DrillString, spec: &RunSpec, samples: &[Sample], from: f64) -> String {
-    let window: Vec<&Sample> = samples.iter().filter(|s| s.t >= from).collect();
-    if window.len() < 4 {
+    let Some(m) = window_metrics(samples, from, f64::INFINITY, STICK_THRESHOLD) else {
         return format!(
             "metrics: window from {from} s is empty (run longer or pass --metrics-from)"
         );
-    }
-    let omega: Vec<f64> = window.iter().map(|s| s.omega_bit).collect();
-    let dt = window[1].t - window[0].t;
-    let (lo, hi) = omega
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &w| {
-            (l.min(w), h.max(w))
-        });
-    let mean = omega.iter().sum::<f64>() / omega.len() as f64;
-    let (f_peak, a_peak) = amplitude_spectrum(&omega, 1.0 / dt, Window::Hann).peak();
-    let peak_torque = window
-        .iter()
-        .map(|s| s.string_torque.abs())
-        .fold(0.0, f64::max);
+    };
+    let peak_torque = m.max_string_torque;
     let loaded = spec.load_at.is_some_and(|t| t <= from);
     let steady = plant.steady_string_torque(
         spec.setpoint,
@@ -181,13 +227,18 @@ fn summarize(plant: &DrillString, spec: &RunSpec, samples: &[Sample], from: f64)
         format!("peak |string torque| {peak_torque:.4} N m")
     };
     format!(
-        "window {from}..{} s: bit speed min {lo:.3} max {hi:.3} mean {mean:.3} rad/s (max {:.2}x setpoint)\n\
-         stick-slip severity (max-min)/(2 mean) = {:.3}; stick time (|w_bit| < 0.1 rad/s) = {:.1} %\n\
-         dominant frequency of w_bit (Hann, mean removed) = {f_peak:.3} Hz, amplitude {a_peak:.3} rad/s\n\
+        "window {from}..{} s: bit speed min {:.3} max {:.3} mean {:.3} rad/s (max {:.2}x setpoint)\n\
+         stick-slip severity (max-min)/(2 mean) = {:.3}; stick time (|w_bit| < {STICK_THRESHOLD} rad/s) = {:.1} %\n\
+         dominant frequency of w_bit (Hann, mean removed) = {:.3} Hz, amplitude {:.3} rad/s\n\
          {torque_line}",
         spec.duration,
-        hi / spec.setpoint,
-        stick_slip_severity(&omega),
-        100.0 * stick_time_fraction(&omega, 0.1),
+        m.omega_min,
+        m.omega_max,
+        m.omega_mean,
+        m.omega_max / spec.setpoint,
+        m.severity,
+        100.0 * m.stick_fraction,
+        m.dominant_frequency,
+        m.dominant_amplitude,
     )
 }

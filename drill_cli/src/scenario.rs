@@ -1,11 +1,13 @@
 //! `drill_sim scenario`: the five simulation scenarios of thesis Table 3.2 by name.
 
-use super::args::{ControllerArgs, ModelArgs};
-use super::plot;
-use super::CliError;
+use crate::args::{ControllerArgs, ModelArgs};
+use crate::error::CliError;
+use crate::model;
+use crate::plot;
+use crate::validators::positive;
+use clap::Args;
 use drill_core::sim::scenarios::{scenario, Feedback, LoadKind};
 use drill_core::sim::{run_scenario, write_csv, ScenarioConfig, SCENARIOS};
-use clap::Args;
 use rayon::prelude::*;
 use std::fs::File;
 use std::io::BufWriter;
@@ -61,15 +63,6 @@ pub struct ScenarioArgs {
     pub no_png: bool,
 }
 
-pub(crate) fn positive(s: &str) -> Result<f64, String> {
-    let v: f64 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(format!("'{s}' must be a finite number greater than zero"))
-    }
-}
-
 pub fn scenario_cmd(a: ScenarioArgs) -> Result<(), CliError> {
     if a.list {
         for s in &SCENARIOS {
@@ -93,8 +86,8 @@ pub fn scenario_cmd(a: ScenarioArgs) -> Result<(), CliError> {
             ))
         })?]
     };
-    let mut model = super::model::load(&a.model)?;
-    super::model::apply_controller_args(&mut model, &a.controller)?;
+    let mut model = model::load(&a.model)?;
+    model::apply_controller_args(&mut model, &a.controller)?;
     let p = model.plant_params();
     let cp = model.controller_params();
     if a.brake_force > p.brake_max_force && p.bit_rock_weight_on_bit <= 0.0 {

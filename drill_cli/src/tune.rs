@@ -1,20 +1,61 @@
 //! `drill_sim tune`: designs the gain schedule by the method of `control::tuning`, refines it
-//! by simulation, and checks it against the stiff-PI baseline.
+//! by simulation and checks it against the stiff-PI baseline ([`drill_core::sim::tune`]); this
+//! module holds the flags and the printing.
 
-use super::args::TuneArgs;
-use super::CliError;
-use drill_core::control::tuning::{
-    bin_conditions, candidate_grid, design_schedule, ranked_gains, Condition,
-};
-use drill_core::control::{ControllerParams, PidGains};
+use crate::args::ModelArgs;
+use crate::error::CliError;
+use crate::jobs::with_jobs;
+use crate::model;
+use clap::Args;
+use drill_core::control::ControllerParams;
 use drill_core::model::{DrillString, PlantParams};
-use drill_core::sim::map::{
-    compute_map, Cell, MapConfig, MapGrid, Start, StickSlipRule, DEFAULT_TRANSIENT,
+use drill_core::sim::map::{Cell, Start, StickSlipRule};
+use drill_core::sim::tune::{
+    check_schedule, linear_design, refine, RefineStep, Refinement, TuneGrid, SECONDS_PER_SEVERITY,
 };
-use drill_core::sim::scenarios::Settling;
+
+#[derive(Debug, Args)]
+pub struct TuneArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Friction coefficients of the design and check conditions.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "0.09,0.2,0.3,0.4",
+        value_name = "LIST"
+    )]
+    pub mu: Vec<f64>,
+    /// Setpoints [rad/s] of the design and check conditions.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "3,5,7,9,11,13,15",
+        value_name = "LIST"
+    )]
+    pub setpoints: Vec<f64>,
+    /// Derivative filter bandwidth N [1/s] of the designed PID (default: schedule.derivative_filter).
+    #[arg(long, value_name = "PER_SECOND")]
+    pub derivative_filter: Option<f64>,
+    /// Only design; skip the check by simulation.
+    #[arg(long, conflicts_with = "check_only")]
+    pub no_verify: bool,
+    /// Candidates per breakpoint tried in the simulated refinement.
+    #[arg(long, default_value_t = 6, value_name = "K")]
+    pub refine: usize,
+    /// Sweeps over the breakpoints in the refinement (it stops early when a sweep changes nothing).
+    #[arg(long, default_value_t = 2, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub passes: u32,
+    /// Only check the schedule the parameters hold; no design.
+    #[arg(long)]
+    pub check_only: bool,
+    /// Threads for the check (default: all cores).
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
+}
 
 pub fn tune_cmd(a: TuneArgs) -> Result<(), CliError> {
-    let model = super::model::load(&a.model)?;
+    let model = model::load(&a.model)?;
     let p = model.plant_params();
     let mut cp = model.controller_params();
     if let Some(n) = a.derivative_filter {
@@ -33,181 +74,72 @@ pub fn tune_cmd(a: TuneArgs) -> Result<(), CliError> {
         }
     }
     let (plant, _) = model.build();
-    let conditions: Vec<Condition> =
-        a.mu.iter()
-            .flat_map(|&mu| {
-                a.setpoints.iter().map(move |&omega| Condition {
-                    mu,
-                    omega,
-                    wob: p.bit_rock_weight_on_bit,
-                })
-            })
-            .collect();
-    if !a.check_only {
-        design(&plant, &conditions, &mut cp);
-        if !a.no_verify {
-            refine(&a, &p, &plant, &conditions, &mut cp)?;
+    let grid = TuneGrid {
+        mus: a.mu.clone(),
+        setpoints: a.setpoints.clone(),
+        wob: p.bit_rock_weight_on_bit,
+    };
+    // `--jobs 0` leaves the number of threads to rayon.
+    let (done, _) = with_jobs(a.jobs, || -> Result<(), CliError> {
+        if !a.check_only {
+            design(&plant, &grid, &mut cp);
+            if !a.no_verify {
+                let how = Refinement {
+                    candidates: a.refine,
+                    passes: a.passes,
+                };
+                refine(&p, &plant, &grid, how, &mut cp, print_step)?;
+            }
+            print_schedule(&cp);
         }
-        print_schedule(&cp);
-    }
-    if a.no_verify {
-        return Ok(());
-    }
-    check(&a, &p, &cp)
+        if a.no_verify {
+            return Ok(());
+        }
+        check(&p, &cp, &grid)
+    })?;
+    done
 }
 
-/// First stage: per breakpoint, the grid gains that damp the most linearised conditions.
-fn design(plant: &DrillString, conditions: &[Condition], cp: &mut ControllerParams) {
-    let candidates = candidate_grid(plant, cp.schedule_derivative_filter);
-    let design = design_schedule(plant, &cp.schedule_breakpoints, conditions, &candidates);
+/// First stage, printed: the linear design per breakpoint.
+fn design(plant: &DrillString, grid: &TuneGrid, cp: &mut ControllerParams) {
+    let conditions = grid.conditions();
+    let design = linear_design(plant, &conditions, cp);
     println!(
         "linear design: {} conditions (mu x setpoint), {} candidate gain sets, N = {} 1/s",
         conditions.len(),
-        candidates.len(),
+        design.candidates,
         cp.schedule_derivative_filter
     );
     println!(
         "{:>12} {:>8} {:>10} {:>10} {:>10} {:>15}",
         "TOB [N m]", "served", "kp", "ki", "kd", "worst Re(pole)"
     );
-    for (b, (g, abscissa, served)) in cp.schedule_breakpoints.iter().zip(&design) {
+    for (b, (g, abscissa, served)) in cp.schedule_breakpoints.iter().zip(&design.breakpoints) {
         println!(
             "{b:>12.4} {served:>8} {:>10.4} {:>10.4} {:>10.4} {abscissa:>15.4}",
             g.kp, g.ki, g.kd
         );
     }
-    for (i, (g, _, _)) in design.iter().enumerate() {
-        set_gains(cp, i, g);
-    }
 }
 
-fn set_gains(cp: &mut ControllerParams, i: usize, g: &PidGains) {
-    cp.schedule_kp[i] = g.kp;
-    cp.schedule_ki[i] = g.ki;
-    cp.schedule_kd[i] = g.kd;
-}
-
-/// Second stage: the linearisation ignores how the load arrives (a WOB step can stop the bit
-/// before any loop reacts), so for each breakpoint in turn try the best linear candidates in
-/// closed-loop simulation and keep whichever scores best. The candidates of a breakpoint are the
-/// best for its own conditions and the best for all of them (a set that suits every condition
-/// is what a switch between breakpoints needs); `--passes` repeats the sweep, since a change at
-/// one breakpoint moves the best choice at its neighbours.
-fn refine(
-    a: &TuneArgs,
-    p: &PlantParams,
-    plant: &DrillString,
-    conditions: &[Condition],
-    cp: &mut ControllerParams,
-) -> Result<(), CliError> {
-    let candidates = candidate_grid(plant, cp.schedule_derivative_filter);
-    let bins = bin_conditions(plant, &cp.schedule_breakpoints, conditions);
-    let overall = ranked_gains(plant, conditions, &candidates, a.refine);
-    let mut best = sim_score(a, p, cp)?;
-    println!("\nrefinement by simulation (score: unsettled start-ups, then stick-slip cells, then severity + (stall + settling time)/{SECONDS_PER_SEVERITY} s; both starts):");
-    println!("  linear design: {best}");
-    for pass in 1..=a.passes {
-        let before = best;
-        for (i, bin) in bins.iter().enumerate() {
-            let mut trials = ranked_gains(plant, bin, &candidates, a.refine);
-            for g in &overall {
-                if !trials.contains(g) {
-                    trials.push(*g);
-                }
-            }
-            for g in trials {
-                let mut trial = cp.clone();
-                set_gains(&mut trial, i, &g);
-                let score = sim_score(a, p, &trial)?;
-                if score.better_than(&best) {
-                    best = score;
-                    *cp = trial;
-                }
-            }
-            println!(
-                "  pass {pass}, breakpoint {i} ({} N m): kp {:.4} ki {:.4} kd {:.4} -> {}",
-                cp.schedule_breakpoints[i],
-                cp.schedule_kp[i],
-                cp.schedule_ki[i],
-                cp.schedule_kd[i],
-                best
-            );
+/// The refinement's progress, one line a step as it is taken.
+fn print_step(step: &RefineStep) {
+    match step {
+        RefineStep::Start(score) => {
+            println!("\nrefinement by simulation (score: unsettled start-ups, then stick-slip cells, then severity + (stall + settling time)/{SECONDS_PER_SEVERITY} s; both starts):");
+            println!("  linear design: {score}");
         }
-        if best == before {
-            break;
-        }
+        RefineStep::Breakpoint {
+            pass,
+            index,
+            breakpoint,
+            gains: g,
+            score,
+        } => println!(
+            "  pass {pass}, breakpoint {index} ({breakpoint} N m): kp {:.4} ki {:.4} kd {:.4} -> {score}",
+            g.kp, g.ki, g.kd
+        ),
     }
-    Ok(())
-}
-
-/// Simulated score of a schedule over the grid, both starts: start-ups that never settle first
-/// (a schedule must bring the unloaded string to speed), then stick-slip cells, then a cost
-/// that adds each cell's severity (capped at 10), the time its bit stalled at the load and its
-/// unloaded start-up's settling time, both over [`SECONDS_PER_SEVERITY`]: so that damping is
-/// bought neither with a start-up a driller would not wait for nor with long stalls. Lower is
-/// better.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Score {
-    /// Unloaded start-ups that never settle within the horizon (counted per cell).
-    unsettled: usize,
-    stick_slip: usize,
-    stalls: usize,
-    severity: f64,
-    stall_time: f64,
-    /// Summed and mean settling time of the cells' unloaded start-ups [s].
-    settle: f64,
-    settle_mean: f64,
-}
-
-/// Seconds of stall or of start-up settling that weigh as much as one unit of severity.
-const SECONDS_PER_SEVERITY: f64 = 10.0;
-
-impl Score {
-    fn cost(&self) -> f64 {
-        self.severity + (self.stall_time + self.settle) / SECONDS_PER_SEVERITY
-    }
-
-    fn better_than(&self, o: &Score) -> bool {
-        (self.unsettled, self.stick_slip) < (o.unsettled, o.stick_slip)
-            || ((self.unsettled, self.stick_slip) == (o.unsettled, o.stick_slip)
-                && self.cost() < o.cost() - 1e-9)
-    }
-}
-
-impl std::fmt::Display for Score {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "{} unsettled start-ups, {} stick-slip cells; {} stalls, {:.1} s in all; summed severity {:.3}; mean start-up settling {:.1} s",
-            self.unsettled, self.stick_slip, self.stalls, self.stall_time, self.severity, self.settle_mean
-        )
-    }
-}
-
-fn sim_score(a: &TuneArgs, p: &PlantParams, cp: &ControllerParams) -> Result<Score, CliError> {
-    let mut s = Score {
-        unsettled: 0,
-        stick_slip: 0,
-        stalls: 0,
-        severity: 0.0,
-        stall_time: 0.0,
-        settle: 0.0,
-        settle_mean: 0.0,
-    };
-    let mut n = 0;
-    for start in [Start::Loaded, Start::Rest] {
-        for c in run_grid(a, p, cp, start)? {
-            s.unsettled += usize::from(!c.settle.settled);
-            s.stick_slip += usize::from(c.stick_slip);
-            s.stalls += usize::from(c.stall_time > 0.0);
-            s.stall_time += c.stall_time;
-            s.severity += c.metrics.severity.min(10.0);
-            s.settle += c.settle.time;
-            n += 1;
-        }
-    }
-    s.settle_mean = s.settle / n.max(1) as f64;
-    Ok(s)
 }
 
 fn print_schedule(cp: &ControllerParams) {
@@ -229,87 +161,43 @@ fn print_schedule(cp: &ControllerParams) {
     );
 }
 
-fn run_grid(
-    a: &TuneArgs,
-    p: &PlantParams,
-    cp: &ControllerParams,
-    start: Start,
-) -> Result<Vec<Cell>, CliError> {
-    let grid = MapGrid {
-        setpoints: a.setpoints.clone(),
-        mus: a.mu.clone(),
-        wobs: vec![p.bit_rock_weight_on_bit],
-        brake_forces: None,
-    };
-    let cfg = MapConfig {
-        start,
-        settling: Settling::default(),
-        transient: DEFAULT_TRANSIENT,
-        window: 40.0,
-        rule: StickSlipRule::default(),
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.jobs.unwrap_or(0))
-        .build()
-        .map_err(|e| CliError::Io(e.to_string()))?;
-    Ok(pool.install(|| compute_map(p, cp, &grid, &cfg))?)
-}
-
-/// Where does the stiff PI stick and slip, and does the schedule in `cp` cure it?
-fn check(a: &TuneArgs, p: &PlantParams, cp: &ControllerParams) -> Result<(), CliError> {
-    let stiff = ControllerParams {
-        mode: "stiff_pi".into(),
-        ..cp.clone()
-    };
-    let ours = ControllerParams {
-        mode: "gain_scheduled".into(),
-        ..cp.clone()
-    };
+/// Where does the stiff PI stick and slip, and does the schedule in `cp` cure it? Printed.
+fn check(p: &PlantParams, cp: &ControllerParams, grid: &TuneGrid) -> Result<(), CliError> {
     println!(
         "\ncheck by simulation ({}):",
         StickSlipRule::default().describe()
     );
     for start in [Start::Loaded, Start::Rest] {
-        let base = run_grid(a, p, &stiff, start)?;
-        let mine = run_grid(a, p, &ours, start)?;
+        let c = check_schedule(p, cp, grid, start)?;
         let label = |c: &Cell| format!("(w {} rad/s, mu {})", c.setpoint, c.mu);
-        let sick: Vec<usize> = (0..base.len()).filter(|&i| base[i].stick_slip).collect();
-        let cured = sick.iter().filter(|&&i| !mine[i].stick_slip).count();
-        let still: Vec<String> = sick
-            .iter()
-            .filter(|&&i| mine[i].stick_slip)
-            .map(|&i| label(&mine[i]))
-            .collect();
-        let new: Vec<String> = (0..mine.len())
-            .filter(|&i| mine[i].stick_slip && !base[i].stick_slip)
-            .map(|i| label(&mine[i]))
-            .collect();
-        let share = if sick.is_empty() {
-            100.0
-        } else {
-            100.0 * cured as f64 / sick.len() as f64
-        };
-        let stalled: Vec<String> = sick
-            .iter()
-            .filter(|&&i| !mine[i].stick_slip && mine[i].stall_time > 0.0)
-            .map(|&i| format!("{} {:.1} s", label(&mine[i]), mine[i].stall_time))
-            .collect();
-        let list = |v: Vec<String>| {
+        let labels = |v: Vec<&Cell>| {
             if v.is_empty() {
                 "none".to_string()
             } else {
-                v.join(" ")
+                v.into_iter().map(label).collect::<Vec<_>>().join(" ")
             }
         };
+        let stalled: Vec<String> = c
+            .cured_but_stalled()
+            .into_iter()
+            .map(|m| format!("{} {:.1} s", label(m), m.stall_time))
+            .collect();
+        let sick = c.sick().len();
         println!(
-            "  {:<7} stiff_pi sticks and slips in {}/{} cells; gain_scheduled cures {cured}/{} ({share:.0} %); still: {}; new: {}; cured but stalled at the load: {}",
+            "  {:<7} stiff_pi sticks and slips in {}/{} cells; gain_scheduled cures {}/{} ({:.0} %); still: {}; new: {}; cured but stalled at the load: {}",
             start.name(),
-            sick.len(),
-            base.len(),
-            sick.len(),
-            list(still),
-            list(new),
-            list(stalled),
+            sick,
+            c.stiff_pi.len(),
+            c.cured().len(),
+            sick,
+            c.cured_share(),
+            labels(c.still()),
+            labels(c.new_cells()),
+            if stalled.is_empty() {
+                "none".to_string()
+            } else {
+                stalled.join(" ")
+            },
         );
     }
     Ok(())

@@ -6,8 +6,7 @@ use drill_core::model::PlantParams;
 use drill_core::nodes::Model;
 use drill_core::params::Value;
 use drill_core::sim::sweep::{
-    csv_row, rad_per_s, run_sweep, write_sweep_csv, BrakeMode, SweepConfig, SweepError,
-    CSV_HEADER,
+    csv_row, rad_per_s, run_sweep, write_sweep_csv, BrakeMode, SweepConfig, SweepError, CSV_HEADER,
 };
 use drill_core::sim::StickSlipRule;
 use std::path::Path;
@@ -17,12 +16,20 @@ use std::path::Path;
 fn lab_rig(sample_rate: f64) -> (PlantParams, ControllerParams) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../params/lab_rig.yaml");
     let mut m = Model::load(Some(&path), &[], "--param").unwrap();
-    m.set("--controller", "controller.mode", Value::Str("open_loop".into()))
-        .unwrap();
+    m.set(
+        "--controller",
+        "controller.mode",
+        Value::Str("open_loop".into()),
+    )
+    .unwrap();
     m.set("--dt", "sim.dt", Value::Double(1.0 / sample_rate))
         .unwrap();
-    m.set("--integrator", "sim.integrator", Value::Str("rodas4".into()))
-        .unwrap();
+    m.set(
+        "--integrator",
+        "sim.integrator",
+        Value::Str("rodas4".into()),
+    )
+    .unwrap();
     (m.plant_params(), m.controller_params())
 }
 
@@ -156,7 +163,9 @@ fn the_csv_has_the_header_and_one_row_per_case_with_its_brake_columns() {
     let text = String::from_utf8(out).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines[0], "# first");
-    assert!(lines[1].starts_with("# brake: none; sudden 1 N at 2 s; ramp 0 -> 1 N from 2 s over 7 s."));
+    assert!(
+        lines[1].starts_with("# brake: none; sudden 1 N at 2 s; ramp 0 -> 1 N from 2 s over 7 s.")
+    );
     assert_eq!(lines[2], CSV_HEADER);
     assert_eq!(lines.len(), 3 + cases.len());
     let header: Vec<&str> = CSV_HEADER.split(',').collect();

@@ -15,7 +15,13 @@ fn field() -> (PlantParams, ControllerParams) {
     (m.plant_params(), m.controller_params())
 }
 
-fn score(unsettled: usize, stick_slip: usize, severity: f64, stall_time: f64, settle: f64) -> Score {
+fn score(
+    unsettled: usize,
+    stick_slip: usize,
+    severity: f64,
+    stall_time: f64,
+    settle: f64,
+) -> Score {
     Score {
         unsettled,
         stick_slip,
@@ -58,7 +64,10 @@ fn conditions_run_mu_by_mu_over_the_setpoints() {
     assert_eq!(c[2], (0.2, 13.0, 1000.0));
     assert_eq!(c[3], (0.3, 5.0, 1000.0));
     let m = grid.map_grid();
-    assert_eq!((m.mus, m.setpoints, m.wobs), (grid.mus, grid.setpoints, vec![1000.0]));
+    assert_eq!(
+        (m.mus, m.setpoints, m.wobs),
+        (grid.mus, grid.setpoints, vec![1000.0])
+    );
 }
 
 #[test]
@@ -90,18 +99,44 @@ fn refinement_reports_every_breakpoint_and_never_loses_to_the_linear_design() {
     assert_eq!(start, sim_score(&p, &linear(&p, &grid), &grid).unwrap());
     assert_eq!(steps.len(), 1 + cp.schedule_breakpoints.len());
     for (i, step) in steps[1..].iter().enumerate() {
-        let RefineStep::Breakpoint { pass, index, breakpoint, .. } = *step else {
+        let RefineStep::Breakpoint {
+            pass,
+            index,
+            breakpoint,
+            ..
+        } = *step
+        else {
             panic!("step {step:?}")
         };
-        assert_eq!((pass, index, breakpoint), (1, i, cp.schedule_breakpoints[i]));
+        assert_eq!(
+            (pass, index, breakpoint),
+            (1, i, cp.schedule_breakpoints[i])
+        );
     }
-    let RefineStep::Breakpoint { score: last, gains, index, .. } = steps[steps.len() - 1] else {
+    let RefineStep::Breakpoint {
+        score: last,
+        gains,
+        index,
+        ..
+    } = steps[steps.len() - 1]
+    else {
         unreachable!()
     };
     assert_eq!(best, last);
-    assert_eq!((gains.kp, gains.ki, gains.kd), (cp.schedule_kp[index], cp.schedule_ki[index], cp.schedule_kd[index]));
+    assert_eq!(
+        (gains.kp, gains.ki, gains.kd),
+        (
+            cp.schedule_kp[index],
+            cp.schedule_ki[index],
+            cp.schedule_kd[index]
+        )
+    );
     assert!(!start.better_than(&best), "{start} beat {best}");
-    assert_eq!(best, sim_score(&p, &cp, &grid).unwrap(), "the schedule kept is not the one scored");
+    assert_eq!(
+        best,
+        sim_score(&p, &cp, &grid).unwrap(),
+        "the schedule kept is not the one scored"
+    );
 }
 
 /// The linear design alone, for the refinement's starting score.
@@ -123,7 +158,11 @@ fn the_field_schedule_cures_the_stiff_pi_from_rest() {
     let c = check_schedule(&p, &cp, &grid, Start::Rest).unwrap();
     assert_eq!(c.start, Start::Rest);
     assert_eq!((c.stiff_pi.len(), c.scheduled.len()), (2, 2));
-    assert_eq!(c.sick(), vec![0, 1], "the stiff PI should stick and slip in every cell");
+    assert_eq!(
+        c.sick(),
+        vec![0, 1],
+        "the stiff PI should stick and slip in every cell"
+    );
     assert_eq!(c.cured().len(), 2);
     assert!(c.still().is_empty() && c.new_cells().is_empty());
     assert_eq!(c.cured_share(), 100.0);

@@ -6,8 +6,7 @@
 //! (the caller picks its size) and come back in case order, so the result, and the CSV written
 //! from it, do not depend on how many threads computed them.
 
-use super::map::{window_metrics, Metrics, StickSlipRule};
-use super::run::{simulate, RunSpec, SimError};
+use super::{simulate, window_metrics, Metrics, RunSpec, SimError, StickSlipRule};
 use crate::control::{ControlStack, ControllerParams};
 use crate::model::{BrakeCommand, DrillString, PlantParams};
 use rayon::prelude::*;
@@ -88,7 +87,9 @@ pub struct SweepConfig {
 pub enum SweepError {
     #[error("brake force {force} N exceeds brake.max_force {max} N")]
     BrakeOverLimit { force: f64, max: f64 },
-    #[error("the metrics window from {from} s must start before the end of the run ({duration} s)")]
+    #[error(
+        "the metrics window from {from} s must start before the end of the run ({duration} s)"
+    )]
     WindowAfterEnd { from: f64, duration: f64 },
     #[error("sample rate {rate} Hz is above 1/sim.dt = {max} Hz")]
     SampleRateTooHigh { rate: f64, max: f64 },
@@ -240,7 +241,8 @@ pub fn run_sweep(
 }
 
 /// The columns of the sweep's CSV.
-pub const CSV_HEADER: &str = "rpm,setpoint,brake,brake_force,brake_at,ramp_time,window_from,window_to,\
+pub const CSV_HEADER: &str =
+    "rpm,setpoint,brake,brake_force,brake_at,ramp_time,window_from,window_to,\
 omega_mean,omega_min,omega_max,severity,stick_fraction,dominant_frequency,dominant_amplitude,\
 rotary_frequency,max_motor_torque,max_string_torque,stick_slip";
 

@@ -7,8 +7,7 @@
 //! with any number of threads.
 
 use super::map::{compute_map, Cell, MapConfig, MapGrid, Start, StickSlipRule, DEFAULT_TRANSIENT};
-use super::run::SimError;
-use super::Settling;
+use super::{Settling, SimError};
 use crate::control::tuning::{
     bin_conditions, candidate_grid, design_schedule, ranked_gains, Condition,
 };
@@ -151,7 +150,11 @@ impl fmt::Display for Score {
 }
 
 /// The [`Score`] of the controller `cp` over `grid`, loaded start first, then from rest.
-pub fn sim_score(p: &PlantParams, cp: &ControllerParams, grid: &TuneGrid) -> Result<Score, SimError> {
+pub fn sim_score(
+    p: &PlantParams,
+    cp: &ControllerParams,
+    grid: &TuneGrid,
+) -> Result<Score, SimError> {
     let loaded = run_grid(p, cp, grid, Start::Loaded)?;
     let rest = run_grid(p, cp, grid, Start::Rest)?;
     Ok(Score::of(loaded.iter().chain(&rest)))
