@@ -4,6 +4,7 @@
 
 use super::node::{type_name, RosNode, StartError};
 use super::qos;
+use super::topics;
 use drill_bag::metadata::Qos;
 use drill_bag::{BagWriter, TopicInfo};
 use drill_core::params::ParamSet;
@@ -31,38 +32,35 @@ enum Kind {
     Clock,
 }
 
-/// The topics of the drill graph (README "The ROS 2 graph") and their types; `latched` topics
-/// are transient-local, which a subscriber must match to get the current value.
-const KNOWN: &[(&str, Kind, bool)] = &[
-    ("/joint_states", Kind::JointState, false),
-    ("/drill/torque_on_bit", Kind::TorqueOnBit, false),
-    ("/drill/string_torsion", Kind::StringTorsion, false),
-    ("/drill/weight_on_bit", Kind::Float64, false),
-    ("/drill/spectrum/bit_speed", Kind::Spectrum, false),
-    ("/drill/spectrum/string_torsion", Kind::Spectrum, false),
-    ("/drill/speed_setpoint", Kind::Float64, false),
-    ("/drill/wob_command", Kind::Float64, false),
-    ("/drill/armature_voltage", Kind::Float64, false),
-    ("/drill/wob_applied", Kind::Float64, false),
-    ("/drill/active_schedule", Kind::String, true),
-    ("/drill/safety", Kind::SafetyState, true),
-    ("/clock", Kind::Clock, false),
-];
+impl Kind {
+    /// The message type the recorder decodes a topic of the table as.
+    fn of(type_name: &str) -> Option<Kind> {
+        Some(match type_name {
+            "sensor_msgs/msg/JointState" => Kind::JointState,
+            "drill_msgs/msg/TorqueOnBit" => Kind::TorqueOnBit,
+            "drill_msgs/msg/StringTorsion" => Kind::StringTorsion,
+            "drill_msgs/msg/Spectrum" => Kind::Spectrum,
+            "drill_msgs/msg/SafetyState" => Kind::SafetyState,
+            "std_msgs/msg/Float64" => Kind::Float64,
+            "std_msgs/msg/String" => Kind::String,
+            "rosgraph_msgs/msg/Clock" => Kind::Clock,
+            _ => return None,
+        })
+    }
+}
 
-/// What `drill_bag record` records without topic arguments: the streams, not the latched
-/// schedule or /clock (which replay regenerates).
-pub const DEFAULT_TOPICS: &[&str] = &[
-    "/joint_states",
-    "/drill/torque_on_bit",
-    "/drill/string_torsion",
-    "/drill/weight_on_bit",
-    "/drill/spectrum/bit_speed",
-    "/drill/spectrum/string_torsion",
-    "/drill/speed_setpoint",
-    "/drill/wob_command",
-    "/drill/armature_voltage",
-    "/drill/wob_applied",
-];
+/// A topic of the graph's table (`topics.yaml`) with the type it is recorded as; latched
+/// topics are transient-local, which a subscriber must match to get the current value.
+fn known(name: &str) -> Option<(Kind, bool)> {
+    let t = topics::find(name)?;
+    Some((Kind::of(t.type_name)?, t.qos == topics::QosKind::Latched))
+}
+
+/// What `drill_bag record` records without topic arguments: the table's `record` topics (the
+/// streams and the safety state, not the latched schedule or /clock, which replay regenerates).
+pub fn default_topics() -> impl Iterator<Item = &'static str> {
+    topics::TOPICS.iter().filter(|t| t.record).map(|t| t.name)
+}
 
 /// Messages whose header stamp becomes the MCAP publish time: the plant stamps with simulated
 /// time, which replay and analysis need beside the wall-clock receive time.
@@ -155,7 +153,7 @@ fn tap<T: Recorded>(
 }
 
 fn open_tap(n: &mut RosNode, bag: &mut BagWriter, name: &str) -> Result<Tap, StartError> {
-    let Some(&(_, kind, latched)) = KNOWN.iter().find(|(t, _, _)| *t == name) else {
+    let Some((kind, latched)) = known(name) else {
         return Err(unknown(name));
     };
     match kind {
@@ -174,7 +172,7 @@ fn open_tap(n: &mut RosNode, bag: &mut BagWriter, name: &str) -> Result<Tap, Sta
 pub fn check_topics(topics: &[String]) -> Result<(), StartError> {
     match topics
         .iter()
-        .find(|t| !KNOWN.iter().any(|(k, _, _)| k == t))
+        .find(|t| known(t).is_none())
     {
         Some(t) => Err(unknown(t)),
         None => Ok(()),
@@ -182,7 +180,7 @@ pub fn check_topics(topics: &[String]) -> Result<(), StartError> {
 }
 
 fn unknown(name: &str) -> StartError {
-    let known: Vec<&str> = KNOWN.iter().map(|(t, _, _)| *t).collect();
+    let known: Vec<&str> = topics::TOPICS.iter().map(|t| t.name).collect();
     StartError(format!(
         "unknown topic {name}: drill_bag records only the drill graph's topics ({})",
         known.join(", ")
@@ -304,7 +302,7 @@ where
 }
 
 fn open_outlet(n: &mut RosNode, name: &str) -> Result<Outlet, StartError> {
-    let Some(&(_, kind, latched)) = KNOWN.iter().find(|(t, _, _)| *t == name) else {
+    let Some((kind, latched)) = known(name) else {
         return Err(unknown(name));
     };
     match kind {
@@ -359,7 +357,7 @@ pub fn play(
         outlets.insert(t.clone(), open_outlet(&mut n, t)?);
     }
     let clock = if o.clock {
-        Some(open_outlet(&mut n, "/clock")?)
+        Some(open_outlet(&mut n, topics::CLOCK.name)?)
     } else {
         None
     };

@@ -17,6 +17,7 @@
 
 use super::node::{RosNode, StartError};
 use super::qos;
+use super::topics;
 use drill_core::control::{ControlStack, ControllerParams, Sensors};
 use drill_core::model::{DrillString, PlantParams};
 use drill_core::nodes::controller::{param_set, ControllerNodeParams, NODE_NAME, READ_ONLY};
@@ -97,14 +98,14 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
 
     let s = qos::stream();
     let joint_states: Subscription<JointState> =
-        n.subscription::<JointState>("joint_states", &s)?;
+        n.subscription::<JointState>(topics::JOINT_STATES.relative(), &s)?;
     let setpoint_in: Subscription<Float64> =
-        n.subscription::<Float64>("drill/speed_setpoint", &s)?;
-    let wob_in: Subscription<Float64> = n.subscription::<Float64>("drill/wob_command", &s)?;
-    let voltage_out: Publisher<Float64> = n.publisher::<Float64>("drill/armature_voltage", &s)?;
-    let wob_out: Publisher<Float64> = n.publisher::<Float64>("drill/wob_applied", &s)?;
+        n.subscription::<Float64>(topics::DRILL_SPEED_SETPOINT.relative(), &s)?;
+    let wob_in: Subscription<Float64> = n.subscription::<Float64>(topics::DRILL_WOB_COMMAND.relative(), &s)?;
+    let voltage_out: Publisher<Float64> = n.publisher::<Float64>(topics::DRILL_ARMATURE_VOLTAGE.relative(), &s)?;
+    let wob_out: Publisher<Float64> = n.publisher::<Float64>(topics::DRILL_WOB_APPLIED.relative(), &s)?;
     let schedule_out: Publisher<RosString> =
-        n.publisher("drill/active_schedule", &qos::latched())?;
+        n.publisher(topics::DRILL_ACTIVE_SCHEDULE.relative(), &qos::latched())?;
     let _ = schedule_out.publish(RosString {
         data: describe(&cp, &stack),
     });

@@ -12,6 +12,7 @@ pub mod plant_node;
 pub mod qos;
 pub mod security;
 pub mod spectrum_node;
+pub mod topics;
 
 pub use args::RosArgs;
 pub use env::{DiscoveryRange, RosEnv};

@@ -22,6 +22,7 @@
 
 use super::node::{RosNode, StartError};
 use super::qos;
+use super::topics;
 use drill_core::model::{BrakeCommand, PlantParams};
 use drill_core::nodes::plant::{param_set, PlantNodeParams, NODE_NAME, READ_ONLY};
 use drill_core::safety::{check_wob, Limits, Protection, Supervisor};
@@ -53,18 +54,18 @@ struct Io {
 
 fn open(n: &mut RosNode, clock: bool) -> Result<Io, StartError> {
     let s = qos::stream();
-    let joint_states = n.publisher::<JointState>("joint_states", &s)?;
-    let tob = n.publisher::<TorqueOnBit>("drill/torque_on_bit", &s)?;
-    let torsion = n.publisher::<StringTorsion>("drill/string_torsion", &s)?;
-    let wob = n.publisher::<Float64>("drill/weight_on_bit", &s)?;
+    let joint_states = n.publisher::<JointState>(topics::JOINT_STATES.relative(), &s)?;
+    let tob = n.publisher::<TorqueOnBit>(topics::DRILL_TORQUE_ON_BIT.relative(), &s)?;
+    let torsion = n.publisher::<StringTorsion>(topics::DRILL_STRING_TORSION.relative(), &s)?;
+    let wob = n.publisher::<Float64>(topics::DRILL_WEIGHT_ON_BIT.relative(), &s)?;
     let clock = if clock {
-        Some(n.publisher::<Clock>("/clock", &qos::clock())?)
+        Some(n.publisher::<Clock>(topics::CLOCK.name, &qos::clock())?)
     } else {
         None
     };
-    let voltage = n.subscription::<Float64>("drill/armature_voltage", &s)?;
-    let wob_in = n.subscription::<Float64>("drill/wob_applied", &s)?;
-    let srv = n.resolve("drill/trigger_brake");
+    let voltage = n.subscription::<Float64>(topics::DRILL_ARMATURE_VOLTAGE.relative(), &s)?;
+    let wob_in = n.subscription::<Float64>(topics::DRILL_WOB_APPLIED.relative(), &s)?;
+    let srv = n.resolve(topics::DRILL_TRIGGER_BRAKE.relative());
     let brake = n
         .node
         .create_server(
@@ -75,8 +76,8 @@ fn open(n: &mut RosNode, clock: bool) -> Result<Io, StartError> {
             qos::services(),
         )
         .map_err(err("trigger_brake"))?;
-    let safety = n.publisher::<SafetyState>("drill/safety", &qos::latched())?;
-    let srv = n.resolve("drill/reset_trip");
+    let safety = n.publisher::<SafetyState>(topics::DRILL_SAFETY.relative(), &qos::latched())?;
+    let srv = n.resolve(topics::DRILL_RESET_TRIP.relative());
     let reset = n
         .node
         .create_server(

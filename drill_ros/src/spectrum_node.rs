@@ -15,6 +15,7 @@
 
 use super::node::{RosNode, StartError};
 use super::qos;
+use super::topics;
 use drill_core::nodes::spectrum::{param_set, SpectrumParams, NODE_NAME, READ_ONLY};
 use drill_core::spectra::SlidingWindow;
 use drill_msgs::builtin_interfaces::msg::Time;
@@ -62,13 +63,13 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     // Deep reader queues: a spectrum needs every sample, and a burst (a replay at speed, or a
     // writer's resend of the samples sent before this reader matched it) must not overflow.
     let s = qos::stream().history(ros2_client::qos::History::KeepLast { depth: 10_000 });
-    let js: Subscription<JointState> = n.subscription::<JointState>("joint_states", &s)?;
+    let js: Subscription<JointState> = n.subscription::<JointState>(topics::JOINT_STATES.relative(), &s)?;
     let tor: Subscription<StringTorsion> =
-        n.subscription::<StringTorsion>("drill/string_torsion", &s)?;
+        n.subscription::<StringTorsion>(topics::DRILL_STRING_TORSION.relative(), &s)?;
     let s = qos::spectra();
-    let out_bit: Publisher<Spectrum> = n.publisher::<Spectrum>("drill/spectrum/bit_speed", &s)?;
+    let out_bit: Publisher<Spectrum> = n.publisher::<Spectrum>(topics::DRILL_SPECTRUM_BIT_SPEED.relative(), &s)?;
     let out_tor: Publisher<Spectrum> =
-        n.publisher::<Spectrum>("drill/spectrum/string_torsion", &s)?;
+        n.publisher::<Spectrum>(topics::DRILL_SPECTRUM_STRING_TORSION.relative(), &s)?;
     let len = |p: &SpectrumParams| p.window_length as usize;
     let (mut bit, mut torsion) = (SlidingWindow::new(len(&sp)), SlidingWindow::new(len(&sp)));
     let mut dropped = 0u64;

@@ -11,6 +11,7 @@ from collections import Counter
 from pathlib import Path
 
 from conftest import BIN, ROOT, spin_until
+from drill_experiments.live import topics
 from drill_experiments.live.topics import (JOINT_STATES, SPECTRUM_BIT_SPEED, STRING_TORSION,
                                           TORQUE_ON_BIT, WEIGHT_ON_BIT)
 
@@ -18,7 +19,8 @@ FIELD = str(ROOT / "params/field.yaml")
 PLANT_TOPICS = {JOINT_STATES: "sensor_msgs/msg/JointState",
                 TORQUE_ON_BIT: "drill_msgs/msg/TorqueOnBit",
                 STRING_TORSION: "drill_msgs/msg/StringTorsion",
-                WEIGHT_ON_BIT: "std_msgs/msg/Float64"}
+                WEIGHT_ON_BIT: "std_msgs/msg/Float64",
+                topics.SAFETY: "drill_msgs/msg/SafetyState"}
 TOPIC_LINE = re.compile(r"Topic: (\S+) \| Type: (\S+) \| Count: (\d+) \| Serialization Format: cdr")
 
 
@@ -76,7 +78,9 @@ def test_a_recorded_bag_reads_the_same_in_rosbags_mcap_and_metadata(graph, node,
     assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
     assert meta["relative_file_paths"] == ["bag_0.mcap"]
     by_meta = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
-    assert len(by_meta) == 10, by_meta  # the default topics, recorded or not
+    # The default topics (the table's `record` ones, the safety state among them), recorded or not.
+    assert set(by_meta) == {t.name for t in topics.TOPICS.values() if t.record}, by_meta
+    assert topics.SAFETY in by_meta, by_meta
     assert all(by_meta[t] > 0 for t in PLANT_TOPICS), by_meta
     assert sum(by_meta.values()) == meta["message_count"] == meta["files"][0]["message_count"]
 

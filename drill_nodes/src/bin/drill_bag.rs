@@ -27,7 +27,7 @@ enum Command {
         /// The bag directory to create; it must not exist.
         #[arg(short, long)]
         output: PathBuf,
-        /// Topics to record (default: every drill stream and /joint_states).
+        /// Topics to record (default: the `record` topics of drill_ros/topics.yaml: every stream and the safety state).
         topics: Vec<String>,
         /// Start a new .mcap file every this many seconds of recording (as `ros2 bag record -d`).
         #[arg(short = 'd', long, value_parser = positive_seconds)]
@@ -79,10 +79,7 @@ fn main() -> ExitCode {
             max_bag_size,
         } => {
             let topics = if topics.is_empty() {
-                bag_node::DEFAULT_TOPICS
-                    .iter()
-                    .map(|t| t.to_string())
-                    .collect()
+                bag_node::default_topics().map(str::to_string).collect()
             } else {
                 topics
             };
