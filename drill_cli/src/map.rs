@@ -156,7 +156,7 @@ pub fn map_cmd(a: MapArgs) -> Result<(), CliError> {
     let wall = started.elapsed().as_secs_f64();
 
     let stem = a.model.stem();
-    let controller = cp.mode.clone();
+    let controller = cp.mode;
     let suffix = match start {
         Start::Loaded => "",
         Start::Rest => "_rest",
