@@ -42,6 +42,8 @@ SETPOINT = 8.0     # rad/s, well inside the rig's limits
 MOVED = 3.0        # rad/s: the top drive has answered a setpoint
 AT_REST = 0.5      # rad/s: it has not
 WINDOW = 4.0       # s each probe publishes or waits for a reply
+BRAKE_ON = "Sudden { force: 1.0 }"  # the plant's name for the probe's brake command
+RELEASED = "Release"                # and for its release
 
 
 def readme_block() -> list[str]:
@@ -185,6 +187,16 @@ def brakes(log: str) -> int:
     return len(re.findall(r"\]: brake: ", log))
 
 
+def brake_lines(log: str) -> list[str]:
+    """What follows "brake: " in each of the plant's brake lines: the command it applied and the
+    plant's time ("Sudden { force: 1.0 } at t = 12.345 s"), word for word its reply's message."""
+    return re.findall(r"\]: brake: (.*)$", log, re.M)
+
+
+def command(line: str) -> str:
+    return line.rsplit(" at t = ", 1)[0]
+
+
 def setpoint_had_no_effect(s, who, events):
     """After a refused probe the top drive stayed at rest all the while it was publishing."""
     w = s["watch"]
@@ -218,19 +230,33 @@ def operator_setpoint(s, value, until, attempts=6):
 
 
 def operator_brake(s, *extra, attempts=6):
-    """The operator's brake call (`extra` = ("release",) to release) through the probe until
-    one is answered: a fresh secured client is now and then matched without its request
-    arriving, as a writer is (operator_setpoint), so a new probe is tried, at most `attempts`
-    times. Returns the plant's brake-line count just before the answered call and its reply."""
+    """The operator's brake call (`extra` = ("release",) to release) through the probe until one
+    is answered, judged by the brake's state, not by counting calls. One call can deliver more
+    than one request, and the plant serves each: drill_probe asks at once and again every second
+    until a reply arrives, and a request unanswered after a second is not lost. A fresh secured
+    writer is matched as soon as discovery names the plant's reader, before the key exchange
+    that lets the plant read what it sends; reliable delivery then brings the first request
+    along with the second (two brake lines with the same plant time, one reply). Every request
+    asks for the same state, so a repeat is harmless and so is a fresh probe after an unanswered
+    one: the answered call's own line must be in the plant's log, and every brake line since
+    the first attempt must apply the command asked for (a sudden 1 N brake, or a release).
+    Returns those lines and the reply."""
+    want = RELEASED if extra == ("release",) else BRAKE_ON
+    before = len(brake_lines(s["plant_log"]()))
     tried = []
     for _ in range(attempts):
-        n0 = brakes(s["plant_log"]())
         ev = probe(s["keystore"], "/drill/operator", "brake", str(WINDOW), *extra)
         tried.append(ev)
         reply = last(ev, "reply")
         if reply:
             assert reply["success"], ev
-            return n0, reply
+            # The plant logs a request before it answers it.
+            applied = brake_lines(s["plant_log"]())[before:]
+            assert reply["message"] in applied, (reply, applied)
+            assert {command(a) for a in applied} == {want}, (want, applied)
+            # A probe asks at most once a second: more lines than that is the plant's doing.
+            assert len(applied) <= len(tried) * (int(WINDOW) + 1), (applied, tried)
+            return applied, reply
     raise AssertionError((extra, tried, s["plant_log"]()))
 
 
@@ -247,9 +273,11 @@ def operator_control(s, brake_too=True):
     moves the top drive and works the brake; then puts both back."""
     operator_setpoint(s, SETPOINT, lambda xs: xs and max(abs(x) for x in xs) > MOVED)
     if brake_too:
-        n0, _ = operator_brake(s)
-        assert brakes(s["plant_log"]()) == n0 + 1, s["plant_log"]()
+        operator_brake(s)
+        # The brake is applied: the plant's latest brake command is the operator's.
+        assert command(brake_lines(s["plant_log"]())[-1]) == BRAKE_ON, s["plant_log"]()
         operator_brake(s, "release")
+        assert command(brake_lines(s["plant_log"]())[-1]) == RELEASED, s["plant_log"]()
     # Back to rest for the next case.
     operator_setpoint(s, 0.0, lambda xs: xs and abs(xs[-1]) < AT_REST / 2)
 
@@ -340,7 +368,7 @@ def test_enforce_names_a_missing_file_and_a_plain_build_refuses_security(keystor
     r = subprocess.run([str(SEC / "drill_plant"), "--ros-args", "--params-file", LAB, "--enclave",
                         "/drill/plant"], env=sec_env(ks), capture_output=True, text=True, timeout=30)
     assert r.returncode == 2 and "enclaves/drill/plant/permissions.p7s" in r.stderr, r.stderr
-    # The default build's participant code is the nodes' (drill_core::ros::security::participant).
+    # The default build's participant code is the nodes' (drill_ros::security::participant).
     r = subprocess.run([str(PLAIN_PROBE), "publish", "/drill/x", "0", "0", "--ros-args", "--enclave",
                         "/drill/plant"], env=sec_env(keystores["keystore"]),
                        capture_output=True, text=True, timeout=30)
