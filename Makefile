@@ -104,23 +104,35 @@ pin-ros:
 	"$$tmp/venv/bin/python" scripts/pin_ros_requirements.py requirements.txt requirements-ros.in > "$$tmp/pins"; \
 	cmp -s "$$tmp/pins" requirements-ros.txt || mv "$$tmp/pins" requirements-ros.txt
 
-test: setup test-rust test-python test-ros
+# Each part timed; the breakdown (target/make-test-times.txt) is printed at the end, and by
+# .ci/run also when a part fails.
+TEST_TIMES := target/make-test-times.txt
+test:
+	@mkdir -p target && rm -f $(TEST_TIMES)
+	@scripts/timed.sh $(TEST_TIMES) setup $(MAKE) --no-print-directory setup
+	@scripts/timed.sh $(TEST_TIMES) test-rust $(MAKE) --no-print-directory test-rust
+	@scripts/timed.sh $(TEST_TIMES) test-python $(MAKE) --no-print-directory test-python
+	@scripts/timed.sh $(TEST_TIMES) test-ros $(MAKE) --no-print-directory test-ros
+	@echo "== make test: time per part" && cat $(TEST_TIMES)
 
+# The release profile, so that the tests reuse the dependencies `make setup` built for the
+# binaries instead of building every one again at the dev profile.
 test-rust:
-	cargo test --workspace
+	cargo test --release --workspace
 
 # env.sh: the venv, drill_sim on PATH, and the colcon-built drill_msgs for rclpy (tests/test_rclpy_cdr.py);
 # tests/test_colcon_install.py checks what colcon-build installed.
 test-python: $(STAMP) setup-ros colcon-build
-	. ./env.sh && $(PY) -m pytest -q tests --ignore=tests/ros
+	. ./env.sh && $(PY) -m pytest -q --durations=15 tests --ignore=tests/ros
 
 # The ROS 2 graph end to end (scripts/run_ros_tests.sh keeps DDS on loopback). drill_echo is a
 # test tool (drill_nodes/examples) that round-trips every drill_msgs type.
 test-ros: setup
+	@scripts/test_packages.sh
 	cargo build --release --example drill_echo --example drill_probe --quiet
 	@if pkg-config --exists openssl 2>/dev/null; then $(MAKE) --no-print-directory security-build; \
 	  else echo "test-ros: libssl-dev/pkg-config missing: tests/ros/test_security.py will skip"; fi
-	scripts/run_ros_tests.sh
+	scripts/run_ros_tests.sh --durations=15
 
 # DDS Security (README "Running with DDS Security"): the node binaries and the drill_probe test
 # tool with the `security` feature (RustDDS's plugins, linked to libssl), in a target dir of their

@@ -1,8 +1,7 @@
 //! PNG figures for `drill_sim scenario` and `drill_sim map`, drawn with plotters' bitmap backend.
 //!
-//! Text needs a TrueType font at run time (plotters' `ab_glyph` mode reads no system fonts):
-//! `$DRILL_SIM_FONT`, else DejaVu Sans from Debian's `fonts-dejavu-core` (`make setup` installs
-//! it when missing), else a few other usual places.
+//! The text is DejaVu Sans, embedded from the `dejavu` crate so that a PNG needs no system
+//! font; `$DRILL_SIM_FONT` names another TrueType file.
 
 use crate::error::CliError;
 use drill_core::sim::{Cell, MapGrid, ScenarioRun};
@@ -13,41 +12,24 @@ use plotters::style::{register_font, FontStyle};
 use std::path::Path;
 use std::sync::OnceLock;
 
-const FONT_CANDIDATES: &[&str] = &[
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu-sans-fonts/DejaVuSans.ttf",
-    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-    "/Library/Fonts/Arial.ttf",
-];
-
 const FONT: &str = "sans-serif";
 
-/// Registers the font once per process; the error says how to get one.
+/// Registers the font once per process.
 pub fn ensure_font() -> Result<(), CliError> {
     static LOADED: OnceLock<Result<(), String>> = OnceLock::new();
     LOADED
         .get_or_init(|| {
-            let env = std::env::var("DRILL_SIM_FONT").ok();
-            let paths = env
-                .iter()
-                .map(String::as_str)
-                .chain(FONT_CANDIDATES.iter().copied());
-            for p in paths {
-                if let Ok(bytes) = std::fs::read(p) {
-                    let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-                    if register_font(FONT, FontStyle::Normal, bytes).is_ok() {
-                        return Ok(());
-                    }
+            let bytes: &'static [u8] = match std::env::var_os("DRILL_SIM_FONT") {
+                Some(path) => {
+                    let bytes = std::fs::read(&path).map_err(|e| {
+                        format!("DRILL_SIM_FONT={}: {e}", Path::new(&path).display())
+                    })?;
+                    Box::leak(bytes.into_boxed_slice())
                 }
-            }
-            Err(format!(
-                "no TrueType font for the PNG's text: install Debian's fonts-dejavu-core \
-                 (`make setup` does), set DRILL_SIM_FONT=/path/to/font.ttf, or pass --no-png \
-                 (looked in {})",
-                FONT_CANDIDATES.join(", ")
-            ))
+                None => dejavu::sans::regular(),
+            };
+            register_font(FONT, FontStyle::Normal, bytes)
+                .map_err(|_| "the font is not a TrueType font plotters can read".to_string())
         })
         .clone()
         .map_err(CliError::Io)

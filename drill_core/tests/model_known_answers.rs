@@ -359,6 +359,30 @@ fn jacobian_cases() -> Vec<(&'static str, &'static str, DrillString, Inputs)> {
     .collect()
 }
 
+/// The Rosenbrock steps invert `I - d J` in a fixed order that reads only the Jacobian's
+/// structural non-zeros (`shifted_inverse` in model/plant.rs): every other entry must be 0 on
+/// both sets, stuck and slipping, with the brake ramping. (The release-profile test run does not
+/// execute that function's debug assertion, so the structure is held here.)
+#[test]
+fn the_jacobian_is_zero_outside_the_pattern_the_stiff_solve_reads() {
+    use idx::{CURRENT as I, OMEGA_BIT as W2, OMEGA_TOP as W1, THETA_TOP as TH, TWIST as PHI};
+    for (file, law, plant, u) in jacobian_cases() {
+        for (w1, phi, w2, i) in JACOBIAN_STATES {
+            let x = State::from([w1, phi, w2, i, 0.7]);
+            let (_, jac, _) = plant.derivatives_jacobian(1.0, &x, &u);
+            for r in 0..5 {
+                for c in 0..5 {
+                    let read = matches!(
+                        (r, c),
+                        (W1, W1 | PHI | I) | (PHI, W1 | W2) | (W2, PHI | W2) | (I, W1 | I) | (TH, W1)
+                    );
+                    assert!(read || jac[(r, c)] == 0.0, "{file} {law} at {x:?}: J[{r},{c}] = {}", jac[(r, c)]);
+                }
+            }
+        }
+    }
+}
+
 /// The Jacobian and ∂f/∂t the Rosenbrock steps use are the derivatives of the right-hand side:
 /// central differences on both sets, stuck and slipping, with the brake ramping.
 #[test]

@@ -47,6 +47,11 @@ mod tests {
         for (name, set) in all() {
             assert!(set.specs().next().is_some(), "{name}");
         }
+        // ParamSet::add_check's debug assertion, held in the release-profile test run too.
+        assert_eq!(
+            crate::control::schedule_is_consistent(&controller::param_set()),
+            Ok(())
+        );
         let model = Model::default();
         let (plant, stack) = model.build();
         assert!(plant.max_torque > 0.0);
