@@ -88,13 +88,32 @@ EOF
 chmod 644 "$ks/enclaves/governance.xml"
 sign "$ks/enclaves/governance.xml" "$ks/enclaves/governance.p7s"
 
-# DDS names of the graph (ROS 2 mangling: rt/ topics, rq/<srv>Request and rr/<srv>Reply).
-SENSORS="rt/joint_states rt/drill/torque_on_bit rt/drill/string_torsion rt/drill/weight_on_bit rt/drill/safety rt/clock"
-SPECTRA="rt/drill/spectrum/bit_speed rt/drill/spectrum/string_torsion"
-OPERATOR_CMDS="rt/drill/speed_setpoint rt/drill/wob_command"
-DRIVE="rt/drill/armature_voltage rt/drill/wob_applied"
-SCHEDULE="rt/drill/active_schedule"
-BRAKE="drill/trigger_brake drill/reset_trip"
+# DDS names of the graph (ROS 2 mangling: rt/ topics, rq/<srv>Request and rr/<srv>Reply), from
+# the graph's one table, drill_ros/topics.yaml: PUB_x and SUB_x are the topics the table says
+# x publishes and subscribes, SERVES_x and CALLS_x its services, ALL_TOPICS every topic.
+table="$(cd "$(dirname "$0")/../.." && pwd)/drill_ros/topics.yaml"
+py="$(cd "$(dirname "$0")/../.." && pwd)/.venv/bin/python"
+[ -x "$py" ] || py=python3
+eval "$("$py" - "$table" <<'PY'
+import sys
+import yaml
+
+table = yaml.safe_load(open(sys.argv[1]))
+topics, services = table["topics"], table["services"]
+
+
+def emit(var, names):
+    print(f'{var}="{" ".join(names)}"')
+
+
+emit("ALL_TOPICS", ["rt" + t["name"] for t in topics])
+for who in ("drill_plant", "drill_controller", "drill_spectrum", "operator"):
+    emit(f"PUB_{who}", ["rt" + t["name"] for t in topics if who in t["publishers"]])
+    emit(f"SUB_{who}", ["rt" + t["name"] for t in topics if who in t["subscribers"]])
+    emit(f"SERVES_{who}", [s["name"][1:] for s in services if s["server"] == who])
+    emit(f"CALLS_{who}", [s["name"][1:] for s in services if who in s["clients"]])
+PY
+)"
 NODES="drill_plant drill_controller drill_spectrum drill_bag"
 # What every ROS node's context and node open: the graph's discovery info, parameter events,
 # and rosout (written by all; read by the bag and the observers).
@@ -111,21 +130,20 @@ params_replied() { printf 'rr/%s/*Reply ' "$1"; }
 
 # shellcheck disable=SC2086  # the lists are meant to split into words
 role() {  # role ENCLAVE: "PUBLISH|SUBSCRIBE" topic lists of the enclave
+  local n
   case $1 in
-    /drill/plant)
-      echo "$SENSORS $(replies $BRAKE) $(params_replied drill_plant) rt/rosout|$DRIVE $(requests $BRAKE) $(params_served drill_plant)" ;;
-    /drill/controller)
-      echo "$DRIVE $SCHEDULE $(params_replied drill_controller) rt/rosout|rt/joint_states $OPERATOR_CMDS $(params_served drill_controller)" ;;
-    /drill/spectrum)
-      echo "$SPECTRA $(params_replied drill_spectrum) rt/rosout|rt/joint_states rt/drill/string_torsion $(params_served drill_spectrum)" ;;
+    /drill/plant | /drill/controller | /drill/spectrum)
+      n=drill_${1#/drill/}
+      local pub=PUB_$n sub=SUB_$n serves=SERVES_$n
+      echo "${!pub} $(replies ${!serves}) $(params_replied $n) rt/rosout|${!sub} $(requests ${!serves}) $(params_served $n)" ;;
     /drill/bag)
-      echo "$(params_replied drill_bag) rt/rosout|$SENSORS $SPECTRA $OPERATOR_CMDS $DRIVE $SCHEDULE rt/rosout $(params_served drill_bag)" ;;
+      echo "$(params_replied drill_bag) rt/rosout|$ALL_TOPICS rt/rosout $(params_served drill_bag)" ;;
     /drill/operator)
-      local n rq="" rr=""
+      local rq="" rr=""
       for n in $NODES; do rq+="rq/$n/*Request "; rr+="rr/$n/*Reply "; done
-      echo "$OPERATOR_CMDS $(requests $BRAKE) $rq rt/rosout|$SENSORS $SPECTRA $OPERATOR_CMDS $DRIVE $SCHEDULE $(replies $BRAKE) $rr rt/rosout" ;;
+      echo "$PUB_operator $(requests $CALLS_operator) $rq rt/rosout|$ALL_TOPICS $(replies $CALLS_operator) $rr rt/rosout" ;;
     /drill/monitor)
-      echo "rt/rosout|$SENSORS $SPECTRA $OPERATOR_CMDS $DRIVE $SCHEDULE rt/rosout" ;;
+      echo "rt/rosout|$ALL_TOPICS rt/rosout" ;;
   esac
 }
 
