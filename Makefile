@@ -37,7 +37,7 @@ help:
 	@echo "make test   - set up, then run every test (cargo, pytest, then the ROS graph's)"
 	@echo "make test-ros - the ROS 2 graph end to end: Rust nodes and rclpy, DDS on loopback only"
 	@echo "make demo   - the thesis's programme: batch, then the ROS graph driven by rclpy, bags and $(DEMO_DIR)/report.md"
-	@echo "make up     - plant, controller and spectrum nodes with PARAMS=$(PARAMS) until Ctrl-C"
+	@echo "make up     - plant, controller and spectrum nodes with PARAMS=$(PARAMS) until Ctrl-C (RESPAWN=1: restart a node that dies)"
 	@echo "make maps   - stick-slip maps of every controller on both parameter sets, and their table"
 	@echo "make bench  - benchmarks: drill_sim vs SciPy, batch programme, maps, hot paths, the live graph at 1 kHz"
 	@echo "make soak   - the graph at 1 kHz for SOAK_HOURS=$(SOAK_HOURS) h of sim time; memory, rate, safety, bag checked"
@@ -134,7 +134,7 @@ test-ros: setup
 	  else echo "test-ros: libssl-dev/pkg-config missing: tests/ros/test_security.py will skip"; fi
 	scripts/run_ros_tests.sh --durations=15
 
-# DDS Security (README "Running with DDS Security"): the node binaries and the drill_probe test
+# DDS Security (docs/security.md): the node binaries and the drill_probe test
 # tool with the `security` feature (RustDDS's plugins, linked to libssl), in a target dir of their
 # own so that target/release stays the default build, which needs no libssl.
 SEC_TARGET := target/security
@@ -189,7 +189,7 @@ clean:
 # Benchmarks: drill_experiments.bench.bench (drill_sim against SciPy's solve_ivp at equal accuracy, the
 # Table 4.4 sweep and Table 3.2 scenarios in batch, map throughput and memory, criterion hot
 # paths), then drill_experiments.bench.graph_bench (the live graph at 1 kHz on loopback: jitter,
-# latency, loss, CPU and memory per node, the recorder). Tables in bags/bench/.
+# latency, loss, CPU and memory per node, the recorder). Tables in bags/bench/ and docs/results/.
 bench: setup
 	$(PY) -m drill_experiments.bench.bench
 	scripts/loopback.sh $(PY) -m drill_experiments.bench.graph_bench

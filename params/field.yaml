@@ -66,7 +66,7 @@ drill_plant:
 #   drill_sim tune --params params/field.yaml --setpoints 3,4,5,6,7,8,9,10,11,12,13,14,15 --refine 8
 #     -p 'schedule.breakpoints=[0,100,400,1000]' -p 'schedule.kp=[0,0,0,0]'
 #     -p 'schedule.ki=[0,0,0,0]' -p 'schedule.kd=[0,0,0,0]'
-# (4 min on 2 cores; the method is in the README, "How the gains were found"). Breakpoint 0 N m is
+# (4 min on 2 cores; the method is in docs/controllers.md, "How the gains were found"). Breakpoint 0 N m is
 # the start-up set (no condition's steady TOB is near it: only the unloaded start-up and a stuck
 # bit use it), the others the load sets. The refinement drops kp to 0: on this string the
 # derivative of the bit-speed error (a torque against the bit's acceleration) damps, and kp only

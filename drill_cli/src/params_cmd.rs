@@ -20,7 +20,7 @@ pub struct ParamsArgs {
 pub enum ParamsFormat {
     /// Aligned text.
     Table,
-    /// A Markdown table (the README's).
+    /// A Markdown table (docs/parameters.md's).
     Markdown,
     /// A complete params file with the current values.
     Yaml,

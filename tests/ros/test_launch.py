@@ -5,7 +5,7 @@ arguments.
 
 Each rclpy participant here is created once the nodes it watches have logged their ready
 lines, in a context of its own: rclpy joining while a node creates its endpoints can miss some
-of them for good (README, "Known issue" under "The ROS 2 graph"), and a respawned node is such
+of them for good (docs/graph.md, "Known issue"), and a respawned node is such
 a node for a participant that is already up."""
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """drill_experiments.soak (`make soak`) on a short run: it drives the real graph at 1 kHz, and each of
 its checks can fail on what it measures (a node that died, left normal service, grew, slowed,
-or a gap in the bag). The long run's figures are in the README."""
+or a gap in the bag). The long run's figures are in docs/results/soak.md."""
 
 from __future__ import annotations
 

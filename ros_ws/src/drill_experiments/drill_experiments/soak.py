@@ -186,7 +186,7 @@ def main(argv=None) -> int:
                      topics=["/joint_states", "/drill/safety", "/drill/spectrum/bit_speed"])
         # rclpy joins once every Rust endpoint exists. Joining while a node was still creating
         # its endpoints lost some of them in rclpy's view, for good, in 5 of 70 start-ups here
-        # (README, "Known issue" under "The ROS 2 graph": Fast DDS acknowledged the endpoints'
+        # (docs/graph.md, "Known issue": Fast DDS acknowledged the endpoints'
         # discovery samples and never reported the endpoints).
         g.wait_ready(60)
         ros = Ros()

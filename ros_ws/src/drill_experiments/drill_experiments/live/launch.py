@@ -38,7 +38,7 @@ from ..repo import ROOT
 
 # What each node logs once every endpoint of its exists (drill_bag: `record`). A script that
 # starts a node should wait for its line rather than for rclpy to see the node's endpoints:
-# rclpy can miss, for good, an endpoint of a node that starts beside it (README, "Known issue"
+# rclpy can miss, for good, an endpoint of a node that starts beside it (docs/graph.md, "Known issue"
 # under "The ROS 2 graph").
 READY_LINES = {"drill_plant": "plant: natural frequency", "drill_controller": "ready (setpoint",
                "drill_spectrum": "spectrum ready", "drill_bag": "recording "}
