@@ -4,6 +4,7 @@
 use crate::error::CliError;
 use crate::map::{map_cmd, MapArgs};
 use crate::params_cmd::{params_cmd, ParamsArgs};
+use crate::programme::{programme_cmd, ProgrammeArgs};
 use crate::run::{run_cmd, RunArgs};
 use crate::scenario::{scenario_cmd, ScenarioArgs};
 use crate::sweep::{sweep_cmd, SweepArgs};
@@ -28,10 +29,12 @@ pub enum Command {
     Scenario(ScenarioArgs),
     /// Stick-slip map over setpoint x mu (or brake force) [x WOB]: CSV and PNG heatmap.
     Map(MapArgs),
-    /// The rig's speed sweep (Table 4.4): speeds x {no brake, sudden, ramped brake}, one CSV row each.
+    /// The rig's speed sweep (Table 4.4): speeds x {no brake, sudden, ramp brake}, one CSV row each.
     Sweep(SweepArgs),
     /// Design the gain schedule from the linearised string and check it by simulation.
     Tune(TuneArgs),
+    /// Print the thesis's programme (Table 3.2's scenarios, Table 4.4's sweep defaults), as text or JSON.
+    Programme(ProgrammeArgs),
 }
 
 pub fn run(cli: Cli) -> Result<(), CliError> {
@@ -42,5 +45,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Map(a) => map_cmd(a),
         Command::Sweep(a) => sweep_cmd(a),
         Command::Tune(a) => tune_cmd(a),
+        Command::Programme(a) => programme_cmd(a),
     }
 }

@@ -6,7 +6,8 @@ use crate::model;
 use crate::plot;
 use crate::validators::positive;
 use clap::Args;
-use drill_core::sim::scenarios::{scenario, Feedback, LoadKind};
+use drill_core::sim::scenarios::{scenario, Feedback, LoadKind, SCENARIO_SETPOINT};
+use drill_core::sim::sweep::BRAKE_FORCE;
 use drill_core::sim::{run_scenario, write_csv, ScenarioConfig, SCENARIOS};
 use rayon::prelude::*;
 use std::fs::File;
@@ -33,7 +34,9 @@ without WOB regulation.
 Writes DIR/NAME.csv (the columns of `drill_sim run --csv`) and DIR/NAME.png, and prints the
 metrics over the window from 10 s after the (last) load step to the end of the run (40 s; for the
 start-ups: the 40 s after settling). Stick-slip: the bit sticks (|w_bit| < 0.1 rad/s at any
-sample of the window) or the severity (max-min)/(2 mean) exceeds 0.5.";
+sample of the window) or the severity (max-min)/(2 mean) exceeds 0.5.
+
+`drill_sim programme --format json` prints the table machine-readably.";
 
 /// Run a scenario of thesis Table 3.2 by name (or `all`) and write its CSV, PNG and metrics.
 #[derive(Debug, Args)]
@@ -50,10 +53,10 @@ pub struct ScenarioArgs {
     #[command(flatten)]
     pub controller: ControllerArgs,
     /// Speed setpoint [rad/s] (Table 3.2: 6).
-    #[arg(long, default_value_t = 6.0, value_name = "RAD_PER_S", value_parser = positive)]
+    #[arg(long, default_value_t = SCENARIO_SETPOINT, value_name = "RAD_PER_S", value_parser = positive)]
     pub setpoint: f64,
     /// Sudden brake force [N] that is the load on a parameter set without WOB (the lab rig).
-    #[arg(long, default_value_t = 1.0, value_name = "NEWTON", value_parser = positive)]
+    #[arg(long, default_value_t = BRAKE_FORCE, value_name = "NEWTON", value_parser = positive)]
     pub brake_force: f64,
     /// Output directory for NAME.csv and NAME.png.
     #[arg(long, default_value = "bags/scenarios", value_name = "DIR")]

@@ -1,5 +1,5 @@
 //! `drill_sim sweep`: the rig's speed sweep of thesis Table 4.4 in one batch
-//! ([`drill_core::sim::sweep`]). Every speed runs with no brake, a sudden brake and a ramped
+//! ([`drill_core::sim::sweep`]). Every speed runs with no brake, a sudden brake and a ramp
 //! brake; the cases run in parallel and each is summarised in one CSV row.
 
 use crate::args::{ControllerArgs, IntegratorArg, ModelArgs};
@@ -9,7 +9,10 @@ use crate::model;
 use crate::validators::{positive, positive_grid, Grid};
 use clap::Args;
 use drill_core::params::Value;
-use drill_core::sim::sweep::{run_sweep, write_sweep_csv, SweepConfig, SweepError};
+use drill_core::sim::sweep::{
+    run_sweep, write_sweep_csv, SweepConfig, SweepError, BRAKE_AT, BRAKE_FORCE, DURATION,
+    RAMP_TIME, SAMPLE_RATE, SWEEP_CONTROLLER, TABLE_4_4_RPM, WINDOW_FROM,
+};
 use drill_core::sim::StickSlipRule;
 use std::fs::File;
 use std::io::BufWriter;
@@ -27,37 +30,38 @@ Metrics over the window --window-from to the end of the run, on the bit speed re
 single-sided Hann spectrum, mean removed), beside rotary_frequency = rpm/60 [Hz] (eq. 3.22),
 max |motor torque| and |string torque| [N m], stick_slip (sticks, or severity > 0.5).
 
-Writes DIR/sweep_<params-stem>_<controller>.csv, one row per case, speeds in the order given.";
+Writes DIR/sweep_<params-stem>_<controller>.csv, one row per case, speeds in the order given.
+The defaults are Table 4.4's programme; `drill_sim programme --format json` prints them.";
 
-/// The speed sweep of thesis Table 4.4: speeds x {no brake, sudden brake, ramped brake}.
+/// The speed sweep of thesis Table 4.4: speeds x {no brake, sudden brake, ramp brake}.
 #[derive(Debug, Args)]
 #[command(after_help = AFTER_HELP)]
 pub struct SweepArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// Controller (open_loop: the rig's uncontrolled runs).
-    #[arg(long, default_value = "open_loop", value_name = "NAME")]
+    #[arg(long, default_value = SWEEP_CONTROLLER, value_name = "NAME")]
     pub controller: String,
     /// Motor speeds [rpm], a comma list or START:STOP:COUNT (Table 4.4).
-    #[arg(long, default_value = "47,100,170,216,260,340", value_name = "LIST", value_parser = positive_grid)]
+    #[arg(long, default_value_t = Grid(TABLE_4_4_RPM.to_vec()), value_name = "LIST", value_parser = positive_grid)]
     pub rpm: Grid,
-    /// Brake normal force of the sudden and the ramped case [N].
-    #[arg(long, default_value_t = 1.0, value_name = "NEWTON", value_parser = positive)]
+    /// Brake normal force of the sudden and the ramp case [N].
+    #[arg(long, default_value_t = BRAKE_FORCE, value_name = "NEWTON", value_parser = positive)]
     pub brake_force: f64,
     /// When the brake is applied [s].
-    #[arg(long, default_value_t = 10.0, value_name = "SECONDS", value_parser = positive)]
+    #[arg(long, default_value_t = BRAKE_AT, value_name = "SECONDS", value_parser = positive)]
     pub brake_at: f64,
-    /// Rise time of the ramped brake [s].
-    #[arg(long, default_value_t = 7.0, value_name = "SECONDS", value_parser = positive)]
+    /// Rise time of the ramp brake [s].
+    #[arg(long, default_value_t = RAMP_TIME, value_name = "SECONDS", value_parser = positive)]
     pub ramp_time: f64,
     /// Simulated time of each case [s].
-    #[arg(long, default_value_t = 60.0, value_name = "SECONDS", value_parser = positive)]
+    #[arg(long, default_value_t = DURATION, value_name = "SECONDS", value_parser = positive)]
     pub duration: f64,
     /// Start of the metrics window [s]; it runs to the end.
-    #[arg(long, default_value_t = 20.0, value_name = "SECONDS", value_parser = positive)]
+    #[arg(long, default_value_t = WINDOW_FROM, value_name = "SECONDS", value_parser = positive)]
     pub window_from: f64,
     /// Rate at which the bit speed is recorded for the metrics [Hz] (at most 1/sim.dt).
-    #[arg(long, default_value_t = 1000.0, value_name = "HZ", value_parser = positive)]
+    #[arg(long, default_value_t = SAMPLE_RATE, value_name = "HZ", value_parser = positive)]
     pub sample_rate: f64,
     /// Output directory.
     #[arg(long, default_value = "bags/sweep", value_name = "DIR")]

@@ -40,6 +40,14 @@ pub fn non_negative(s: &str) -> Result<f64, String> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grid(pub Vec<f64>);
 
+/// The comma list the grid parses back from (a flag's default in `--help`).
+impl std::fmt::Display for Grid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let items: Vec<String> = self.0.iter().map(f64::to_string).collect();
+        f.write_str(&items.join(","))
+    }
+}
+
 /// Grid values: each finite and above `min_exclusive`, or not negative if that is `None`.
 fn parse_grid(s: &str, min_exclusive: Option<f64>) -> Result<Grid, String> {
     let num = |x: &str| -> Result<f64, String> {
@@ -139,5 +147,12 @@ mod tests {
             .contains("increase"));
         assert!(non_negative_grid("0:1").is_err());
         assert!(non_negative_grid("1, nan").unwrap_err().contains("finite"));
+    }
+
+    #[test]
+    fn a_grid_prints_as_the_list_it_parses_from() {
+        let g = Grid(vec![2.5, 47.0, 100.0]);
+        assert_eq!(g.to_string(), "2.5,47,100");
+        assert_eq!(positive_grid(&g.to_string()), Ok(g));
     }
 }

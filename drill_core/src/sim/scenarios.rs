@@ -18,9 +18,9 @@
 //! Pure core: the caller writes files.
 
 use super::metrics::{window_metrics, Metrics, StickSlipRule};
-pub use super::settling::{find_settling, settle_time, Settled, Settling, LOAD_DELAY};
 use super::record::Sample;
 use super::run::{simulate, RunSpec, SimError};
+pub use super::settling::{find_settling, settle_time, Settled, Settling, LOAD_DELAY};
 use crate::control::{ControlStack, ControllerMode, ControllerParams, WobRegulationMode};
 use crate::model::{BrakeCommand, DrillString, PlantParams};
 
@@ -28,6 +28,10 @@ use crate::model::{BrakeCommand, DrillString, PlantParams};
 pub const SECOND_STEP_DELAY: f64 = 20.0;
 /// Setpoint of every scenario of Table 3.2 [rad/s].
 pub const SCENARIO_SETPOINT: f64 = 6.0;
+/// Time after the (last) load step before the metrics window opens [s].
+pub const SCENARIO_TRANSIENT: f64 = 10.0;
+/// Length of the metrics window [s]; the run ends with it.
+pub const SCENARIO_WINDOW: f64 = 40.0;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Feedback {
@@ -35,6 +39,16 @@ pub enum Feedback {
     OpenLoop,
     /// `controller.mode` of the parameters (or the one the caller chose).
     ClosedLoop,
+}
+
+impl Feedback {
+    /// The name `drill_sim programme` prints.
+    pub fn name(self) -> &'static str {
+        match self {
+            Feedback::OpenLoop => "open_loop",
+            Feedback::ClosedLoop => "closed_loop",
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -45,6 +59,27 @@ pub enum LoadPlan {
     AfterSettling,
     /// Half the load at [`LOAD_DELAY`], the full load at [`SECOND_STEP_DELAY`] after settling.
     TwoSteps,
+}
+
+impl LoadPlan {
+    /// The name `drill_sim programme` prints.
+    pub fn name(self) -> &'static str {
+        match self {
+            LoadPlan::None => "none",
+            LoadPlan::AfterSettling => "after_settling",
+            LoadPlan::TwoSteps => "two_steps",
+        }
+    }
+
+    /// The load steps: (delay after the start of the settled hold [s], fraction of the full
+    /// load), in time order.
+    pub fn steps(self) -> &'static [(f64, f64)] {
+        match self {
+            LoadPlan::None => &[],
+            LoadPlan::AfterSettling => &[(LOAD_DELAY, 1.0)],
+            LoadPlan::TwoSteps => &[(LOAD_DELAY, 0.5), (SECOND_STEP_DELAY, 1.0)],
+        }
+    }
 }
 
 /// One row of thesis Table 3.2.
@@ -142,8 +177,8 @@ impl ScenarioConfig {
         Self {
             setpoint: SCENARIO_SETPOINT,
             settling: Settling::default(),
-            transient: 10.0,
-            window: 40.0,
+            transient: SCENARIO_TRANSIENT,
+            window: SCENARIO_WINDOW,
             load,
             rule: StickSlipRule::default(),
         }
@@ -193,17 +228,14 @@ pub fn run_scenario(
     let settle = find_settling(&plant, &mut stack, &spec, &cfg.settling)?;
     let ts = settle.time;
     let mut events = Vec::new();
-    let (steps, window_from): (Vec<(f64, f64)>, f64) = match sc.load {
-        LoadPlan::None => (vec![], ts),
-        LoadPlan::AfterSettling => (
-            vec![(ts + LOAD_DELAY, 1.0)],
-            ts + LOAD_DELAY + cfg.transient,
-        ),
-        LoadPlan::TwoSteps => (
-            vec![(ts + LOAD_DELAY, 0.5), (ts + SECOND_STEP_DELAY, 1.0)],
-            ts + SECOND_STEP_DELAY + cfg.transient,
-        ),
-    };
+    let steps: Vec<(f64, f64)> = sc
+        .load
+        .steps()
+        .iter()
+        .map(|&(delay, fraction)| (ts + delay, fraction))
+        .collect();
+    // Start-ups are judged from settling on; loaded runs from the transient after the last step.
+    let window_from = steps.last().map_or(ts, |&(t, _)| t + cfg.transient);
     spec.duration = window_from + cfg.window;
     for (i, &(t, fraction)) in steps.iter().enumerate() {
         events.push((t, cfg.load.describe(fraction)));
@@ -348,5 +380,14 @@ mod tests {
             assert_eq!(scenario(s.name), Some(s));
         }
         assert!(scenario("nope").is_none());
+    }
+
+    #[test]
+    fn load_plans_step_after_settling_in_time_order() {
+        assert!(LoadPlan::None.steps().is_empty());
+        assert_eq!(LoadPlan::AfterSettling.steps(), &[(LOAD_DELAY, 1.0)]);
+        let two = LoadPlan::TwoSteps.steps();
+        assert_eq!(two.len(), 2);
+        assert!(two[0].0 < two[1].0 && two[0].1 < two[1].1 && two[1].1 == 1.0);
     }
 }

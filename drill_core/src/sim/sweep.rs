@@ -27,6 +27,10 @@ impl BrakeMode {
     /// The three modes in the order each speed's rows come.
     pub const ALL: [BrakeMode; 3] = [BrakeMode::None, BrakeMode::Sudden, BrakeMode::Ramp];
 
+    /// Other names accepted for a mode: the experiment programme and the bag metadata of the
+    /// rig's older runs spell the linear actuator's mode `ramped`.
+    pub const ALIASES: [(&'static str, BrakeMode); 1] = [("ramped", BrakeMode::Ramp)];
+
     pub fn name(self) -> &'static str {
         match self {
             BrakeMode::None => "none",
@@ -50,17 +54,36 @@ pub struct UnknownBrakeMode(pub String);
 impl FromStr for BrakeMode {
     type Err = UnknownBrakeMode;
 
-    /// `ramped` is accepted for `ramp`: the experiment programme and the bag metadata of the
-    /// rig's runs spell the linear actuator's mode so.
+    /// A mode's name, or one of its [`BrakeMode::ALIASES`].
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "none" => Ok(BrakeMode::None),
-            "sudden" => Ok(BrakeMode::Sudden),
-            "ramp" | "ramped" => Ok(BrakeMode::Ramp),
-            _ => Err(UnknownBrakeMode(s.to_string())),
-        }
+        BrakeMode::ALL
+            .iter()
+            .map(|&b| (b.name(), b))
+            .chain(BrakeMode::ALIASES)
+            .find(|&(name, _)| name == s)
+            .map(|(_, b)| b)
+            .ok_or_else(|| UnknownBrakeMode(s.to_string()))
     }
 }
+
+/// Table 4.4's motor speeds [rpm] (its 215/216 rpm row is taken as 216, as in Table 4.6).
+pub const TABLE_4_4_RPM: [f64; 6] = [47.0, 100.0, 170.0, 216.0, 260.0, 340.0];
+/// The controller of Table 4.4's runs: the rig's were uncontrolled.
+pub const SWEEP_CONTROLLER: &str = "open_loop";
+/// Brake force of the sudden and the ramped case [N]: section 4.12's 1 N load. The thesis does
+/// not state the rig's sweep force, and the multibody model's 70 N (Table 3.5) is far beyond
+/// the rig's 116 mN m motor; 1 N through the pads is about its full torque.
+pub const BRAKE_FORCE: f64 = 1.0;
+/// When the brake is applied [s].
+pub const BRAKE_AT: f64 = 10.0;
+/// Rise time of the ramped brake [s]: Table 3.5's STEP(time, 0, 0, 7, 10).
+pub const RAMP_TIME: f64 = 7.0;
+/// Simulated time of each case [s].
+pub const DURATION: f64 = 60.0;
+/// Start of the metrics window [s].
+pub const WINDOW_FROM: f64 = 20.0;
+/// Rate at which the bit speed is recorded for the metrics [Hz].
+pub const SAMPLE_RATE: f64 = 1000.0;
 
 /// What one sweep runs: the speeds, the brake, the run and the metrics window.
 #[derive(Debug, Clone, PartialEq)]
@@ -111,6 +134,22 @@ pub struct Case {
 /// Motor speed [rpm] to rad/s.
 pub fn rad_per_s(rpm: f64) -> f64 {
     rpm * 2.0 * std::f64::consts::PI / 60.0
+}
+
+impl Default for SweepConfig {
+    /// Table 4.4's programme: its speeds, the defaults above and the default stick-slip rule.
+    fn default() -> Self {
+        Self {
+            rpms: TABLE_4_4_RPM.to_vec(),
+            brake_force: BRAKE_FORCE,
+            brake_at: BRAKE_AT,
+            ramp_time: RAMP_TIME,
+            duration: DURATION,
+            window_from: WINDOW_FROM,
+            sample_rate: SAMPLE_RATE,
+            rule: StickSlipRule::default(),
+        }
+    }
 }
 
 impl SweepConfig {
