@@ -144,7 +144,9 @@ def test_thesis_method_aliases_the_22_hz_mode_and_welch_does_not(tmp_path: Path)
 # --- Table 4.6 and the rig comparison ---------------------------------------------------------
 
 def test_table_4_6_places_each_sweep_bag_in_its_cell(tmp_path: Path):
+    # Older bags' experiment.yaml names the ramp brake "ramped": it is read as "ramp".
     specs = [(100, "none", 2.0), (100, "sudden", 2.5), (215, "ramped", 3.0)]
+    canonical = {"none": "none", "sudden": "sudden", "ramped": "ramp"}
     results = []
     for rpm, mode, f in specs:
         e = exp("sweep", f"sweep_{rpm}_{mode}", rpm=rpm,
@@ -155,13 +157,14 @@ def test_table_4_6_places_each_sweep_bag_in_its_cell(tmp_path: Path):
     assert [r.rpm for r in rows] == [47, 100, 170, 216, 260, 340]
     assert rows[1].rotary_hz == pytest.approx(100 / 60)
     by = {r.rpm: r for r in rows}
+    assert [r.bag.experiment.brake_mode for r in results] == ["none", "sudden", "ramp"]
     for rpm, mode, f in specs:
         row = 216 if rpm == 215 else rpm  # Table 4.4's 215 rpm is Table 4.6's 216 row
-        cell = by[row].cells[mode]
-        assert cell.published == TABLE_4_6_PEAK_HZ[row][mode]
+        cell = by[row].cells[canonical[mode]]
+        assert cell.published == TABLE_4_6_PEAK_HZ[row][canonical[mode]]
         assert len(cell.thesis_method) == len(cell.welch) == 1
         assert abs(cell.thesis_method[0] - f) <= 1 / 60 and abs(cell.welch[0] - f) <= 0.05
-    assert by[100].cells["ramped"].welch == [] and by[47].cells["none"].bags == []
+    assert by[100].cells["ramp"].welch == [] and by[47].cells["none"].bags == []
     assert by[100].cells["sudden"].published == 3.88
 
 
@@ -191,7 +194,7 @@ def test_rig_percent_change_of_a_known_pair(tmp_path: Path):
 def make_run(run: Path) -> None:
     """A run directory with every kind of experiment, plus one bag per kind of damage."""
     for rpm, f in ((47, 1.1), (100, 2.2)):
-        for mode in ("none", "sudden", "ramped"):
+        for mode in ("none", "sudden", "ramp"):
             e = exp("sweep", f"sweep_{rpm}rpm_{mode}", rpm=rpm,
                     brake={"mode": mode, "force": 1.0, "ramp_time": 7.0, "applied_at": 20.0})
             sine_bag(run / e["name"], f=f, amp=0.5, experiment=e, duration=50.0)

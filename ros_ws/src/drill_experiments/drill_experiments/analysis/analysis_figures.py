@@ -24,7 +24,7 @@ from .spectra import alias_frequency  # noqa: E402
 
 DPI = 150
 MODE_STYLE = {"none": ("tab:blue", "no brake"), "sudden": ("tab:red", "sudden brake"),
-              "ramped": ("tab:green", "ramped (force) brake")}
+              "ramp": ("tab:green", "ramp (force) brake")}
 
 
 def _legend_above(ax, ncol: int) -> None:
@@ -124,7 +124,7 @@ def plot_sweep_spectra(rpm: float, by_mode: dict[str, BagResult], path: Path,
             ax = axes[row, col]
             fmax = fmax_thesis if col == 0 else fmax_welch
             curves, levels, drawn = [], [0.0], []
-            for mode in ("none", "sudden", "ramped"):
+            for mode in MODE_STYLE:
                 r = by_mode.get(mode)
                 sp = r.spectra.get(signal, {}).get(method) if r else None
                 if sp is None:
@@ -183,7 +183,7 @@ def plot_peaks_vs_rpm(rows: list[SweepRow], results: dict[str, BagResult], path:
     rpms = np.array([r.rpm for r in rows], dtype=float)
     line = np.linspace(0, rpms.max() * 1.05, 50)
     ax.plot(line, line / 60.0, color="k", lw=1.0, ls="--", label="rpm/60 (eq. 3.22)")
-    offsets = {"none": -4.0, "sudden": 0.0, "ramped": 4.0}  # rpm, so markers do not overlap
+    offsets = {"none": -4.0, "sudden": 0.0, "ramp": 4.0}  # rpm, so markers do not overlap
     flat = 0
     edge_x: list[float] = []
     edge_y: list[float] = []

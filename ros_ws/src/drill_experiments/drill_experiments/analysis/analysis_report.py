@@ -78,7 +78,7 @@ def _brake(r: BagResult) -> str:
     parts = [e.brake_mode]
     if e.brake_force is not None:
         parts.append(f"{e.brake_force:g} N")
-    if e.brake_mode == "ramped" and e.brake_ramp_time:
+    if e.brake_mode == "ramp" and e.brake_ramp_time:
         parts.append(f"over {e.brake_ramp_time:g} s")
     if e.brake_at is not None:
         parts.append(f"at {e.brake_at:g} s")
@@ -195,7 +195,7 @@ def _sweep(results: list[BagResult], figures: Figures, settings: Settings) -> li
     lines = ["## Speed sweep against Table 4.6", "",
              f"{len(found)} sweep bag(s). Peak frequency [Hz] of the bit-speed spectrum per set "
              "speed and brake mode, ours by both methods, beside the thesis's measured values "
-             "(Table 4.6 of the thesis; its \"force brake\" is our ramped brake). – : no bag; "
+             "(Table 4.6 of the thesis; its \"force brake\" is our ramp brake). – : no bag; "
              "\\* and ↓ as above.", ""]
     lines += _table(header, body) + [""]
     _fig(lines, "Peak frequency against set speed", figures.peaks_vs_rpm)

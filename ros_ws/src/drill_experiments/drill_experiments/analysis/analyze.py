@@ -34,11 +34,11 @@ inputs:
   embedded) or a run directory holding such bags (every folder under it with metadata.yaml,
   experiment.yaml or an .mcap file is taken as a bag). experiment.yaml beside metadata.yaml
   says what the run was: experiment (sweep | rig | scenario), name, controller, controlled,
-  setpoint [rad/s], rpm, brake {mode none|sudden|ramped, force, ramp_time, applied_at},
-  load {weight_on_bit, applied_at} and window [start, end] (sim time [s] to analyse).
-  Time comes from the header stamps (simulated time), never from the bag's log time. A bag
-  whose recorder was killed (no metadata.yaml, MCAP without summary) is read up to its last
-  complete chunk.
+  setpoint [rad/s], rpm, brake {mode none|sudden|ramp (or ramped), force, ramp_time,
+  applied_at}, load {weight_on_bit, applied_at} and window [start, end] (sim time [s] to
+  analyse). Time comes from the header stamps (simulated time), never from the bag's log
+  time. A bag whose recorder was killed (no metadata.yaml, MCAP without summary) is read up
+  to its last complete chunk.
 
 outputs (in --out, default the bags' common run directory):
   report.md    method, a table of all bags, the speed sweep against thesis Table 4.6, the

@@ -23,11 +23,13 @@ import numpy as np
 
 from ..live import topics
 
-BRAKE_MODES = ("none", "sudden", "ramped")
-# Spellings the recorder scripts or the thesis might use for the same brake mode
-# (Table 4.6 calls the linear-actuator brake "force brake").
-_BRAKE_ALIASES = {"": "none", "off": "none", "no": "none", "ramp": "ramped",
-                  "force": "ramped", "linear": "ramped", "step": "sudden"}
+# The sweep's brake modes, named as drill_sim's (`drill_sim programme`: none, sudden, ramp).
+BRAKE_MODES = ("none", "sudden", "ramp")
+# Spellings the recorder scripts or the thesis might use for the same brake mode: older bags'
+# experiment.yaml says "ramped" (drill_sim's alias), Table 4.6 calls the linear-actuator brake
+# "force brake".
+_BRAKE_ALIASES = {"": "none", "off": "none", "no": "none", "ramped": "ramp",
+                  "force": "ramp", "linear": "ramp", "step": "sudden"}
 
 JOINT_TOP = "top_drive_joint"
 JOINT_BIT = "bit_joint"

@@ -1,17 +1,19 @@
-"""The thesis's experimental programme as data, and one function that runs a case against a
-live drill graph and leaves a bag with its `experiment.yaml` beside it.
+"""The thesis's experimental programme on a live drill graph: the cases, and one function that
+runs a case against the graph and leaves a bag with its `experiment.yaml` beside it.
 
-- Table 3.2: five scenarios at 6 rad/s on the field set (`SCENARIOS`), timed like
+- Table 3.2: five scenarios at 6 rad/s on the field set (`scenarios()`), timed like
   `drill_sim scenario`: the load lands 2 s after the start-up has settled (the bit within 2 %
   of the setpoint for 2 s), the metrics window opens 10 s after the last load step and lasts
   40 s.
 - Table 4.4: the lab rig's speed sweep, 47-340 rpm, each with no brake, a sudden (solenoid)
-  brake and a ramped (linear-actuator) brake (`sweep_cases`).
+  brake and a ramp (linear-actuator, "force") brake (`sweep_cases`).
 - Section 4.12: the rig at 50/100/150 rpm with a 1 N brake load once the speed has settled,
   uncontrolled and controlled (`rig_cases`).
 
-A case is run only through the graph's public interface (setpoint, WOB command, brake service,
-parameters), so the same script drives the rig.
+Tables 3.2 and 4.4 are the Rust core's (`drill_sim programme --format json`, read by
+`definition`); what is here is how a case runs live. A case is run only through the graph's
+public interface (setpoint, WOB command, brake service, parameters), so the same script drives
+the rig.
 """
 
 from __future__ import annotations
@@ -24,20 +26,19 @@ from pathlib import Path
 import yaml
 
 from ..live.graph import CONTROLLER, PLANT, DrillGraph, Recorder
+from .definition import brake_mode, scenario_table, sweep_defaults
 
 RPM = 2.0 * math.pi / 60.0  # rad/s per rpm
 
-# Table 4.4 of the thesis (the 215/216 rpm row is taken as 216, as in Table 4.6).
-SWEEP_RPM = (47, 100, 170, 216, 260, 340)
-# Section 4.12.
+# Section 4.12 (the batch programme has no counterpart: it is run on the graph only).
 RIG_RPM = (50, 100, 150)
-# The brake load of section 4.12 [N]; used for the sweep too, whose force the thesis does not
-# state for the rig (the multibody model's 70 N of Table 3.5 is far beyond the rig's 116 mN m
-# motor: 1 N through the pads is about its full torque).
-BRAKE_FORCE = 1.0
-# Table 3.5: the ramped brake rises over 7 s (STEP(time, 0, 0, 7, 10)), the sudden one over 1 s;
-# the service's sudden mode is a step, the solenoid's sub-second closing.
-RAMP_TIME = 7.0
+# The live graph's closed loop: the controller.mode the closed-loop scenarios set. drill_sim
+# runs the params file's controller.mode (gain_scheduled in params/field.yaml) or --controller.
+CLOSED_LOOP_CONTROLLER = "gain_scheduled"
+# Recorded time after each sweep brake (ramp included) [s]. The live graph's own: a live case
+# brakes once the speed has settled and records this long after, where drill_sim's batch case
+# brakes at a fixed time and ends at a fixed duration.
+SWEEP_WINDOW = 60.0
 
 
 @dataclass
@@ -48,59 +49,74 @@ class Case:
     setpoint: float  # rad/s
     controlled: bool
     rpm: float | None = None
-    # brake: none | sudden | ramped, applied once the speed has settled
+    # brake: none | sudden | ramp, applied once the speed has settled
     brake_mode: str = "none"
     brake_force: float = 0.0
     ramp_time: float = 0.0
-    # scenarios: the load plan of Table 3.2 (none | after_settling | two_steps)
+    # scenarios: the load plan of Table 3.2 (none | after_settling | two_steps) and its steps,
+    # [{delay [s] after the start of the settled hold, fraction of the full WOB}]
     load_plan: str = "none"
+    load_steps: list = field(default_factory=list)
     # seconds after the last disturbance before the window, and the window's length
-    transient: float = 10.0
+    transient: float = 0.0
     window: float = 40.0
     wob_regulation: str | None = None
     description: str = ""
     extra_params: dict = field(default_factory=dict)
 
 
-SCENARIOS = [
-    Case("scenario", "open_loop_load_2s", "open_loop", 6.0, False, load_plan="after_settling",
-         wob_regulation="off",
-         description="open loop; load (WOB) applied 2 s after the start-up has settled"),
-    Case("scenario", "open_loop_startup", "open_loop", 6.0, False, wob_regulation="off",
-         description="open loop; start-up 0 -> setpoint, no load"),
-    Case("scenario", "closed_loop_startup", "gain_scheduled", 6.0, True,
-         description="closed loop; start-up 0 -> setpoint, no load"),
-    Case("scenario", "closed_loop_load_2s", "gain_scheduled", 6.0, True, load_plan="after_settling",
-         description="closed loop; load (WOB) applied 2 s after the start-up has settled"),
-    Case("scenario", "closed_loop_load_2s_20s", "gain_scheduled", 6.0, True, load_plan="two_steps",
-         description="closed loop; half the WOB 2 s after settling, the full WOB 20 s after"),
-]
+def scenarios() -> list[Case]:
+    """Table 3.2's five scenarios, in its order, from `drill_sim programme`."""
+    t = scenario_table()
+    out = []
+    for sc in t["cases"]:
+        closed = sc["feedback"] == "closed_loop"
+        out.append(Case(
+            "scenario", sc["name"], CLOSED_LOOP_CONTROLLER if closed else "open_loop",
+            float(t["setpoint"]), closed, load_plan=sc["load_plan"],
+            load_steps=[{"delay": float(s["delay"]), "fraction": float(s["fraction"])}
+                        for s in sc["load_steps"]],
+            transient=float(t["transient"]), window=float(t["window"]),
+            # drill_sim's open-loop scenarios run without WOB regulation; closed loop keeps
+            # the graph's.
+            wob_regulation=None if closed else "off", description=sc["description"]))
+    return out
 
 
 def scenario(name: str) -> Case:
-    for c in SCENARIOS:
+    cases = scenarios()
+    for c in cases:
         if c.name == name:
             return c
-    raise KeyError(f"no scenario {name!r}; one of: {', '.join(c.name for c in SCENARIOS)}")
+    raise KeyError(f"no scenario {name!r}; one of: {', '.join(c.name for c in cases)}")
 
 
-def sweep_cases(rpms=SWEEP_RPM, brakes=("none", "sudden", "ramped"), force=BRAKE_FORCE,
-                ramp_time=RAMP_TIME, window=60.0, controller="open_loop") -> list[Case]:
-    """Table 4.4: each speed with each brake, uncontrolled (the rig's open loop)."""
+def sweep_cases(rpms=None, brakes=None, force=None, ramp_time=None, window=SWEEP_WINDOW,
+                controller=None) -> list[Case]:
+    """Table 4.4: each speed with each brake, uncontrolled (the rig's open loop). Unset
+    arguments are drill_sim's sweep defaults; a brake may be named by an alias (`ramped`)."""
+    d = sweep_defaults()
+    rpms = d["rpm"] if rpms is None else rpms
+    brakes = [brake_mode(b) for b in (d["brakes"] if brakes is None else brakes)]
+    force = float(d["brake_force"]) if force is None else force
+    ramp_time = float(d["ramp_time"]) if ramp_time is None else ramp_time
+    controller = d["controller"] if controller is None else controller
     out = []
     for rpm in rpms:
         for b in brakes:
             out.append(Case("sweep", f"sweep_{rpm:g}rpm_{b}", controller, rpm * RPM, False, rpm=rpm,
                             brake_mode=b, brake_force=force if b != "none" else 0.0,
-                            ramp_time=ramp_time if b == "ramped" else 0.0, transient=0.0,
+                            ramp_time=ramp_time if b == "ramp" else 0.0, transient=0.0,
                             window=window,
                             description=f"{rpm:g} rpm, {'no' if b == 'none' else b} brake"))
     return out
 
 
-def rig_cases(rpms=RIG_RPM, force=BRAKE_FORCE, window=40.0,
-              controller="gain_scheduled") -> list[Case]:
-    """Section 4.12: a 1 N sudden brake once the speed has settled, without and with control."""
+def rig_cases(rpms=RIG_RPM, force=None, window=40.0,
+              controller=CLOSED_LOOP_CONTROLLER) -> list[Case]:
+    """Section 4.12: a 1 N sudden brake once the speed has settled, without and with control
+    (the force defaults to the sweep's, which is section 4.12's)."""
+    force = float(sweep_defaults()["brake_force"]) if force is None else force
     out = []
     for rpm in rpms:
         for controlled in (False, True):
@@ -113,9 +129,12 @@ def rig_cases(rpms=RIG_RPM, force=BRAKE_FORCE, window=40.0,
 
 
 def run_case(g: DrillGraph, case: Case, out: Path, params_file: str | None = None,
-             settle_horizon: float = 60.0) -> dict:
+             settle_horizon: float | None = None) -> dict:
     """Runs `case` on the graph and records it into the bag directory `out`; returns (and
-    writes as out/experiment.yaml) what happened, in the plant's clock."""
+    writes as out/experiment.yaml) what happened, in the plant's clock. Settling is Table
+    3.2's (band, hold and, unless `settle_horizon` is given, horizon)."""
+    settling = scenario_table()["settling"]
+    horizon = float(settling["horizon"]) if settle_horizon is None else settle_horizon
     ctrl = {"controller.mode": case.controller, **case.extra_params}
     if case.wob_regulation:
         ctrl["wob_regulation.mode"] = case.wob_regulation
@@ -132,34 +151,36 @@ def run_case(g: DrillGraph, case: Case, out: Path, params_file: str | None = Non
         t0 = g.wait_for(1.0)  # a still baseline at the head of every bag
         g.set_speed(case.setpoint)
         events.append({"t": t0, "what": f"setpoint {case.setpoint:.4f} rad/s"})
-        settled, t_settled = g.wait_settled(case.setpoint, horizon=settle_horizon)
+        settled, t_settled = g.wait_settled(case.setpoint, band=float(settling["band"]),
+                                            hold=float(settling["hold"]), horizon=horizon)
         events.append({"t": t_settled, "what": "settled" if settled else "not settled (horizon)"})
         t_last = t_settled
         brake = {"mode": case.brake_mode, "force": case.brake_force, "ramp_time": case.ramp_time,
                  "applied_at": None}
         load = None
-        if case.load_plan != "none":
-            # Table 3.2 times the load from settling; the hold of 2 s was just confirmed.
-            steps = [(t_settled, 1.0)] if case.load_plan == "after_settling" else \
-                [(t_settled, 0.5), (t_settled + 18.0, 1.0)]
+        if case.load_steps:
+            # Table 3.2 times the load from the start of the settled hold (the graph reports
+            # when the hold was confirmed); a start-up that never settled, from the horizon.
+            t_hold = t_settled - float(settling["hold"]) if settled else t_settled
             load = {"weight_on_bit": wob_full, "steps": []}
-            for t, frac in steps:
-                g.wait_until(t)
-                g.set_wob(wob_full * frac)
-                load["steps"].append({"t": g.state.t, "weight_on_bit": wob_full * frac})
-                events.append({"t": g.state.t, "what": f"WOB {wob_full * frac:g} N"})
+            for step in case.load_steps:
+                g.wait_until(t_hold + step["delay"])
+                wob = wob_full * step["fraction"]
+                g.set_wob(wob)
+                load["steps"].append({"t": g.state.t, "weight_on_bit": wob})
+                events.append({"t": g.state.t, "what": f"WOB {wob:g} N"})
                 t_last = g.state.t
             load["applied_at"] = load["steps"][0]["t"]
         if case.brake_mode != "none":
-            mode = "sudden" if case.brake_mode == "sudden" else "ramp"
-            msg = g.brake(mode, case.brake_force, case.ramp_time)
+            # The brake service's modes are the sweep's: sudden, ramp.
+            msg = g.brake(case.brake_mode, case.brake_force, case.ramp_time)
             # The plant says when it applied the command; the reply reaches us a little later.
             m = re.search(r"at t = ([-+0-9.eE]+) s", msg)
             brake["applied_at"] = float(m.group(1)) if m else g.state.t
             events.append({"t": g.state.t, "what": f"brake: {msg}"})
             t_last = g.state.t + case.ramp_time
         # Undisturbed start-ups are judged from settling on, as `drill_sim scenario` does.
-        disturbed = case.load_plan != "none" or case.brake_mode != "none"
+        disturbed = bool(case.load_steps) or case.brake_mode != "none"
         w0 = t_last + case.transient if disturbed else t_settled
         g.wait_until(w0 + case.window)
         t_end = g.state.t

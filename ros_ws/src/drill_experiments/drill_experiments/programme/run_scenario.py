@@ -11,12 +11,14 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .experiments import SCENARIOS, scenario
+from .definition import ProgrammeError
+from .experiments import scenarios
 from .session import add_common_options, run_cases
 
 
 def parser() -> argparse.ArgumentParser:
-    names = "\n".join(f"  {c.name:<26} {c.description}" for c in SCENARIOS)
+    # Table 3.2 as drill_sim defines it (drill_sim programme).
+    names = "\n".join(f"  {c.name:<26} {c.description}" for c in scenarios())
     p = argparse.ArgumentParser(
         prog="run_scenario", formatter_class=argparse.RawDescriptionHelpFormatter,
         description=__doc__.split("\n\n")[0].replace("`", ""),
@@ -28,12 +30,22 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    args = parser().parse_args(argv)
     try:
-        cases = list(SCENARIOS) if args.name == ["all"] else [scenario(n) for n in args.name]
-    except KeyError as e:
-        print(f"run_scenario: {e.args[0]}", file=sys.stderr)
+        args = parser().parse_args(argv)
+        table = scenarios()
+    except ProgrammeError as e:
+        print(f"run_scenario: {e}", file=sys.stderr)
         return 2
+    by_name = {c.name: c for c in table}
+    if args.name == ["all"]:
+        cases = table
+    else:
+        unknown = [n for n in args.name if n not in by_name]
+        if unknown:
+            print(f"run_scenario: no scenario {unknown[0]!r}; one of: {', '.join(by_name)}",
+                  file=sys.stderr)
+            return 2
+        cases = [by_name[n] for n in args.name]
     return run_cases(cases, args, "run_scenario")
 
 

@@ -10,14 +10,14 @@ import math
 
 # Table 4.6 of the thesis: measured peak frequency [Hz] of the bit-speed spectrum on the rig
 # (single-sided |FFT| at fs = 30 Hz, Appendix D), per set speed [rpm] and brake mode. The
-# thesis's "force brake" (linear actuator) is our "ramped" mode.
+# thesis's "force brake" (linear actuator) is our "ramp" mode.
 TABLE_4_6_PEAK_HZ: dict[int, dict[str, float]] = {
-    47: {"none": 1.32, "sudden": 1.37, "ramped": 1.72},
-    100: {"none": 2.74, "sudden": 3.88, "ramped": 3.97},
-    170: {"none": 3.88, "sudden": 3.96, "ramped": 4.21},
-    216: {"none": 4.60, "sudden": 4.62, "ramped": 4.38},
-    260: {"none": 5.20, "sudden": 5.25, "ramped": 5.46},
-    340: {"none": 5.81, "sudden": 5.81, "ramped": 5.96},
+    47: {"none": 1.32, "sudden": 1.37, "ramp": 1.72},
+    100: {"none": 2.74, "sudden": 3.88, "ramp": 3.97},
+    170: {"none": 3.88, "sudden": 3.96, "ramp": 4.21},
+    216: {"none": 4.60, "sudden": 4.62, "ramp": 4.38},
+    260: {"none": 5.20, "sudden": 5.25, "ramp": 5.46},
+    340: {"none": 5.81, "sudden": 5.81, "ramp": 5.96},
 }
 # Table 4.4 lists 215 and 216 rpm for the same row; rpm within this many of a row match it.
 TABLE_4_6_RPM_TOLERANCE = 2.0
