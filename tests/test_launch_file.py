@@ -245,3 +245,18 @@ def test_drill_launch_refuses_bad_arguments(tmp_path, bin_dir):
                        (["-p", "rig:x=1"], "no node 'rig'"), (["--record", str(tmp_path)], "exists")):
         r = drill_launch("--bin", str(bin_dir), *args)
         assert r.returncode == 2 and says in r.stderr, (args, r.stderr)
+
+
+def test_nodes_stop_on_sigint_even_when_the_launcher_inherited_it_ignored(tmp_path, bin_dir):
+    """A launcher started in the background of a non-interactive shell has SIGINT ignored, and
+    exec keeps it ignored in the nodes unless the launcher resets it: then no node could stop
+    cleanly (a shell stand-in cannot even trap it)."""
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with launch.Graph(tmp_path, bin_dir=bin_dir, stop_timeout=5.0) as g:
+            start3(g)
+        assert all(g.procs[n].returncode == 0 for n in ("plant", "controller", "spectrum")), \
+            {n: g.procs[n].returncode for n in g.procs}
+        assert "shutting down" in g.log("plant")
+    finally:
+        signal.signal(signal.SIGINT, old)

@@ -50,6 +50,15 @@ DEFAULT_NODES = ("plant", "controller", "spectrum")
 DEFAULT_PARAMS = ROOT / "params" / "field.yaml"
 
 
+def _default_stop_signals() -> None:
+    """In the child before exec: SIGINT and SIGTERM at their default disposition. A launcher
+    started in the background of a non-interactive shell (`drill_launch &` in a script, a CI
+    runner) inherits SIGINT ignored, and exec keeps an ignored signal ignored, so without this
+    the nodes could not be stopped cleanly (a shell node cannot even trap it)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 class GraphError(RuntimeError):
     """A node did not start, did not get ready, or exited."""
 
@@ -227,7 +236,7 @@ class Graph:
             stdout = subprocess.PIPE if self.echo is not None else logf
             popen = subprocess.Popen([str(node.path), *node.argv], cwd=self.cwd, env=self.env,
                                      stdin=subprocess.DEVNULL, stdout=stdout, stderr=subprocess.STDOUT,
-                                     start_new_session=True)
+                                     start_new_session=True, preexec_fn=_default_stop_signals)
         run = Run(popen=popen, log_offset=offset, started=time.monotonic())
         node.runs.append(run)
         node.pending = False
