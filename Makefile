@@ -105,15 +105,25 @@ pin-ros:
 	cmp -s "$$tmp/pins" requirements-ros.txt || mv "$$tmp/pins" requirements-ros.txt
 
 # Each part timed; the breakdown (target/make-test-times.txt) is printed at the end, and by
-# .ci/run also when a part fails.
+# .ci/run also when a part fails. The pytest suite and the ROS graph tests share no port and no
+# DDS domain (the graph tests and make demo each run in a network namespace of their own), so
+# they run side by side, each target's output printed whole when it ends (-Otarget).
 TEST_TIMES := target/make-test-times.txt
+TIMED := scripts/timed.sh $(TEST_TIMES)
 test:
 	@mkdir -p target && rm -f $(TEST_TIMES)
-	@scripts/timed.sh $(TEST_TIMES) setup $(MAKE) --no-print-directory setup
-	@scripts/timed.sh $(TEST_TIMES) test-rust $(MAKE) --no-print-directory test-rust
-	@scripts/timed.sh $(TEST_TIMES) test-python $(MAKE) --no-print-directory test-python
-	@scripts/timed.sh $(TEST_TIMES) test-ros $(MAKE) --no-print-directory test-ros
-	@echo "== make test: time per part" && cat $(TEST_TIMES)
+	@$(TIMED) setup $(MAKE) --no-print-directory setup
+	@$(TIMED) test-rust $(MAKE) --no-print-directory test-rust
+	@$(TIMED) test-tools $(MAKE) --no-print-directory test-tools
+	@$(TIMED) pytest-both $(MAKE) --no-print-directory -j2 -Otarget timed-test-python timed-test-graph; \
+	  rc=$$?; echo "== make test: time per part (pytest-both: test-python and test-graph side by side)"; \
+	  cat $(TEST_TIMES); exit $$rc
+
+.PHONY: timed-test-python timed-test-graph test-tools test-graph
+timed-test-python:
+	@$(TIMED) test-python $(MAKE) --no-print-directory test-python
+timed-test-graph:
+	@$(TIMED) test-graph $(MAKE) --no-print-directory test-graph
 
 # The release profile, so that the tests reuse the dependencies `make setup` built for the
 # binaries instead of building every one again at the dev profile.
@@ -125,13 +135,18 @@ test-rust:
 test-python: $(STAMP) setup-ros colcon-build
 	. ./env.sh && $(PY) -m pytest -q --durations=15 tests --ignore=tests/ros
 
-# The ROS 2 graph end to end (scripts/run_ros_tests.sh keeps DDS on loopback). drill_echo is a
-# test tool (drill_nodes/examples) that round-trips every drill_msgs type.
-test-ros: setup
+# The ROS 2 graph end to end (scripts/run_ros_tests.sh keeps DDS on loopback): test-tools
+# builds what the graph tests run besides the nodes (drill_echo round-trips every drill_msgs
+# type; drill_probe and the secured build for tests/ros/test_security.py), test-graph runs them.
+test-ros: test-tools test-graph
+
+test-tools: setup
 	@scripts/test_packages.sh
 	cargo build --release --example drill_echo --example drill_probe --quiet
 	@if pkg-config --exists openssl 2>/dev/null; then $(MAKE) --no-print-directory security-build; \
 	  else echo "test-ros: libssl-dev/pkg-config missing: tests/ros/test_security.py will skip"; fi
+
+test-graph:
 	scripts/run_ros_tests.sh --durations=15
 
 # DDS Security (docs/security.md): the node binaries and the drill_probe test
