@@ -29,10 +29,11 @@ SOURCES = sorted({*PKG_DIR.rglob("*.py"), *(ROOT / "tests").rglob("*.py"),
 # A name in the root namespace of the drill graph: /joint_states, /clock, or under /drill/.
 # Remapped or namespaced names (/rig/joint_states, /tob_remapped) are a test's own, not the table's.
 GRAPH_NAME = re.compile(r"^/(?:joint_states|clock|drill(?:/[A-Za-z0-9_]+)+)$")
-# Names in the /drill namespace that are not the graph's topics: the DDS Security enclaves (the
-# keystore script's cases), and the stand-in topic of tests/ros/test_security.py for probes that
+# Names in the /drill namespace that are not the graph's topics: the DDS Security enclaves, and the stand-in topic of tests/ros/test_security.py for probes that
 # must refuse to start before they publish anything.
-ENCLAVES = set(re.findall(r"^\s*(/drill/[a-z_]+)\)", (ROOT / "scripts/security/make_keystore.sh").read_text(), re.M))
+# The keystore's enclaves: the list its `for e in ...; do enclave "$e"` loop makes.
+ENCLAVES = set(re.search(r"^for e in ((?:/drill/[a-z_]+ ?)+); do", (ROOT / "scripts/security/make_keystore.sh").read_text(),
+                         re.M).group(1).split())
 NOT_TOPICS = ENCLAVES | {"/drill/x"}
 # REP-144: tokens of letters, digits and underscores, not starting with a digit, no "//".
 ROS_NAME = re.compile(r"^(?:/[A-Za-z_][A-Za-z0-9_]*)+$")
