@@ -3,17 +3,15 @@
 
 use drill_core::control::{ControlStack, ControllerMode};
 use drill_core::model::{BrakeCommand, DrillString, PlantParams};
-use drill_core::params::apply_file;
 use drill_core::sim::{simulate, Integrator, RunSpec};
+use drill_core::nodes::Model;
 use std::path::Path;
 
 fn params(file: &str) -> PlantParams {
-    let mut set = drill_core::nodes::plant::param_set(); // the whole drill_plant section
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../params")
         .join(file);
-    apply_file(&mut set, &path, "drill_plant", "").unwrap();
-    PlantParams::from_set(&set)
+    Model::load(Some(&path), &[], "-p").unwrap().plant_params()
 }
 
 fn spec(setpoint: f64, duration: f64, dt: f64) -> RunSpec {

@@ -6,17 +6,15 @@ use drill_core::integrate::{rk4_step, Dopri5, OdeSystem, Rosenbrock, RODAS3, ROD
 use drill_core::model::{
     idx, DrillString, ForceProfile, FrictionLawKind, HeldInputs, Inputs, PlantParams, State,
 };
-use drill_core::params::apply_file;
 use nalgebra::SVector;
+use drill_core::nodes::Model;
 use std::path::Path;
 
 fn params(file: &str) -> PlantParams {
-    let mut set = drill_core::nodes::plant::param_set(); // the whole drill_plant section
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../params")
         .join(file);
-    apply_file(&mut set, &path, "drill_plant", "").unwrap();
-    PlantParams::from_set(&set)
+    Model::load(Some(&path), &[], "-p").unwrap().plant_params()
 }
 
 fn unloaded(va: f64) -> Inputs {

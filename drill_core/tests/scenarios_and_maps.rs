@@ -3,24 +3,18 @@
 
 use drill_core::control::ControllerParams;
 use drill_core::model::PlantParams;
-use drill_core::params::apply_file;
 use drill_core::sim::scenarios::LoadKind;
 use drill_core::sim::{
     compute_map, run_scenario, Cell, MapConfig, MapGrid, ScenarioConfig, Settling, Start,
     StickSlipRule, SCENARIOS,
 };
+use drill_core::nodes::Model;
 use std::path::Path;
 
 fn field() -> (PlantParams, ControllerParams) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../params/field.yaml");
-    let mut plant = drill_core::nodes::plant::param_set(); // the whole drill_plant section
-    apply_file(&mut plant, &path, "drill_plant", "").unwrap();
-    let mut ctrl = ControllerParams::param_set();
-    apply_file(&mut ctrl, &path, "drill_controller", "").unwrap();
-    (
-        PlantParams::from_set(&plant),
-        ControllerParams::from_set(&ctrl),
-    )
+    let model = Model::load(Some(&path), &[], "-p").unwrap();
+    (model.plant_params(), model.controller_params())
 }
 
 #[test]
