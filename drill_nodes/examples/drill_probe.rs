@@ -6,7 +6,8 @@
 //! ```text
 //! drill_probe publish TOPIC VALUE SECONDS [--ros-args -e ENCLAVE]   std_msgs/Float64 at 20 Hz
 //!                                                                   (SECONDS from the first match)
-//! drill_probe brake SECONDS [release] [--ros-args -e ENCLAVE]       one TriggerBrake (sudden, 1 N)
+//! drill_probe brake SECONDS [release] [--ros-args -e ENCLAVE]       one TriggerBrake (sudden, 1 N),
+//!                                                                   sent once the server matches
 //! drill_probe watch [--ros-args -e ENCLAVE]                         /joint_states top-drive speed
 //! ```
 //!
@@ -19,6 +20,7 @@ use drill_msgs::sensor_msgs::msg::JointState;
 use drill_msgs::srv::{TriggerBrakeRequest, TriggerBrakeResponse};
 use drill_msgs::std_msgs::msg::Float64;
 use ros2_client::{Context, Name, Node, NodeName, NodeOptions, ServiceMapping, ServiceTypeName};
+use std::future::Future;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -165,24 +167,38 @@ fn act(
                 force: if release { 0.0 } else { 1.0 },
                 ramp_time: 0.0,
             };
-            // Ask again every second until an answer or the deadline: a request sent before
-            // discovery has matched the server's reader is lost.
+            // One request, once the server's reader and writer are matched, and only its own
+            // reply counts: a resend would be served as a second brake command (under DDS
+            // Security a request written right after the match is delayed, not lost, and
+            // reliable delivery brings it in the end).
             let start = Instant::now();
-            let mut asked: Option<Instant> = None;
+            let mut ready = std::pin::pin!(client.wait_for_service(&node));
+            let mut cx = std::task::Context::from_waker(futures::task::noop_waker_ref());
+            let mut sent = None;
             while start.elapsed() < dur && !stop.load(Ordering::Relaxed) {
-                if asked.is_none_or(|a| a.elapsed() > Duration::from_secs(1)) {
-                    let _ = client.send_request(request.clone());
-                    asked = Some(Instant::now());
+                if sent.is_none() && ready.as_mut().poll(&mut cx).is_ready() {
+                    match client.send_request(request.clone()) {
+                        Ok(id) => {
+                            say("sent", &[]);
+                            sent = Some(id);
+                        }
+                        Err(e) => {
+                            say("error", &[("error", text(format!("{e:?}")))]);
+                            return Ok(());
+                        }
+                    }
                 }
-                if let Ok(Some((_, r))) = client.receive_response() {
-                    say(
-                        "reply",
-                        &[
-                            ("success", r.success.to_string()),
-                            ("message", text(&r.message)),
-                        ],
-                    );
-                    return Ok(());
+                if let Ok(Some((id, r))) = client.receive_response() {
+                    if Some(id) == sent {
+                        say(
+                            "reply",
+                            &[
+                                ("success", r.success.to_string()),
+                                ("message", text(&r.message)),
+                            ],
+                        );
+                        return Ok(());
+                    }
                 }
                 std::thread::sleep(Duration::from_millis(10));
             }

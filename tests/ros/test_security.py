@@ -231,15 +231,14 @@ def operator_setpoint(s, value, until, attempts=6):
 
 def operator_brake(s, *extra, attempts=6):
     """The operator's brake call (`extra` = ("release",) to release) through the probe until one
-    is answered, judged by the brake's state, not by counting calls. One call can deliver more
-    than one request, and the plant serves each: drill_probe asks at once and again every second
-    until a reply arrives, and a request unanswered after a second is not lost. A fresh secured
+    is answered, judged by the brake's state. drill_probe sends one request per call, once it
+    has matched the plant's service, and takes only that request's reply. A fresh secured
     writer is matched as soon as discovery names the plant's reader, before the key exchange
-    that lets the plant read what it sends; reliable delivery then brings the first request
-    along with the second (two brake lines with the same plant time, one reply). Every request
-    asks for the same state, so a repeat is harmless and so is a fresh probe after an unanswered
-    one: the answered call's own line must be in the plant's log, and every brake line since
-    the first attempt must apply the command asked for (a sudden 1 N brake, or a release).
+    that lets the plant read what it sends, so a request may arrive late, and a probe that timed
+    out may still be served after it; every request asks for the same state, so a fresh probe
+    after an unanswered one is harmless. The answered call's own line must be in the plant's
+    log, every brake line since the first attempt must apply the command asked for (a sudden
+    1 N brake, or a release), and there are never more lines than requests sent.
     Returns those lines and the reply."""
     want = RELEASED if extra == ("release",) else BRAKE_ON
     before = len(brake_lines(s["plant_log"]()))
@@ -254,8 +253,9 @@ def operator_brake(s, *extra, attempts=6):
             applied = brake_lines(s["plant_log"]())[before:]
             assert reply["message"] in applied, (reply, applied)
             assert {command(a) for a in applied} == {want}, (want, applied)
-            # A probe asks at most once a second: more lines than that is the plant's doing.
-            assert len(applied) <= len(tried) * (int(WINDOW) + 1), (applied, tried)
+            # One request per probe: a line beyond that is the plant's doing.
+            sent = sum(1 for e in tried for x in e if x.get("event") == "sent")
+            assert len(applied) <= sent, (applied, tried)
             return applied, reply
     raise AssertionError((extra, tried, s["plant_log"]()))
 
