@@ -64,7 +64,7 @@ pub fn tune_cmd(a: TuneArgs) -> Result<(), CliError> {
                 "--derivative-filter {n}: must be positive"
             )));
         }
-        cp.schedule_derivative_filter = n;
+        cp.schedule.derivative_filter = n;
     }
     for (flag, v) in [("--mu", &a.mu), ("--setpoints", &a.setpoints)] {
         if v.is_empty() || v.iter().any(|x| !x.is_finite() || *x <= 0.0) {
@@ -108,13 +108,13 @@ fn design(plant: &DrillString, grid: &TuneGrid, cp: &mut ControllerParams) {
         "linear design: {} conditions (mu x setpoint), {} candidate gain sets, N = {} 1/s",
         conditions.len(),
         design.candidates,
-        cp.schedule_derivative_filter
+        cp.schedule.derivative_filter
     );
     println!(
         "{:>12} {:>8} {:>10} {:>10} {:>10} {:>15}",
         "TOB [N m]", "served", "kp", "ki", "kd", "worst Re(pole)"
     );
-    for (b, (g, abscissa, served)) in cp.schedule_breakpoints.iter().zip(&design.breakpoints) {
+    for (b, (g, abscissa, served)) in cp.schedule.breakpoints.iter().zip(&design.breakpoints) {
         println!(
             "{b:>12.4} {served:>8} {:>10.4} {:>10.4} {:>10.4} {abscissa:>15.4}",
             g.kp, g.ki, g.kd
@@ -150,14 +150,14 @@ fn print_schedule(cp: &ControllerParams) {
     println!("\nparams file lines (node drill_controller):");
     println!(
         "    schedule.breakpoints: {}",
-        fmt(&cp.schedule_breakpoints)
+        fmt(&cp.schedule.breakpoints)
     );
-    println!("    schedule.kp: {}", fmt(&cp.schedule_kp));
-    println!("    schedule.ki: {}", fmt(&cp.schedule_ki));
-    println!("    schedule.kd: {}", fmt(&cp.schedule_kd));
+    println!("    schedule.kp: {}", fmt(&cp.schedule.kp));
+    println!("    schedule.ki: {}", fmt(&cp.schedule.ki));
+    println!("    schedule.kd: {}", fmt(&cp.schedule.kd));
     println!(
         "    schedule.derivative_filter: {}",
-        cp.schedule_derivative_filter
+        cp.schedule.derivative_filter
     );
 }
 

@@ -31,7 +31,7 @@ fn plant_step(c: &mut Criterion) {
     let sys = HeldInputs {
         plant: &field,
         inputs: Inputs {
-            armature_voltage: field.steady_voltage_unloaded(6.0),
+            drive_command: field.steady_voltage_unloaded(6.0),
             weight_on_bit: 97347.0,
             friction_coefficient: 0.4,
             brake: ForceProfile::ZERO,
@@ -46,7 +46,7 @@ fn plant_step(c: &mut Criterion) {
     let sys = HeldInputs {
         plant: &rig,
         inputs: Inputs {
-            armature_voltage: rig.steady_voltage_unloaded(10.472),
+            drive_command: rig.steady_voltage_unloaded(10.472),
             weight_on_bit: 0.0,
             friction_coefficient: 0.0,
             brake: ForceProfile {

@@ -8,6 +8,7 @@
 
 pub mod control;
 pub mod integrate;
+pub mod measure;
 pub mod model;
 pub mod nodes;
 pub mod params;

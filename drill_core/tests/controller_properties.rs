@@ -34,7 +34,7 @@ proptest! {
         let (p, plant) = plant();
         let mut cp = ControllerParams::from_set(&ControllerParams::param_set());
         cp.mode = mode.parse().expect("a declared name");
-        cp.wob_regulation_mode = "on".parse().expect("a declared name");
+        cp.wob_regulation.mode = "on".parse().expect("a declared name");
         if observer {
             cp.bit_speed_source = "observer".parse().expect("a declared name");
         }
@@ -88,7 +88,7 @@ fn scaled_params(mode: &str, scales: &[f64]) -> ControllerParams {
         v.clamp(min, max)
     };
     let mut changes = Vec::new();
-    for (spec, &s) in ControllerParams::SPECS.iter().zip(scales) {
+    for (spec, &s) in ControllerParams::specs().into_iter().zip(scales) {
         let Range::Float { min, max } = spec.range else {
             continue;
         };
@@ -115,7 +115,7 @@ fn scaled_params(mode: &str, scales: &[f64]) -> ControllerParams {
 }
 
 fn scales() -> impl Strategy<Value = Vec<f64>> {
-    prop::collection::vec(log_uniform(1e-2, 1e2), ControllerParams::SPECS.len())
+    prop::collection::vec(log_uniform(1e-2, 1e2), ControllerParams::specs().len())
 }
 
 proptest! {
@@ -138,7 +138,7 @@ proptest! {
         let (p, plant) = plant();
         let build = |mode: &str, scales: &[f64]| {
             let mut cp = scaled_params(mode, scales);
-            cp.wob_regulation_mode = wob_mode.parse().expect("a declared name");
+            cp.wob_regulation.mode = wob_mode.parse().expect("a declared name");
             if observer {
                 cp.bit_speed_source = "observer".parse().expect("a declared name");
             }
@@ -169,7 +169,7 @@ proptest! {
                         "{mode}: torque command {t}");
                 }
                 if stack.wob_regulation() {
-                    let floor = cp.wob_regulation_min_fraction * wob;
+                    let floor = cp.wob_regulation.min_fraction * wob;
                     prop_assert!(a.weight_on_bit >= floor - 1e-9 && a.weight_on_bit <= wob + 1e-9,
                         "{mode}: WOB {} outside [{floor}, {wob}]", a.weight_on_bit);
                 } else {

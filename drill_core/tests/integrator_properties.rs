@@ -157,7 +157,7 @@ fn stiffness(p: &DrillString, contact_viscous: f64) -> f64 {
 
 fn held(va: f64) -> Inputs {
     Inputs {
-        armature_voltage: va,
+        drive_command: va,
         weight_on_bit: 0.0,
         friction_coefficient: 0.4,
         brake: ForceProfile::ZERO,

@@ -19,7 +19,7 @@ fn params(file: &str) -> PlantParams {
 
 fn unloaded(va: f64) -> Inputs {
     Inputs {
-        armature_voltage: va,
+        drive_command: va,
         weight_on_bit: 0.0,
         friction_coefficient: 0.0,
         brake: ForceProfile::ZERO,
@@ -130,7 +130,7 @@ fn steady_state_twist_balances_bit_damping_and_friction() {
     let p = params("field.yaml");
     let plant = DrillString::new(&p);
     let inputs = Inputs {
-        armature_voltage: plant.steady_voltage_unloaded(6.0),
+        drive_command: plant.steady_voltage_unloaded(6.0),
         weight_on_bit: p.bit_rock_weight_on_bit,
         friction_coefficient: 0.09,
         brake: ForceProfile::ZERO,
@@ -214,7 +214,7 @@ fn energy_balances_through_stick_slip_on_the_field_string() {
         "field.yaml",
         |_| {},
         |pl| Inputs {
-            armature_voltage: pl.steady_voltage_unloaded(6.0),
+            drive_command: pl.steady_voltage_unloaded(6.0),
             weight_on_bit: 97347.0,
             friction_coefficient: 0.4,
             brake: ForceProfile::ZERO,
@@ -233,7 +233,7 @@ fn energy_balances_with_the_brake_ramping_on_the_lab_rig() {
         "lab_rig.yaml",
         |p| p.brake_friction_law = FrictionLawKind::ThesisTob,
         |pl| Inputs {
-            armature_voltage: pl.steady_voltage_unloaded(10.472),
+            drive_command: pl.steady_voltage_unloaded(10.472),
             weight_on_bit: 0.0,
             friction_coefficient: 0.0,
             brake: ForceProfile {
@@ -342,7 +342,7 @@ fn jacobian_cases() -> Vec<(&'static str, &'static str, DrillString, Inputs)> {
         p.brake_friction_law = kind;
         let plant = DrillString::new(&p);
         let u = Inputs {
-            armature_voltage: plant.steady_voltage_unloaded(6.0),
+            drive_command: plant.steady_voltage_unloaded(6.0),
             weight_on_bit: 5e4,
             friction_coefficient: 0.3,
             brake: ForceProfile {

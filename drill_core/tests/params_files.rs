@@ -20,7 +20,7 @@ fn load(file: &str) -> PlantParams {
     for spec in PlantParams::SPECS
         .iter()
         .chain(drill_core::safety::Limits::SPECS)
-        .chain(ControllerParams::SPECS)
+        .chain(ControllerParams::specs())
     {
         assert!(
             entries.iter().any(|e| e.name == spec.name),

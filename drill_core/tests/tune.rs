@@ -80,10 +80,10 @@ fn refinement_reports_every_breakpoint_and_never_loses_to_the_linear_design() {
         wob: p.bit_rock_weight_on_bit,
     };
     let design = linear_design(&plant, &grid.conditions(), &mut cp);
-    assert_eq!(design.breakpoints.len(), cp.schedule_breakpoints.len());
+    assert_eq!(design.breakpoints.len(), cp.schedule.breakpoints.len());
     for (i, (g, _, _)) in design.breakpoints.iter().enumerate() {
         assert_eq!(
-            (cp.schedule_kp[i], cp.schedule_ki[i], cp.schedule_kd[i]),
+            (cp.schedule.kp[i], cp.schedule.ki[i], cp.schedule.kd[i]),
             (g.kp, g.ki, g.kd)
         );
     }
@@ -97,7 +97,7 @@ fn refinement_reports_every_breakpoint_and_never_loses_to_the_linear_design() {
         panic!("first step {:?}", steps[0])
     };
     assert_eq!(start, sim_score(&p, &linear(&p, &grid), &grid).unwrap());
-    assert_eq!(steps.len(), 1 + cp.schedule_breakpoints.len());
+    assert_eq!(steps.len(), 1 + cp.schedule.breakpoints.len());
     for (i, step) in steps[1..].iter().enumerate() {
         let RefineStep::Breakpoint {
             pass,
@@ -110,7 +110,7 @@ fn refinement_reports_every_breakpoint_and_never_loses_to_the_linear_design() {
         };
         assert_eq!(
             (pass, index, breakpoint),
-            (1, i, cp.schedule_breakpoints[i])
+            (1, i, cp.schedule.breakpoints[i])
         );
     }
     let RefineStep::Breakpoint {
@@ -126,9 +126,9 @@ fn refinement_reports_every_breakpoint_and_never_loses_to_the_linear_design() {
     assert_eq!(
         (gains.kp, gains.ki, gains.kd),
         (
-            cp.schedule_kp[index],
-            cp.schedule_ki[index],
-            cp.schedule_kd[index]
+            cp.schedule.kp[index],
+            cp.schedule.ki[index],
+            cp.schedule.kd[index]
         )
     );
     assert!(!start.better_than(&best), "{start} beat {best}");

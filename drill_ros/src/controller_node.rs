@@ -45,13 +45,13 @@ pub fn describe(cp: &ControllerParams, stack: &ControlStack) -> String {
         stack.controller_name(),
         cp.bit_speed_source,
         stack.wob_regulation(),
-        cp.schedule_variable,
-        cp.schedule_interpolation,
-        arr(&cp.schedule_breakpoints),
-        arr(&cp.schedule_kp),
-        arr(&cp.schedule_ki),
-        arr(&cp.schedule_kd),
-        cp.schedule_derivative_filter,
+        cp.schedule.variable,
+        cp.schedule.interpolation,
+        arr(&cp.schedule.breakpoints),
+        arr(&cp.schedule.kp),
+        arr(&cp.schedule.ki),
+        arr(&cp.schedule.kd),
+        cp.schedule.derivative_filter,
     )
 }
 

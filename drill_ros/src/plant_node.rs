@@ -239,8 +239,8 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     let mut last_unpublished_log = Instant::now() - Duration::from_secs(5);
     let mut sup = Supervisor::new(Limits::from_set(&n.params), p.brake_max_force);
     // The controller's latest command; the supervisor decides what is applied.
-    let mut commanded = live.armature_voltage;
-    publish_safety(&io, &sup, live.time(), live.armature_voltage);
+    let mut commanded = live.drive_command;
+    publish_safety(&io, &sup, live.time(), live.drive_command);
     n.log(
         LogLevel::Info,
         &format!(
@@ -293,7 +293,7 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
                         LogLevel::Warn,
                         &format!("{msg}; operator's reason: '{}'", req.reason),
                     );
-                    publish_safety(&io, &sup, t, live.armature_voltage);
+                    publish_safety(&io, &sup, t, live.drive_command);
                     ResetTripResponse {
                         success: true,
                         message: msg,
@@ -327,7 +327,7 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
         }
         let (omega_top, string_torque) = live.protected_state();
         let d = sup.step(live.time(), omega_top, string_torque, commanded);
-        live.armature_voltage = d.voltage;
+        live.drive_command = d.voltage;
         if let Some(b) = d.brake {
             if let Err(e) = live.brake(b) {
                 n.log(LogLevel::Error, &format!("trip brake refused: {e}"));
@@ -343,7 +343,7 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
                 LogLevel::Error,
                 &format!(
                     "step refused: {e}; inputs held at va {} V, WOB {} N",
-                    live.armature_voltage, live.weight_on_bit
+                    live.drive_command, live.weight_on_bit
                 ),
             );
             std::thread::sleep(Duration::from_millis(1000));

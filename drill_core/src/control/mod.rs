@@ -77,72 +77,44 @@ pub fn impedance(p: &ControllerParams, plant: &DrillString) -> f64 {
 
 /// The gain schedule described by the parameters.
 pub fn schedule(p: &ControllerParams) -> Schedule {
-    Schedule {
-        variable: p.schedule_variable,
-        interpolate: p.schedule_interpolation == Interpolation::Linear,
-        breakpoints: p.schedule_breakpoints.clone(),
-        gains: (0..p.schedule_breakpoints.len())
-            .map(|i| PidGains {
-                kp: p.schedule_kp[i],
-                ki: p.schedule_ki[i],
-                kd: p.schedule_kd[i],
-                n: p.schedule_derivative_filter,
-            })
-            .collect(),
-    }
+    p.schedule.schedule()
 }
 
 /// Builds the controller `p.mode` names for `plant`.
 pub fn build(p: &ControllerParams, plant: &DrillString) -> Box<dyn Controller> {
     let tmax = plant.max_torque;
     let z = impedance(p, plant);
-    let pid = |kp, ki, kd, n| PidGains { kp, ki, kd, n };
     use ControllerMode as M;
     match p.mode {
         M::OpenLoop => Box::new(OpenLoop::new(plant)),
         M::PidMotor => Box::new(SpeedPid::new(
             Feedback::TopDrive,
-            pid(
-                p.pid_motor_kp,
-                p.pid_motor_ki,
-                p.pid_motor_kd,
-                p.pid_motor_derivative_filter,
-            ),
+            p.pid_motor.gains(),
             tmax,
         )),
         M::PidBit => Box::new(SpeedPid::new(
             Feedback::Bit,
-            pid(
-                p.pid_bit_kp,
-                p.pid_bit_ki,
-                p.pid_bit_kd,
-                p.pid_bit_derivative_filter,
-            ),
+            p.pid_bit.gains(),
             tmax,
         )),
         M::GainScheduled => Box::new(GainScheduled::new(schedule(p), p.startup_ramp_rate, tmax)),
         M::StiffPi => Box::new(StiffPi::new(
-            p.stiff_pi_kp_per_impedance * z,
-            p.stiff_pi_ki_per_inertia * plant.j_top,
+            p.stiff_pi.kp_per_impedance * z,
+            p.stiff_pi.ki_per_inertia * plant.j_top,
             tmax,
         )),
         M::SoftTorque => Box::new(SoftTorque::new(
-            p.soft_torque_kp_per_impedance * z,
-            (2.0 * std::f64::consts::PI * p.soft_torque_frequency).powi(2) * plant.j_top,
-            p.soft_torque_inertia_compensation * plant.j_top,
+            p.soft_torque.kp_per_impedance * z,
+            (2.0 * std::f64::consts::PI * p.soft_torque.frequency).powi(2) * plant.j_top,
+            p.soft_torque.inertia_compensation * plant.j_top,
             tmax,
         )),
         M::ZTorque => Box::new(ZTorque::new(
-            p.stiff_pi_kp_per_impedance * z,
-            p.stiff_pi_ki_per_inertia * plant.j_top,
+            p.stiff_pi.kp_per_impedance * z,
+            p.stiff_pi.ki_per_inertia * plant.j_top,
             plant.j_top,
             z,
-            ZTorqueFilters {
-                speed: p.ztorque_speed_filter,
-                torque: p.ztorque_torque_filter,
-                highpass: p.ztorque_highpass,
-                factor: p.ztorque_impedance_factor,
-            },
+            p.ztorque.filters(),
             tmax,
         )),
     }
@@ -186,7 +158,7 @@ pub struct ControlStack {
 
 impl ControlStack {
     pub fn new(p: &ControllerParams, plant: &DrillString) -> Self {
-        let wob_on = match p.wob_regulation_mode {
+        let wob_on = match p.wob_regulation.mode {
             WobRegulationMode::On => true,
             WobRegulationMode::Off => false,
             WobRegulationMode::Auto => p.mode == ControllerMode::GainScheduled,
@@ -197,15 +169,7 @@ impl ControlStack {
             observer: BitObserver::new(plant, p.observer_pole_scale),
             use_observer: p.bit_speed_source == BitSpeedSource::Observer,
             wob: wob_on.then(|| {
-                WobRegulator::new(WobRegulatorConfig {
-                    cutoff: p.wob_regulation_cutoff,
-                    threshold: p.wob_regulation_threshold,
-                    release: p.wob_regulation_release,
-                    reduce_rate: p.wob_regulation_reduce_rate,
-                    restore_rate: p.wob_regulation_restore_rate,
-                    min_fraction: p.wob_regulation_min_fraction,
-                    max_torque: plant.max_torque,
-                })
+                WobRegulator::new(p.wob_regulation.config(plant.max_torque))
             }),
             kt: plant.kt,
             setpoint: SlewLimiter::new(p.setpoint_rate),

@@ -46,18 +46,8 @@ impl Controller for SpeedPid {
     }
     fn retune(&mut self, p: &super::ControllerParams) -> bool {
         let g = match self.feedback {
-            Feedback::TopDrive => PidGains {
-                kp: p.pid_motor_kp,
-                ki: p.pid_motor_ki,
-                kd: p.pid_motor_kd,
-                n: p.pid_motor_derivative_filter,
-            },
-            Feedback::Bit => PidGains {
-                kp: p.pid_bit_kp,
-                ki: p.pid_bit_ki,
-                kd: p.pid_bit_kd,
-                n: p.pid_bit_derivative_filter,
-            },
+            Feedback::TopDrive => p.pid_motor.gains(),
+            Feedback::Bit => p.pid_bit.gains(),
         };
         self.pid.set_gains(g);
         true

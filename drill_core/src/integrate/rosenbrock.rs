@@ -887,7 +887,7 @@ mod tests {
         let sys = HeldInputs {
             plant: &plant,
             inputs: Inputs {
-                armature_voltage: plant.steady_voltage_unloaded(6.0),
+                drive_command: plant.steady_voltage_unloaded(6.0),
                 weight_on_bit: 97347.0,
                 friction_coefficient: 0.4,
                 brake: ForceProfile::ZERO,

@@ -2,11 +2,13 @@
 
 pub mod brake;
 pub mod damping;
+pub mod drive;
 pub mod friction;
 pub mod params;
 pub mod plant;
 
 pub use brake::{BrakeActuator, BrakeCommand, BrakeError, ForceProfile};
+pub use drive::{DriveKind, DriveModel, SpeedLoopDrive};
 pub use friction::FrictionLawKind;
 pub use params::{IntegratorKind, PlantParams};
 pub use plant::{idx, DrillString, HeldInputs, Inputs, Jacobian, Outputs, State, N_STATES};

@@ -2,6 +2,7 @@
 //! `params/field.yaml` and `params/lab_rig.yaml` state every value with its source.
 
 use crate::declare_params;
+use crate::model::drive::DriveKind;
 use crate::model::friction::FrictionLawKind;
 use crate::params::Range;
 
@@ -50,6 +51,16 @@ declare_params! {
         motor_inductance: f64 = "motor.inductance", default 1.089e-7, unit "H", range POSITIVE;
         /// Largest torque the motor may deliver; controllers saturate to it.
         motor_max_torque: f64 = "motor.max_torque", default 12474.0, unit "N m", range POSITIVE;
+        /// The drive: dc_motor (the command is the armature voltage) or speed_loop (the command is the setpoint voltage V_in of a drive with its own PI speed loop, as the rig's BL58 EB).
+        drive_kind: DriveKind = "drive.kind", default DriveKind::DcMotor, unit "-", range Range::OneOf(DriveKind::NAMES);
+        /// speed_loop: speed reference per volt of V_in.
+        drive_speed_per_volt: f64 = "drive.speed_per_volt", default 104.72, unit "rad/s/V", range POSITIVE;
+        /// speed_loop: proportional gain of the drive's speed loop on the motor shaft.
+        drive_speed_kp: f64 = "drive.speed_kp", default 0.004, unit "N m s/rad", range NON_NEGATIVE;
+        /// speed_loop: integral gain of the drive's speed loop.
+        drive_speed_ki: f64 = "drive.speed_ki", default 0.05, unit "N m/rad", range NON_NEGATIVE;
+        /// speed_loop: the drive's current limit; the torque is clamped at min(motor.max_torque, motor.torque_constant x this).
+        drive_max_current: f64 = "drive.max_current", default 3.1, unit "A", range POSITIVE;
         /// Bit radius Rb (Navarro-López & Cortés 2007 for this WOB).
         bit_radius: f64 = "bit.radius", default 0.155575, unit "m", range POSITIVE;
         /// Friction law of the bit-rock contact: thesis_tob, karnopp or coulomb_viscous.

@@ -1,6 +1,8 @@
 //! The two-inertia torsional drill string driven by a DC motor (thesis §3.2, model.md §1).
 //!
-//! State (eq. 3.9, plus the top-drive angle): `x = [ω1, φ, ω2, i, θ1]` with φ = θ2 − θ1.
+//! State (eq. 3.9, plus the top-drive angle): `x = [ω1, φ, ω2, i, θ1]` with φ = θ2 − θ1. With
+//! the rig's speed-loop drive (`drive.kind: speed_loop`, [`super::drive`]) the fourth state is
+//! that drive's integral term [N m] and kt i is the loop's clamped output.
 //!
 //! ```text
 //! J1 ω1' = kt i + k φ − c1(ω1) ω1
@@ -19,6 +21,7 @@
 
 use super::brake::ForceProfile;
 use super::damping::TwoLevelDamping;
+use super::drive::{DriveKind, DriveModel, SpeedLoopDrive};
 use super::friction::{
     CoulombViscous, FrictionLaw, FrictionLawKind, Karnopp, NamedLaw, Partials, ThesisTob,
 };
@@ -43,8 +46,9 @@ pub mod idx {
 /// Inputs held by the plant between control updates.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Inputs {
-    /// va [V].
-    pub armature_voltage: f64,
+    /// The drive command [V]: the armature voltage va of the DC motor, or the speed-loop
+    /// drive's setpoint voltage V_in.
+    pub drive_command: f64,
     /// [N] effective weight on bit (0 while off bottom).
     pub weight_on_bit: f64,
     /// μ [-], which changes with the rock.
@@ -56,7 +60,7 @@ pub struct Inputs {
 /// Everything the plant can report at one instant besides its state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Outputs {
-    /// kt i [N m].
+    /// The motor's torque [N m]: kt i, or the speed loop's output.
     pub motor_torque: f64,
     /// Torque on bit from the rock [N m].
     pub torque_on_bit: f64,
@@ -81,6 +85,8 @@ pub struct DrillString {
     pub r: f64,
     pub l: f64,
     pub max_torque: f64,
+    /// What turns the drive command into motor torque.
+    pub drive: DriveModel,
     pub bit_radius: f64,
     pub bit_rock: NamedLaw,
     pub brake: NamedLaw,
@@ -144,6 +150,17 @@ impl DrillString {
             r: p.motor_resistance,
             l: p.motor_inductance,
             max_torque: p.motor_max_torque,
+            drive: match p.drive_kind {
+                DriveKind::DcMotor => DriveModel::DcMotor,
+                DriveKind::SpeedLoop => DriveModel::SpeedLoop(SpeedLoopDrive {
+                    speed_per_volt: p.drive_speed_per_volt,
+                    kp: p.drive_speed_kp,
+                    ki: p.drive_speed_ki,
+                    max_torque: p
+                        .motor_max_torque
+                        .min(p.motor_torque_constant * p.drive_max_current),
+                }),
+            },
             bit_radius: p.bit_radius,
             bit_rock: friction_law(
                 p.bit_rock_friction_law,
@@ -174,7 +191,11 @@ impl DrillString {
 
     /// The armature voltage that holds the unloaded string at `omega` [rad/s] in steady state:
     /// i = (c1 + c2) ω / kt, va = R i + ke ω.
+    /// For the speed-loop drive it is the V_in whose reference is `omega`.
     pub fn steady_voltage_unloaded(&self, omega: f64) -> f64 {
+        if let DriveModel::SpeedLoop(d) = &self.drive {
+            return d.command_for(omega);
+        }
         let damping = self.c_top.coefficient(omega) + self.c_bit.coefficient(omega);
         self.r * damping * omega / self.kt + self.ke * omega
     }
@@ -218,13 +239,44 @@ impl DrillString {
             x[idx::CURRENT],
         );
         let (tob, tb, _) = self.contact_torques(t, w2, phi, u);
+        let (tm, drive_rate) = self.drive_torque_and_rate(w1, i, u.drive_command);
         State::from([
-            (self.kt * i + self.k * phi - self.c_top.torque(w1)) * self.inv.j_top,
+            (tm + self.k * phi - self.c_top.torque(w1)) * self.inv.j_top,
             w2 - w1,
             (-self.k * phi - self.c_bit.torque(w2) - tob - tb) * self.inv.j_bit,
-            (u.armature_voltage - self.r * i - self.ke * w1) * self.inv.l,
+            drive_rate,
             w1,
         ])
+    }
+
+    /// Motor torque and the drive state's rate at top-drive speed `w1`, drive state `state`
+    /// (armature current, or the speed loop's integral term) and drive command `command`.
+    #[inline]
+    fn drive_torque_and_rate(&self, w1: f64, state: f64, command: f64) -> (f64, f64) {
+        match &self.drive {
+            DriveModel::DcMotor => (
+                self.kt * state,
+                (command - self.r * state - self.ke * w1) * self.inv.l,
+            ),
+            DriveModel::SpeedLoop(d) => (
+                d.torque(command, w1, state).0,
+                d.integral_rate(command, w1, state),
+            ),
+        }
+    }
+
+    /// The motor torque [N m] in state `x` under drive command `command`.
+    pub fn motor_torque(&self, x: &State, command: f64) -> f64 {
+        self.drive_torque_and_rate(x[idx::OMEGA_TOP], x[idx::CURRENT], command)
+            .0
+    }
+
+    /// The motor current [A]: the armature current, or the speed-loop drive's torque over kt.
+    pub fn motor_current(&self, x: &State, command: f64) -> f64 {
+        match self.drive {
+            DriveModel::DcMotor => x[idx::CURRENT],
+            DriveModel::SpeedLoop(_) => self.motor_torque(x, command) / self.kt,
+        }
     }
 
     /// The right-hand side, its Jacobian ∂f/∂x and its explicit time derivative ∂f/∂t (from a
@@ -259,23 +311,33 @@ impl DrillString {
         let rock_phi = -rock.d_applied * self.k;
         let pads_w2 = pads.d_omega + pads.d_applied * (-c2 - rock_w2);
         let pads_phi = pads.d_applied * (-self.k - rock_phi);
+        let (tm, drive_rate) = self.drive_torque_and_rate(w1, i, u.drive_command);
         let f = State::from([
-            (self.kt * i + self.k * phi - c1 * w1) * self.inv.j_top,
+            (tm + self.k * phi - c1 * w1) * self.inv.j_top,
             w2 - w1,
             (applied - rock.torque - pads.torque) * self.inv.j_bit,
-            (u.armature_voltage - self.r * i - self.ke * w1) * self.inv.l,
+            drive_rate,
             w1,
         ]);
+        // ∂Tm/∂ω1, ∂Tm/∂state, ∂rate/∂ω1, ∂rate/∂state of the drive.
+        let (tm_w1, tm_s, rate_w1, rate_s) = match &self.drive {
+            DriveModel::DcMotor => (0.0, self.kt, -self.ke / self.l, -self.r / self.l),
+            DriveModel::SpeedLoop(d) => {
+                let (dw, ds) = d.torque_partials(u.drive_command, w1, i);
+                let integrating = d.integral_rate(u.drive_command, w1, i) != 0.0;
+                (dw, ds, if integrating { -d.ki } else { 0.0 }, 0.0)
+            }
+        };
         let mut jac = Jacobian::zeros();
-        jac[(0, 0)] = -c1 / self.j_top;
+        jac[(0, 0)] = (tm_w1 - c1) / self.j_top;
         jac[(0, 1)] = self.k / self.j_top;
-        jac[(0, 3)] = self.kt / self.j_top;
+        jac[(0, 3)] = tm_s / self.j_top;
         jac[(1, 0)] = -1.0;
         jac[(1, 2)] = 1.0;
         jac[(2, 1)] = (-self.k - rock_phi - pads_phi) / self.j_bit;
         jac[(2, 2)] = (-c2 - rock_w2 - pads_w2) / self.j_bit;
-        jac[(3, 0)] = -self.ke / self.l;
-        jac[(3, 3)] = -self.r / self.l;
+        jac[(3, 0)] = rate_w1;
+        jac[(3, 3)] = rate_s;
         jac[(4, 0)] = 1.0;
         let mut f_t = State::zeros();
         f_t[idx::OMEGA_BIT] =
@@ -286,7 +348,7 @@ impl DrillString {
     pub fn outputs(&self, t: f64, x: &State, u: &Inputs) -> Outputs {
         let (tob, tb, force) = self.contact_torques(t, x[idx::OMEGA_BIT], x[idx::TWIST], u);
         Outputs {
-            motor_torque: self.kt * x[idx::CURRENT],
+            motor_torque: self.motor_torque(x, u.drive_command),
             torque_on_bit: tob,
             brake_torque: tb,
             brake_force: force,
@@ -300,20 +362,28 @@ impl DrillString {
     pub fn power_balance(&self, t: f64, x: &State, u: &Inputs) -> (f64, f64) {
         let (w1, w2, i) = (x[idx::OMEGA_TOP], x[idx::OMEGA_BIT], x[idx::CURRENT]);
         let (tob, tb, _) = self.contact_torques(t, w2, x[idx::TWIST], u);
-        let input = u.armature_voltage * i;
-        let dissipated = self.r * i * i
+        // The speed-loop drive is a torque source: its input is the shaft power it delivers.
+        let (input, copper) = match self.drive {
+            DriveModel::DcMotor => (u.drive_command * i, self.r * i * i),
+            DriveModel::SpeedLoop(_) => (self.motor_torque(x, u.drive_command) * w1, 0.0),
+        };
+        let dissipated = copper
             + self.c_top.torque(w1) * w1
             + self.c_bit.torque(w2) * w2
             + (tob + tb) * w2;
         (input, dissipated)
     }
 
-    /// Stored energy [J]: kinetic, elastic and magnetic.
+    /// Stored energy [J]: kinetic, elastic and, for the DC motor, magnetic.
     pub fn stored_energy(&self, x: &State) -> f64 {
+        let magnetic = match self.drive {
+            DriveModel::DcMotor => 0.5 * self.l * x[idx::CURRENT].powi(2),
+            DriveModel::SpeedLoop(_) => 0.0,
+        };
         0.5 * self.j_top * x[idx::OMEGA_TOP].powi(2)
             + 0.5 * self.j_bit * x[idx::OMEGA_BIT].powi(2)
             + 0.5 * self.k * x[idx::TWIST].powi(2)
-            + 0.5 * self.l * x[idx::CURRENT].powi(2)
+            + magnetic
     }
 }
 

@@ -347,16 +347,31 @@ macro_rules! param_enum {
 /// use drill_core::params::Range;
 ///
 /// declare_params! {
+///     pub struct Pid {
+///         /// Proportional gain.
+///         kp: f64 = "pid.kp", default 2.0, unit "N m s/rad", range Range::Float { min: 0.0, max: 1e9 };
+///     }
+/// }
+/// declare_params! {
 ///     pub struct Example {
 ///         /// Upper inertia.
 ///         inertia: f64 = "top_drive.inertia", default 79.0, unit "kg m^2",
 ///             range Range::Float { min: 1e-6, max: 1e6 };
 ///     }
+///     groups {
+///         /// The loop's gains.
+///         pid: Pid,
+///     }
 /// }
 /// assert_eq!(Example::default().inertia, 79.0);
+/// assert_eq!(Example::default().pid.kp, 2.0);
 /// assert_eq!(Example::SPECS[0].description, "Upper inertia.");
+/// assert_eq!(Example::specs().len(), 2);
 /// ```
-/// The doc comment of each field becomes its description.
+/// The doc comment of each field becomes its description. A `groups` section nests other
+/// declared structs as fields: their parameters keep the names they declare, and `specs()`,
+/// `param_set_of()`, `from_set` and `to_set` include them, so a set of related gains travels
+/// as one value instead of being reassembled field by field.
 #[macro_export]
 macro_rules! declare_params {
     (
@@ -368,15 +383,22 @@ macro_rules! declare_params {
                     default $def:expr, unit $unit:literal, range $range:expr;
             )*
         }
+        $( groups {
+            $(
+                $(#[doc = $gdesc:literal])*
+                $group:ident : $gty:ident,
+            )*
+        } )?
     ) => {
         $(#[$meta])*
         #[derive(Debug, Clone, PartialEq)]
         pub struct $name {
             $( #[doc = $desc] pub $field: $ty, )*
+            $($( $(#[doc = $gdesc])* pub $group: $gty, )*)?
         }
 
         impl $name {
-            /// The declarations of every parameter of this struct.
+            /// The declarations of this struct's own parameters (its groups' not included).
             pub const SPECS: &'static [$crate::params::ParamSpec] = &[
                 $( $crate::params::ParamSpec {
                     name: $key,
@@ -387,10 +409,32 @@ macro_rules! declare_params {
                 }, )*
             ];
 
+            /// Every declaration, the groups' included.
+            pub fn specs() -> Vec<&'static $crate::params::ParamSpec> {
+                #[allow(unused_mut)]
+                let mut v: Vec<&'static $crate::params::ParamSpec> = Self::SPECS.iter().collect();
+                $($( v.extend($gty::specs()); )*)?
+                v
+            }
+
+            /// Adds every declaration, the groups' included, to `set`.
+            pub fn add_specs_to(set: &mut $crate::params::ParamSet) {
+                set.extend(Self::SPECS);
+                $($( $gty::add_specs_to(set); )*)?
+            }
+
+            /// A set of every declaration at its default (no cross-checks).
+            pub fn param_set_of() -> $crate::params::ParamSet {
+                let mut set = $crate::params::ParamSet::new(&[]);
+                Self::add_specs_to(&mut set);
+                set
+            }
+
             /// Reads the struct out of a validated parameter set.
             pub fn from_set(set: &$crate::params::ParamSet) -> Self {
                 Self {
                     $( $field: set.get_as::<$ty>($key), )*
+                    $($( $group: $gty::from_set(set), )*)?
                 }
             }
 
@@ -398,13 +442,14 @@ macro_rules! declare_params {
             pub fn to_set(&self, set: &mut $crate::params::ParamSet)
                 -> Result<(), $crate::params::ParamError> {
                 $( set.set($key, $crate::params::IntoValue::into_value(self.$field.clone()))?; )*
+                $($( self.$group.to_set(set)?; )*)?
                 Ok(())
             }
         }
 
         impl Default for $name {
             fn default() -> Self {
-                Self::from_set(&$crate::params::ParamSet::new(Self::SPECS))
+                Self::from_set(&Self::param_set_of())
             }
         }
     };

@@ -18,7 +18,7 @@ pub struct LivePlant {
     brake: BrakeActuator,
     stepper: Stepper,
     /// Inputs held until the next command.
-    pub armature_voltage: f64,
+    pub drive_command: f64,
     pub weight_on_bit: f64,
     pub friction_coefficient: f64,
 }
@@ -55,7 +55,7 @@ impl LivePlant {
             t_lost: 0.0,
             brake: BrakeActuator::new(p.brake_max_force),
             stepper: Integrator::from_params(p).stepper(),
-            armature_voltage: 0.0,
+            drive_command: 0.0,
             weight_on_bit: 0.0,
             friction_coefficient: p.bit_rock_friction_coefficient,
         }
@@ -93,7 +93,7 @@ impl LivePlant {
 
     fn inputs(&self) -> Inputs {
         Inputs {
-            armature_voltage: self.armature_voltage,
+            drive_command: self.drive_command,
             weight_on_bit: self.weight_on_bit,
             friction_coefficient: self.friction_coefficient,
             brake: self.brake.profile(),
@@ -190,7 +190,7 @@ mod tests {
                 torque_on_bit: snap.contact_torque(),
             };
             let act = stack.step(&sensors, 6.0, 0.0, p.sim_dt);
-            live.armature_voltage = act.voltage;
+            live.drive_command = act.voltage;
             live.weight_on_bit = act.weight_on_bit;
             live.step(p.sim_dt).unwrap();
         }

@@ -106,7 +106,7 @@ pub fn simulate(
             t,
             &x,
             &Inputs {
-                armature_voltage: 0.0,
+                drive_command: 0.0,
                 weight_on_bit: last_wob,
                 friction_coefficient: spec.friction_coefficient,
                 brake: brake.profile(),
@@ -126,7 +126,7 @@ pub fn simulate(
         let wob_changed = wob != last_wob;
         last_wob = wob;
         let inputs = Inputs {
-            armature_voltage: va,
+            drive_command: va,
             weight_on_bit: wob,
             friction_coefficient: spec.friction_coefficient,
             brake: brake.profile(),

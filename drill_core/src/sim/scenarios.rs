@@ -209,7 +209,7 @@ pub fn scenario_controller(sc: &Scenario, cp: &ControllerParams) -> ControllerPa
     let mut cp = cp.clone();
     if sc.feedback == Feedback::OpenLoop {
         cp.mode = ControllerMode::OpenLoop;
-        cp.wob_regulation_mode = WobRegulationMode::Off;
+        cp.wob_regulation.mode = WobRegulationMode::Off;
     }
     cp
 }

@@ -162,9 +162,7 @@ pub fn sim_score(
 
 /// Sets the gains of breakpoint `i` of the schedule.
 pub fn set_gains(cp: &mut ControllerParams, i: usize, g: &PidGains) {
-    cp.schedule_kp[i] = g.kp;
-    cp.schedule_ki[i] = g.ki;
-    cp.schedule_kd[i] = g.kd;
+    cp.schedule.set_gains_at(i, g);
 }
 
 /// The linear design: per breakpoint, the gains, the worst real part of the closed-loop poles
@@ -183,8 +181,8 @@ pub fn linear_design(
     conditions: &[Condition],
     cp: &mut ControllerParams,
 ) -> LinearDesign {
-    let candidates = candidate_grid(plant, cp.schedule_derivative_filter);
-    let design = design_schedule(plant, &cp.schedule_breakpoints, conditions, &candidates);
+    let candidates = candidate_grid(plant, cp.schedule.derivative_filter);
+    let design = design_schedule(plant, &cp.schedule.breakpoints, conditions, &candidates);
     for (i, (g, _, _)) in design.iter().enumerate() {
         set_gains(cp, i, g);
     }
@@ -235,8 +233,8 @@ pub fn refine(
     mut progress: impl FnMut(&RefineStep),
 ) -> Result<Score, SimError> {
     let conditions = grid.conditions();
-    let candidates = candidate_grid(plant, cp.schedule_derivative_filter);
-    let bins = bin_conditions(plant, &cp.schedule_breakpoints, &conditions);
+    let candidates = candidate_grid(plant, cp.schedule.derivative_filter);
+    let bins = bin_conditions(plant, &cp.schedule.breakpoints, &conditions);
     let overall = ranked_gains(plant, &conditions, &candidates, how.candidates);
     let mut best = sim_score(p, cp, grid)?;
     progress(&RefineStep::Start(best));
@@ -261,13 +259,8 @@ pub fn refine(
             progress(&RefineStep::Breakpoint {
                 pass,
                 index: i,
-                breakpoint: cp.schedule_breakpoints[i],
-                gains: PidGains {
-                    kp: cp.schedule_kp[i],
-                    ki: cp.schedule_ki[i],
-                    kd: cp.schedule_kd[i],
-                    n: cp.schedule_derivative_filter,
-                },
+                breakpoint: cp.schedule.breakpoints[i],
+                gains: cp.schedule.gains_at(i),
                 score: best,
             });
         }
