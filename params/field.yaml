@@ -26,6 +26,20 @@ drill_plant:
     # above the 1 ms control period.
     motor.inductance: 1.089e-7       # L [H], chosen as above
     motor.max_torque: 12474.0        # [N m], Table 3.1
+    # The field's DC top drive: the command is the armature voltage. The speed_loop values
+    # below are those of the declarations and take effect only with drive.kind speed_loop.
+    drive.kind: dc_motor
+    drive.speed_per_volt: 104.72
+    drive.speed_kp: 0.004
+    drive.speed_ki: 0.05
+    drive.max_current: 3.1
+    # Ideal sensors: the controller reads the true state every sim.dt.
+    sensors.sample_rate: 0.0
+    sensors.counts_per_rev: 2048
+    sensors.fir_order: 5
+    sensors.fir_cutoff_ratio: 0.1
+    sensors.twist_average: 5
+    sensors.latency: 0.0
     bit.radius: 0.155575             # Rb [m], Navarro-Lopez & Cortes (2007) for this WOB
     bit_rock.friction_law: thesis_tob   # eqs. 3.6-3.7
     bit_rock.friction_coefficient: 0.4  # mu [-], top of the 0.09-0.4 range of Table 3.1

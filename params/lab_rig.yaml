@@ -22,6 +22,25 @@ drill_plant:
     # L/R = 0.26 ms, resolved by the 0.1 ms step below.
     motor.inductance: 0.002          # L [H], chosen as above
     motor.max_torque: 0.116          # [N m], BL58 EB datasheet (Appendix H)
+    # The drive as modelled today: an armature-voltage DC motor. The BL58 EB has its own speed
+    # loop (App. H, L2029 and L2089: V_in is its setpoint, about 1000 rpm/V); drive.kind
+    # speed_loop models that, with the loop's gains still to be chosen.
+    drive.kind: dc_motor
+    drive.speed_per_volt: 104.72     # [rad/s/V] 1000 rpm/V, App. H (L2089)
+    drive.speed_kp: 0.004
+    drive.speed_ki: 0.05
+    drive.max_current: 3.1           # [A] App. H current limitation (L2065)
+    # The rig's instruments (docs/lab-rig.md): 2048-count encoders (L888, L2033) polled at
+    # 30 Hz (L1652), speed as the count difference over Ts through LabVIEW's fifth-order FIR
+    # (L1047, cutoff fs/10 in NI's PID toolkit), the 5-point average of the torsion plots
+    # (L1395), about 2 ms of serial latency (L1231). sample_rate 0 keeps ideal sensors: the
+    # controller gains below were designed for a loop that reads every sim.dt.
+    sensors.sample_rate: 0.0         # [Hz] 30 on the rig as built
+    sensors.counts_per_rev: 2048
+    sensors.fir_order: 5
+    sensors.fir_cutoff_ratio: 0.1
+    sensors.twist_average: 5
+    sensors.latency: 0.00186         # [s] L1231
     # The rig has no bit or WOB: its bit-rock contact is the brake on the lower disc.
     bit.radius: 0.0225               # [m] not used while WOB is zero; lower-disc hub radius
     bit_rock.friction_law: thesis_tob

@@ -27,6 +27,7 @@ fn spec(setpoint: f64, duration: f64, dt: f64) -> RunSpec {
         integrator: Integrator::Rk4,
         record_every: 1,
         wob_steps: vec![],
+        measurement: None,
     }
 }
 

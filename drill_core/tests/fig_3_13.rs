@@ -28,6 +28,7 @@ fn open_loop_with_load_sticks_and_slips_like_fig_3_13() {
         integrator: Integrator::Rk4,
         record_every: 1,
         wob_steps: vec![],
+        measurement: None,
     };
     let run = simulate(&plant, &mut ControlStack::named(ControllerMode::OpenLoop, &plant), &spec).unwrap();
     let window: Vec<_> = run.samples.iter().filter(|s| s.t >= 12.0).collect();

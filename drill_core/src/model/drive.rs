@@ -122,11 +122,18 @@ mod tests {
         let d = drive();
         let (w, _) = run(&d, 0.1, 0.0065, 1e-3, 0.02, 20.0);
         assert!((w - 10.0).abs() < 1e-3, "speed {w}");
-        // The rigid loop's poles, J s² + (kp + c) s + ki = 0: ωn = √(ki/J) = 1.75 rad/s,
-        // ζ = (kp + c)/(2√(ki J)) = 0.48; a second-order step settles to 2 % in about
-        // 4/(ζ ωn) = 4.8 s, so at 1.2 s it is still on its way.
-        let (w_early, _) = run(&d, 0.1, 0.0065, 1e-3, 0.0, 1.2);
-        assert!(w_early > 3.0 && w_early < 12.0, "speed at 1.2 s {w_early}");
+        // Unclamped, the rigid loop is linear: with state (ω, x), ω' = (kp (r − ω) + x − c ω)/J
+        // and x' = ki (r − ω), so (ω, x)(t) = e^{At} ((0, 0) − (r, c r)) + (r, c r). The Euler
+        // walk above must follow that answer (its error is of order dt).
+        let (j, c, r) = (0.0065, 1e-3, 10.0);
+        let a = nalgebra::Matrix2::new(-(d.kp + c) / j, 1.0 / j, -d.ki, 0.0);
+        let steady = nalgebra::Vector2::new(r, c * r);
+        for secs in [0.4, 1.2, 3.0] {
+            let analytic = (a * secs).exp() * (-steady) + steady;
+            let (w, t_seen) = run(&d, 0.1, j, c, 0.0, secs);
+            assert!(t_seen < d.max_torque, "the check needs the unclamped loop: {t_seen} N m");
+            assert!((w - analytic[0]).abs() < 1e-2, "t = {secs} s: {w} against {}", analytic[0]);
+        }
     }
 
     #[test]
@@ -136,12 +143,14 @@ mod tests {
         let (w, t_seen) = run(&d, 0.5, 0.0065, 3.26e-3, 0.0, 40.0);
         assert!(t_seen <= d.max_torque + 1e-12);
         assert!((w - d.max_torque / 3.26e-3).abs() < 0.05, "speed {w}");
-        // Anti-windup: from saturation, a drop of V_in below the speed reaches the new
-        // reference at once, with no integral to unwind.
+        // Anti-windup: on the clamp with the error pushing further the integral holds at the
+        // clamp, not beyond it; once V_in drops so far that the output leaves the clamp, the
+        // integral unwinds at once.
         let (t, sat) = d.torque(0.5, w, 0.116);
         assert!(sat && (t - 0.116).abs() < 1e-12);
         assert_eq!(d.integral_rate(0.5, w, 0.116), 0.0);
-        assert!(d.integral_rate(0.1, w, 0.116) < 0.0);
+        assert!(!d.torque(0.3, w, 0.116).1);
+        assert!(d.integral_rate(0.3, w, 0.116) < 0.0);
     }
 
     #[test]

@@ -61,6 +61,18 @@ declare_params! {
         drive_speed_ki: f64 = "drive.speed_ki", default 0.05, unit "N m/rad", range NON_NEGATIVE;
         /// speed_loop: the drive's current limit; the torque is clamped at min(motor.max_torque, motor.torque_constant x this).
         drive_max_current: f64 = "drive.max_current", default 3.1, unit "A", range POSITIVE;
+        /// fs of the measurement chain: how often the encoders are polled and the controller runs; 0 = ideal sensors read every sim.dt.
+        sensors_sample_rate: f64 = "sensors.sample_rate", default 0.0, unit "Hz", range NON_NEGATIVE;
+        /// Counts per revolution of each absolute encoder.
+        sensors_counts_per_rev: i64 = "sensors.counts_per_rev", default 2048, unit "-", range Range::Integer { min: 1, max: 1 << 30 };
+        /// Order of the FIR low-pass on each measured speed (0 = none).
+        sensors_fir_order: i64 = "sensors.fir_order", default 5, unit "-", range Range::Integer { min: 0, max: 64 };
+        /// The FIR's cutoff as a fraction of the sample rate.
+        sensors_fir_cutoff_ratio: f64 = "sensors.fir_cutoff_ratio", default 0.1, unit "-", range Range::Float { min: 1e-3, max: 0.5 };
+        /// Points of the moving average on the measured twist.
+        sensors_twist_average: i64 = "sensors.twist_average", default 5, unit "-", range Range::Integer { min: 1, max: 1000 };
+        /// Time from a poll to the drive acting on the controller's answer (serial link and processing).
+        sensors_latency: f64 = "sensors.latency", default 0.0, unit "s", range Range::Float { min: 0.0, max: 1.0 };
         /// Bit radius Rb (Navarro-López & Cortés 2007 for this WOB).
         bit_radius: f64 = "bit.radius", default 0.155575, unit "m", range POSITIVE;
         /// Friction law of the bit-rock contact: thesis_tob, karnopp or coulomb_viscous.

@@ -136,7 +136,7 @@ impl LivePlant {
             omega_top: self.x[idx::OMEGA_TOP],
             omega_bit: self.x[idx::OMEGA_BIT],
             twist: self.x[idx::TWIST],
-            current: self.x[idx::CURRENT],
+            current: self.plant.motor_current(&self.x, self.drive_command),
             outputs: o,
             weight_on_bit: self.weight_on_bit,
             friction_coefficient: self.friction_coefficient,

@@ -41,10 +41,19 @@ pub struct Sample {
     pub omega_bit_est: f64,
     /// Observer's torque on bit [N m].
     pub tob_est: f64,
+    /// Top speed as the measurement chain last reported it [rad/s] (the true speed where the
+    /// run has no chain).
+    pub omega_top_measured: f64,
+    /// Bit speed as the chain last reported it [rad/s].
+    pub omega_bit_measured: f64,
+    /// Twist as the chain last reported it [rad].
+    pub twist_measured: f64,
 }
 
+pub const CSV_COLUMNS: usize = 22;
+
 /// The CSV columns, in order; the first seven are the fixed interface of `drill_sim run`.
-pub const CSV_HEADER: &[&str] = &[
+pub const CSV_HEADER: &[&str; CSV_COLUMNS] = &[
     "t",
     "omega_top",
     "omega_bit",
@@ -64,15 +73,18 @@ pub const CSV_HEADER: &[&str] = &[
     "torque_command",
     "omega_bit_est",
     "tob_est",
+    "omega_top_measured",
+    "omega_bit_measured",
+    "twist_measured",
 ];
 
 impl Sample {
     /// Every field's bits, in CSV order: for comparing runs exactly, NaN included.
-    pub fn bits(&self) -> [u64; 19] {
+    pub fn bits(&self) -> [u64; CSV_COLUMNS] {
         self.row().map(f64::to_bits)
     }
 
-    fn row(&self) -> [f64; 19] {
+    fn row(&self) -> [f64; CSV_COLUMNS] {
         [
             self.t,
             self.omega_top,
@@ -93,6 +105,9 @@ impl Sample {
             self.torque_command,
             self.omega_bit_est,
             self.tob_est,
+            self.omega_top_measured,
+            self.omega_bit_measured,
+            self.twist_measured,
         ]
     }
 }
@@ -141,7 +156,7 @@ pub fn write_csv<W: Write>(mut out: W, samples: &[Sample]) -> csv::Result<()> {
     // `drill_sim scenario all`'s time: ryu's shortest round-trip form is some 3x faster than
     // Display's, and as exact (integers keep Display's look, without a trailing ".0").
     let mut fmt = ryu::Buffer::new();
-    let mut line = Vec::with_capacity(19 * 24);
+    let mut line = Vec::with_capacity(CSV_COLUMNS * 24);
     for s in samples {
         line.clear();
         for (k, v) in s.row().into_iter().enumerate() {

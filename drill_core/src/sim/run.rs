@@ -1,5 +1,7 @@
 use super::record::{sample_buffer, Sample};
-use crate::control::{ControlStack, Sensors};
+use crate::control::{Actuation, ControlStack, Sensors};
+use crate::measure::{Chain, ChainConfig, Measured};
+use std::collections::VecDeque;
 pub use super::error::SimError;
 use super::stepper::Integrator;
 use crate::integrate::StepStats;
@@ -32,6 +34,33 @@ pub struct RunSpec {
     /// command is that WOB, whether or not `load_at` has passed. Empty (the default of
     /// [`RunSpec::new`]): the command is `weight_on_bit` from `load_at` on.
     pub wob_steps: Vec<(f64, f64)>,
+    /// The rig's instruments between the plant and the controller; `None`: ideal sensors read
+    /// every `dt`.
+    pub measurement: Option<Measurement>,
+}
+
+/// What stands between the plant's true motion and the controller (`sensors.*`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement {
+    pub chain: ChainConfig,
+    /// From a poll to the drive acting on the answer [s].
+    pub latency: f64,
+}
+
+impl Measurement {
+    /// The chain the parameters describe, or `None` where `sensors.sample_rate` is 0.
+    pub fn from_params(p: &PlantParams) -> Option<Self> {
+        (p.sensors_sample_rate > 0.0).then(|| Self {
+            chain: ChainConfig {
+                sample_rate: p.sensors_sample_rate,
+                counts_per_rev: p.sensors_counts_per_rev as u32,
+                fir_order: p.sensors_fir_order as usize,
+                fir_cutoff_ratio: p.sensors_fir_cutoff_ratio,
+                twist_average: p.sensors_twist_average as usize,
+            },
+            latency: p.sensors_latency,
+        })
+    }
 }
 
 impl RunSpec {
@@ -50,6 +79,7 @@ impl RunSpec {
             integrator: Integrator::from_params(p),
             record_every: 1,
             wob_steps: Vec::new(),
+            measurement: Measurement::from_params(p),
         }
     }
 }
@@ -63,6 +93,11 @@ pub struct Run {
 }
 
 /// Runs the control loop against `plant` from rest and returns the recorded samples.
+///
+/// Without a [`Measurement`] the controller reads the true state every `dt` and its answer acts
+/// at once. With one, the controller runs at the chain's sample rate on what the chain measured,
+/// and its answer reaches the drive `latency` later; the plant is held at the last answer in
+/// between (zero-order hold), as the rig's drive held the last PWM value.
 pub fn simulate(
     plant: &DrillString,
     ctrl: &mut ControlStack,
@@ -78,6 +113,24 @@ pub fn simulate(
     let mut next_event = 0;
     let mut stepper = spec.integrator.stepper();
     ctrl.reset();
+    let (poll_every, latency_steps) = match &spec.measurement {
+        Some(m) => (
+            ((m.chain.period() / spec.dt).round() as usize).max(1),
+            (m.latency / spec.dt).round() as usize,
+        ),
+        None => (1, 0),
+    };
+    let control_dt = poll_every as f64 * spec.dt;
+    let mut chain = spec.measurement.as_ref().map(|m| Chain::new(m.chain));
+    let mut measured = Measured::default();
+    // Answers on their way to the drive, with the step at which each arrives.
+    let mut in_flight: VecDeque<(usize, Actuation)> = VecDeque::new();
+    let mut applied = Actuation {
+        voltage: 0.0,
+        torque_command: None,
+        weight_on_bit: 0.0,
+        estimate: Default::default(),
+    };
     let mut last_wob = 0.0;
     for n in 0..=steps {
         let t = n as f64 * spec.dt;
@@ -112,16 +165,30 @@ pub fn simulate(
                 brake: brake.profile(),
             },
         );
-        let tob_now = contact.torque_on_bit + contact.brake_torque;
-        let sensors = Sensors {
-            t,
-            omega_top: x[idx::OMEGA_TOP],
-            omega_bit: x[idx::OMEGA_BIT],
-            motor_current: x[idx::CURRENT],
-            torque_on_bit: tob_now,
-        };
-        let act = ctrl.step(&sensors, spec.setpoint, wob_command, spec.dt);
-        let (va, wob) = (act.voltage, act.weight_on_bit);
+        if n % poll_every == 0 {
+            let theta_bit = x[idx::THETA_TOP] + x[idx::TWIST];
+            measured = match chain.as_mut() {
+                Some(c) => c.poll(x[idx::THETA_TOP], theta_bit),
+                None => Measured {
+                    omega_top: x[idx::OMEGA_TOP],
+                    omega_bit: x[idx::OMEGA_BIT],
+                    twist: x[idx::TWIST],
+                },
+            };
+            let sensors = Sensors {
+                t,
+                omega_top: measured.omega_top,
+                omega_bit: measured.omega_bit,
+                motor_current: plant.motor_current(&x, applied.voltage),
+                torque_on_bit: contact.torque_on_bit + contact.brake_torque,
+            };
+            let act = ctrl.step(&sensors, spec.setpoint, wob_command, control_dt);
+            in_flight.push_back((n + latency_steps, act));
+        }
+        while in_flight.front().is_some_and(|&(due, _)| due <= n) {
+            applied = in_flight.pop_front().map(|(_, a)| a).unwrap_or(applied);
+        }
+        let (va, wob) = (applied.voltage, applied.weight_on_bit);
         // The outputs do not depend on the voltage: unless the WOB changed, they are `contact`.
         let wob_changed = wob != last_wob;
         last_wob = wob;
@@ -149,14 +216,17 @@ pub fn simulate(
                 motor_torque: o.motor_torque,
                 string_torque: o.string_torque,
                 wob,
-                current: x[idx::CURRENT],
+                current: plant.motor_current(&x, va),
                 voltage: va,
                 brake_force: o.brake_force,
                 brake_torque: o.brake_torque,
                 wob_command,
-                torque_command: act.torque_command.unwrap_or(f64::NAN),
-                omega_bit_est: act.estimate.omega_bit,
-                tob_est: act.estimate.torque_on_bit,
+                torque_command: applied.torque_command.unwrap_or(f64::NAN),
+                omega_bit_est: applied.estimate.omega_bit,
+                tob_est: applied.estimate.torque_on_bit,
+                omega_top_measured: measured.omega_top,
+                omega_bit_measured: measured.omega_bit,
+                twist_measured: measured.twist,
             });
         }
         if n == steps {
