@@ -48,26 +48,48 @@ fn qos(kind: &str, name: &str) -> &'static str {
         "spectra" => "QosKind::Spectra",
         "latched" => "QosKind::Latched",
         "clock" => "QosKind::Clock",
-        other => panic!("topics.yaml: {name}: qos '{other}' is not one of stream, spectra, latched, clock"),
+        other => panic!(
+            "topics.yaml: {name}: qos '{other}' is not one of stream, spectra, latched, clock"
+        ),
     }
 }
 
 fn list(v: &[String]) -> String {
-    format!("&[{}]", v.iter().map(|s| format!("{s:?}")).collect::<Vec<_>>().join(", "))
+    format!(
+        "&[{}]",
+        v.iter()
+            .map(|s| format!("{s:?}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    )
 }
 
 fn main() {
     println!("cargo:rerun-if-changed=topics.yaml");
     let text = std::fs::read_to_string("topics.yaml").expect("drill_ros/topics.yaml");
-    let table: Table = serde_norway::from_str(&text)
-        .unwrap_or_else(|e| panic!("drill_ros/topics.yaml: {e}"));
+    let table: Table =
+        serde_norway::from_str(&text).unwrap_or_else(|e| panic!("drill_ros/topics.yaml: {e}"));
     let mut out = String::new();
     let mut names = Vec::new();
     for t in &table.topics {
-        assert!(t.name.starts_with('/'), "topics.yaml: {}: names are absolute", t.name);
-        assert!(t.type_name.split('/').count() == 3, "topics.yaml: {}: type '{}' is not pkg/msg/Type", t.name, t.type_name);
+        assert!(
+            t.name.starts_with('/'),
+            "topics.yaml: {}: names are absolute",
+            t.name
+        );
+        assert!(
+            t.type_name.split('/').count() == 3,
+            "topics.yaml: {}: type '{}' is not pkg/msg/Type",
+            t.name,
+            t.type_name
+        );
         let id = ident(&t.name);
-        writeln!(out, "/// `{}` ({}): {}.", t.name, t.type_name, t.description).unwrap();
+        writeln!(
+            out,
+            "/// `{}` ({}): {}.",
+            t.name, t.type_name, t.description
+        )
+        .unwrap();
         writeln!(
             out,
             "pub const {id}: Topic = Topic {{ name: {:?}, type_name: {:?}, qos: {}, publishers: {}, subscribers: {}, record: {} }};",
@@ -76,12 +98,26 @@ fn main() {
         .unwrap();
         names.push(id);
     }
-    writeln!(out, "/// Every topic of the table, in its order.\npub const TOPICS: &[Topic] = &[{}];", names.join(", ")).unwrap();
+    writeln!(
+        out,
+        "/// Every topic of the table, in its order.\npub const TOPICS: &[Topic] = &[{}];",
+        names.join(", ")
+    )
+    .unwrap();
     let mut names = Vec::new();
     for s in &table.services {
-        assert!(s.name.starts_with('/'), "topics.yaml: {}: names are absolute", s.name);
+        assert!(
+            s.name.starts_with('/'),
+            "topics.yaml: {}: names are absolute",
+            s.name
+        );
         let id = ident(&s.name);
-        writeln!(out, "/// `{}` ({}): {}.", s.name, s.type_name, s.description).unwrap();
+        writeln!(
+            out,
+            "/// `{}` ({}): {}.",
+            s.name, s.type_name, s.description
+        )
+        .unwrap();
         writeln!(
             out,
             "pub const {id}: Service = Service {{ name: {:?}, type_name: {:?}, server: {:?}, clients: {} }};",
@@ -90,7 +126,12 @@ fn main() {
         .unwrap();
         names.push(id);
     }
-    writeln!(out, "/// Every service of the table, in its order.\npub const SERVICES: &[Service] = &[{}];", names.join(", ")).unwrap();
+    writeln!(
+        out,
+        "/// Every service of the table, in its order.\npub const SERVICES: &[Service] = &[{}];",
+        names.join(", ")
+    )
+    .unwrap();
     let dest = std::path::Path::new(&std::env::var("OUT_DIR").unwrap()).join("topics.rs");
     std::fs::write(dest, out).unwrap();
 }

@@ -6,9 +6,9 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use drill_core::control::Sensors;
-use drill_core::nodes::Model;
 use drill_core::integrate::rk4_step;
 use drill_core::model::{ForceProfile, HeldInputs, Inputs, State};
+use drill_core::nodes::Model;
 use drill_core::sim::{compute_map, MapConfig, MapGrid, Settling, Start, StickSlipRule};
 use drill_core::spectra::{amplitude_spectrum, Window};
 use rustfft::{num_complex::Complex, FftPlanner};
@@ -20,8 +20,7 @@ fn model(file: &str) -> Model {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../params")
         .join(file);
-    Model::load(Some(&path), &[], "--param")
-    .expect("the repository's params files load")
+    Model::load(Some(&path), &[], "--param").expect("the repository's params files load")
 }
 
 fn plant_step(c: &mut Criterion) {

@@ -7,6 +7,7 @@
 //! tools (`drill_bag`) are thin shells around it.
 
 pub mod control;
+pub mod identify;
 pub mod integrate;
 pub mod measure;
 pub mod model;

@@ -3,8 +3,8 @@
 
 use drill_core::control::{ControlStack, ControllerMode};
 use drill_core::model::{BrakeCommand, DrillString, PlantParams};
-use drill_core::sim::{simulate, Integrator, RunSpec};
 use drill_core::nodes::Model;
+use drill_core::sim::{simulate, Integrator, RunSpec};
 use std::path::Path;
 
 fn params(file: &str) -> PlantParams {
@@ -42,7 +42,12 @@ fn karnopp_bit_sticks_until_the_string_reaches_the_static_torque() {
     s.load_at = Some(10.0);
     s.weight_on_bit = p.bit_rock_weight_on_bit;
     s.friction_coefficient = 0.4;
-    let run = simulate(&plant, &mut ControlStack::named(ControllerMode::OpenLoop, &plant), &s).unwrap();
+    let run = simulate(
+        &plant,
+        &mut ControlStack::named(ControllerMode::OpenLoop, &plant),
+        &s,
+    )
+    .unwrap();
     let static_torque = p.bit_rock_static_ratio * 0.4 * p.bit_rock_weight_on_bit * p.bit_radius;
 
     // Longest stretch with the bit inside the stick band, after the load.
@@ -96,7 +101,12 @@ fn ramped_brake_slows_the_rig_and_release_restores_it() {
         ),
         (20.0, BrakeCommand::Release),
     ];
-    let run = simulate(&plant, &mut ControlStack::named(ControllerMode::OpenLoop, &plant), &s).unwrap();
+    let run = simulate(
+        &plant,
+        &mut ControlStack::named(ControllerMode::OpenLoop, &plant),
+        &s,
+    )
+    .unwrap();
     let at = |t: f64| run.samples[(t / 1e-4).round() as usize];
     assert!((at(6.5).brake_force - 0.5).abs() < 1e-9, "{:?}", at(6.5));
     assert!(

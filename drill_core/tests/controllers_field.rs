@@ -4,9 +4,9 @@
 use drill_core::control::ControlStack;
 use drill_core::control::ControllerParams;
 use drill_core::model::{DrillString, PlantParams};
+use drill_core::nodes::Model;
 use drill_core::sim::{simulate, RunSpec, Sample};
 use drill_core::spectra::stick_slip_severity;
-use drill_core::nodes::Model;
 use std::path::Path;
 
 fn field() -> (PlantParams, ControllerParams) {

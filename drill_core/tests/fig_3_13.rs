@@ -30,7 +30,12 @@ fn open_loop_with_load_sticks_and_slips_like_fig_3_13() {
         wob_steps: vec![],
         measurement: None,
     };
-    let run = simulate(&plant, &mut ControlStack::named(ControllerMode::OpenLoop, &plant), &spec).unwrap();
+    let run = simulate(
+        &plant,
+        &mut ControlStack::named(ControllerMode::OpenLoop, &plant),
+        &spec,
+    )
+    .unwrap();
     let window: Vec<_> = run.samples.iter().filter(|s| s.t >= 12.0).collect();
     let omega: Vec<f64> = window.iter().map(|s| s.omega_bit).collect();
     let (f, _) = amplitude_spectrum(&omega, 1.0 / p.sim_dt, Window::Hann).peak();

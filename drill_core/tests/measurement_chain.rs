@@ -30,9 +30,11 @@ fn without_a_chain_the_measured_columns_are_the_true_state() {
     let (p, _) = lab_rig();
     assert_eq!(p.sensors_sample_rate, 0.0);
     let s = run(&p, ControllerMode::PidMotor, 10.0, 0.5);
-    assert!(s.iter().all(|s| s.omega_top_measured.to_bits() == s.omega_top.to_bits()
-        && s.omega_bit_measured.to_bits() == s.omega_bit.to_bits()
-        && s.twist_measured.to_bits() == s.twist.to_bits()));
+    assert!(s
+        .iter()
+        .all(|s| s.omega_top_measured.to_bits() == s.omega_top.to_bits()
+            && s.omega_bit_measured.to_bits() == s.omega_bit.to_bits()
+            && s.twist_measured.to_bits() == s.twist.to_bits()));
 }
 
 /// At 30 Hz with a latency the drive command changes only where an answer arrives: a poll
@@ -48,7 +50,11 @@ fn the_command_changes_only_a_latency_after_a_poll() {
     let changes: Vec<usize> = (1..s.len())
         .filter(|&n| s[n].voltage != s[n - 1].voltage)
         .collect();
-    assert!(changes.len() > 10, "the controller acted {} times", changes.len());
+    assert!(
+        changes.len() > 10,
+        "the controller acted {} times",
+        changes.len()
+    );
     for n in changes {
         assert_eq!(
             (n + poll_every - latency) % poll_every,
@@ -70,8 +76,14 @@ fn a_steady_speed_reads_within_one_count_per_period() {
     let count = TAU / p.sensors_counts_per_rev as f64;
     let late: Vec<&Sample> = s.iter().filter(|s| s.t >= 15.0).collect();
     let true_mean = late.iter().map(|s| s.omega_bit).sum::<f64>() / late.len() as f64;
-    let spread = late.iter().map(|s| (s.omega_bit - true_mean).abs()).fold(0.0, f64::max);
-    assert!(true_mean > 0.5 * w && spread < 1e-3 * w, "not steady: {true_mean} ± {spread} rad/s");
+    let spread = late
+        .iter()
+        .map(|s| (s.omega_bit - true_mean).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        true_mean > 0.5 * w && spread < 1e-3 * w,
+        "not steady: {true_mean} ± {spread} rad/s"
+    );
     for s in &late {
         assert!(
             (s.omega_bit_measured - true_mean).abs() <= count * 30.0,
@@ -86,5 +98,10 @@ fn a_steady_speed_reads_within_one_count_per_period() {
         "the chain's mean {mean_measured} is off the true {true_mean} by more than a count per period"
     );
     let last = late.last().unwrap();
-    assert!((last.twist_measured - last.twist).abs() < 3.0 * count + 0.01, "twist {} vs {}", last.twist_measured, last.twist);
+    assert!(
+        (last.twist_measured - last.twist).abs() < 3.0 * count + 0.01,
+        "twist {} vs {}",
+        last.twist_measured,
+        last.twist
+    );
 }

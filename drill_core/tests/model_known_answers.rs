@@ -6,8 +6,8 @@ use drill_core::integrate::{rk4_step, Dopri5, OdeSystem, Rosenbrock, RODAS3, ROD
 use drill_core::model::{
     idx, DrillString, ForceProfile, FrictionLawKind, HeldInputs, Inputs, PlantParams, State,
 };
-use nalgebra::SVector;
 use drill_core::nodes::Model;
+use nalgebra::SVector;
 use std::path::Path;
 
 fn params(file: &str) -> PlantParams {
@@ -372,9 +372,17 @@ fn the_jacobian_is_zero_outside_the_pattern_the_stiff_solve_reads() {
                 for c in 0..5 {
                     let read = matches!(
                         (r, c),
-                        (W1, W1 | PHI | I) | (PHI, W1 | W2) | (W2, PHI | W2) | (I, W1 | I) | (TH, W1)
+                        (W1, W1 | PHI | I)
+                            | (PHI, W1 | W2)
+                            | (W2, PHI | W2)
+                            | (I, W1 | I)
+                            | (TH, W1)
                     );
-                    assert!(read || jac[(r, c)] == 0.0, "{file} {law} at {x:?}: J[{r},{c}] = {}", jac[(r, c)]);
+                    assert!(
+                        read || jac[(r, c)] == 0.0,
+                        "{file} {law} at {x:?}: J[{r},{c}] = {}",
+                        jac[(r, c)]
+                    );
                 }
             }
         }

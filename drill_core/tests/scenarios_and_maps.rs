@@ -3,12 +3,12 @@
 
 use drill_core::control::ControllerParams;
 use drill_core::model::PlantParams;
+use drill_core::nodes::Model;
 use drill_core::sim::scenarios::LoadKind;
 use drill_core::sim::{
     compute_map, run_scenario, Cell, MapConfig, MapGrid, ScenarioConfig, Settling, Start,
     StickSlipRule, SCENARIOS,
 };
-use drill_core::nodes::Model;
 use std::path::Path;
 
 fn field() -> (PlantParams, ControllerParams) {

@@ -3,8 +3,8 @@
 //! and Rust -> rclpy (encode). Built by `make test-ros`; not a product node.
 
 use drill_core::params::ParamSet;
-use drill_ros::{qos, type_name, RosNode};
 use drill_msgs::msg::{Spectrum, StringTorsion, TorqueOnBit};
+use drill_ros::{qos, type_name, RosNode};
 use ros2_client::{Publisher, Subscription};
 use std::process::ExitCode;
 

@@ -14,11 +14,11 @@
 //! Not a product node (no parameter services, no rosout), so that its permissions need no more
 //! than the commands it is testing.
 
-use drill_ros::security::{participant, SecurityEnv};
-use drill_ros::{qos, type_name, RosArgs, RosEnv};
 use drill_msgs::sensor_msgs::msg::JointState;
 use drill_msgs::srv::{TriggerBrakeRequest, TriggerBrakeResponse};
 use drill_msgs::std_msgs::msg::Float64;
+use drill_ros::security::{participant, SecurityEnv};
+use drill_ros::{qos, type_name, RosArgs, RosEnv};
 use ros2_client::{Context, Name, Node, NodeName, NodeOptions, ServiceMapping, ServiceTypeName};
 use std::future::Future;
 use std::process::ExitCode;

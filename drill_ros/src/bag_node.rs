@@ -170,10 +170,7 @@ fn open_tap(n: &mut RosNode, bag: &mut BagWriter, name: &str) -> Result<Tap, Sta
 
 /// Checks topic names before anything is created, so a typo fails without leaving a bag.
 pub fn check_topics(topics: &[String]) -> Result<(), StartError> {
-    match topics
-        .iter()
-        .find(|t| known(t).is_none())
-    {
+    match topics.iter().find(|t| known(t).is_none()) {
         Some(t) => Err(unknown(t)),
         None => Ok(()),
     }

@@ -101,9 +101,12 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
         n.subscription::<JointState>(topics::JOINT_STATES.relative(), &s)?;
     let setpoint_in: Subscription<Float64> =
         n.subscription::<Float64>(topics::DRILL_SPEED_SETPOINT.relative(), &s)?;
-    let wob_in: Subscription<Float64> = n.subscription::<Float64>(topics::DRILL_WOB_COMMAND.relative(), &s)?;
-    let voltage_out: Publisher<Float64> = n.publisher::<Float64>(topics::DRILL_ARMATURE_VOLTAGE.relative(), &s)?;
-    let wob_out: Publisher<Float64> = n.publisher::<Float64>(topics::DRILL_WOB_APPLIED.relative(), &s)?;
+    let wob_in: Subscription<Float64> =
+        n.subscription::<Float64>(topics::DRILL_WOB_COMMAND.relative(), &s)?;
+    let voltage_out: Publisher<Float64> =
+        n.publisher::<Float64>(topics::DRILL_ARMATURE_VOLTAGE.relative(), &s)?;
+    let wob_out: Publisher<Float64> =
+        n.publisher::<Float64>(topics::DRILL_WOB_APPLIED.relative(), &s)?;
     let schedule_out: Publisher<RosString> =
         n.publisher(topics::DRILL_ACTIVE_SCHEDULE.relative(), &qos::latched())?;
     let _ = schedule_out.publish(RosString {

@@ -63,11 +63,13 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     // Deep reader queues: a spectrum needs every sample, and a burst (a replay at speed, or a
     // writer's resend of the samples sent before this reader matched it) must not overflow.
     let s = qos::stream().history(ros2_client::qos::History::KeepLast { depth: 10_000 });
-    let js: Subscription<JointState> = n.subscription::<JointState>(topics::JOINT_STATES.relative(), &s)?;
+    let js: Subscription<JointState> =
+        n.subscription::<JointState>(topics::JOINT_STATES.relative(), &s)?;
     let tor: Subscription<StringTorsion> =
         n.subscription::<StringTorsion>(topics::DRILL_STRING_TORSION.relative(), &s)?;
     let s = qos::spectra();
-    let out_bit: Publisher<Spectrum> = n.publisher::<Spectrum>(topics::DRILL_SPECTRUM_BIT_SPEED.relative(), &s)?;
+    let out_bit: Publisher<Spectrum> =
+        n.publisher::<Spectrum>(topics::DRILL_SPECTRUM_BIT_SPEED.relative(), &s)?;
     let out_tor: Publisher<Spectrum> =
         n.publisher::<Spectrum>(topics::DRILL_SPECTRUM_STRING_TORSION.relative(), &s)?;
     let len = |p: &SpectrumParams| p.window_length as usize;
@@ -146,4 +148,3 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     );
     Ok(())
 }
-

@@ -87,16 +87,8 @@ pub fn build(p: &ControllerParams, plant: &DrillString) -> Box<dyn Controller> {
     use ControllerMode as M;
     match p.mode {
         M::OpenLoop => Box::new(OpenLoop::new(plant)),
-        M::PidMotor => Box::new(SpeedPid::new(
-            Feedback::TopDrive,
-            p.pid_motor.gains(),
-            tmax,
-        )),
-        M::PidBit => Box::new(SpeedPid::new(
-            Feedback::Bit,
-            p.pid_bit.gains(),
-            tmax,
-        )),
+        M::PidMotor => Box::new(SpeedPid::new(Feedback::TopDrive, p.pid_motor.gains(), tmax)),
+        M::PidBit => Box::new(SpeedPid::new(Feedback::Bit, p.pid_bit.gains(), tmax)),
         M::GainScheduled => Box::new(GainScheduled::new(schedule(p), p.startup_ramp_rate, tmax)),
         M::StiffPi => Box::new(StiffPi::new(
             p.stiff_pi.kp_per_impedance * z,
@@ -168,9 +160,7 @@ impl ControlStack {
             drive: Drive::new(plant, p.drive_current_time_constant),
             observer: BitObserver::new(plant, p.observer_pole_scale),
             use_observer: p.bit_speed_source == BitSpeedSource::Observer,
-            wob: wob_on.then(|| {
-                WobRegulator::new(p.wob_regulation.config(plant.max_torque))
-            }),
+            wob: wob_on.then(|| WobRegulator::new(p.wob_regulation.config(plant.max_torque))),
             kt: plant.kt,
             setpoint: SlewLimiter::new(p.setpoint_rate),
         }

@@ -2,8 +2,8 @@
 //! field-set values of `params/field.yaml`, where the way they were found is written down.
 
 use crate::control::{PidGains, Schedule, ScheduleVariable, WobRegulatorConfig, ZTorqueFilters};
-use crate::{declare_params, param_enum};
 use crate::params::{DoubleArray, ParamSet, Range};
+use crate::{declare_params, param_enum};
 
 const GAIN: Range = Range::Float { min: 0.0, max: 1e9 };
 const POSITIVE: Range = Range::Float {
@@ -282,7 +282,9 @@ impl ScheduleParams {
             variable: self.variable,
             interpolate: self.interpolation == Interpolation::Linear,
             breakpoints: self.breakpoints.clone(),
-            gains: (0..self.breakpoints.len()).map(|i| self.gains_at(i)).collect(),
+            gains: (0..self.breakpoints.len())
+                .map(|i| self.gains_at(i))
+                .collect(),
         }
     }
 }

@@ -32,7 +32,9 @@ mod tests {
 
     #[test]
     fn counts_are_floors_of_the_angle_in_resolution_steps() {
-        let e = Encoder { counts_per_rev: 2048 };
+        let e = Encoder {
+            counts_per_rev: 2048,
+        };
         let q = e.resolution();
         assert_eq!(e.count(0.0), 0);
         assert_eq!(e.count(0.999 * q), 0);

@@ -60,7 +60,11 @@ impl Fir {
         }
         self.history.pop_back();
         self.history.push_front(x);
-        self.taps.iter().zip(&self.history).map(|(t, h)| t * h).sum()
+        self.taps
+            .iter()
+            .zip(&self.history)
+            .map(|(t, h)| t * h)
+            .sum()
     }
 
     pub fn reset(&mut self) {
@@ -89,7 +93,10 @@ mod tests {
         let t = f.taps();
         assert_eq!(t.len(), 6);
         for i in 0..3 {
-            assert!((t[i] - t[5 - i]).abs() < 1e-15, "linear phase needs symmetric taps");
+            assert!(
+                (t[i] - t[5 - i]).abs() < 1e-15,
+                "linear phase needs symmetric taps"
+            );
         }
         assert!((t.iter().sum::<f64>() - 1.0).abs() < 1e-12);
         assert!((f.group_delay() - 2.5).abs() < 1e-15);

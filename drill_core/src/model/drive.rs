@@ -56,8 +56,8 @@ impl SpeedLoopDrive {
         let e = self.reference(v_in) - omega;
         let (t, saturated) = self.torque(v_in, omega, integral);
         let winding = saturated && e * t > 0.0;
-        let beyond = (integral >= self.max_torque && e > 0.0)
-            || (integral <= -self.max_torque && e < 0.0);
+        let beyond =
+            (integral >= self.max_torque && e > 0.0) || (integral <= -self.max_torque && e < 0.0);
         if winding || beyond {
             0.0
         } else {
@@ -131,8 +131,15 @@ mod tests {
         for secs in [0.4, 1.2, 3.0] {
             let analytic = (a * secs).exp() * (-steady) + steady;
             let (w, t_seen) = run(&d, 0.1, j, c, 0.0, secs);
-            assert!(t_seen < d.max_torque, "the check needs the unclamped loop: {t_seen} N m");
-            assert!((w - analytic[0]).abs() < 1e-2, "t = {secs} s: {w} against {}", analytic[0]);
+            assert!(
+                t_seen < d.max_torque,
+                "the check needs the unclamped loop: {t_seen} N m"
+            );
+            assert!(
+                (w - analytic[0]).abs() < 1e-2,
+                "t = {secs} s: {w} against {}",
+                analytic[0]
+            );
         }
     }
 

@@ -367,10 +367,8 @@ impl DrillString {
             DriveModel::DcMotor => (u.drive_command * i, self.r * i * i),
             DriveModel::SpeedLoop(_) => (self.motor_torque(x, u.drive_command) * w1, 0.0),
         };
-        let dissipated = copper
-            + self.c_top.torque(w1) * w1
-            + self.c_bit.torque(w2) * w2
-            + (tob + tb) * w2;
+        let dissipated =
+            copper + self.c_top.torque(w1) * w1 + self.c_bit.torque(w2) * w2 + (tob + tb) * w2;
         (input, dissipated)
     }
 

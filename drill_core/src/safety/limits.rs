@@ -2,8 +2,8 @@
 //! `drill_plant`) parameters: the controller reads the same declarations from the plant's section
 //! of the params file, so the two can never disagree about what the machine may do.
 
-use crate::{declare_params, param_enum};
 use crate::params::Range;
+use crate::{declare_params, param_enum};
 
 const POSITIVE: Range = Range::Float {
     min: 1e-9,
@@ -35,7 +35,6 @@ declare_params! {
         watchdog_ramp_time: f64 = "watchdog.ramp_time", default 5.0, unit "s", range POSITIVE;
     }
 }
-
 
 /// A speed setpoint as the controller may use it: finite, not negative (a drill string turns one
 /// way; reversing it unscrews the pipe) and within the machine's top-drive speed.

@@ -18,7 +18,7 @@ pub use map::{
 };
 pub use record::{sample_buffer, write_csv, Sample, CSV_HEADER};
 pub use run::{simulate, Run, RunSpec, SimError};
-pub use stepper::{Integrator, Stepper};
 pub use scenarios::{
     run_scenario, Scenario, ScenarioConfig, ScenarioRun, Settled, Settling, SCENARIOS,
 };
+pub use stepper::{Integrator, Stepper};

@@ -1,13 +1,13 @@
-use super::record::{sample_buffer, Sample};
-use crate::control::{Actuation, ControlStack, Sensors};
-use crate::measure::{Chain, ChainConfig, Measured};
-use std::collections::VecDeque;
 pub use super::error::SimError;
+use super::record::{sample_buffer, Sample};
 use super::stepper::Integrator;
+use crate::control::{Actuation, ControlStack, Sensors};
 use crate::integrate::StepStats;
+use crate::measure::{Chain, ChainConfig, Measured};
 use crate::model::{
     idx, BrakeActuator, BrakeCommand, DrillString, HeldInputs, Inputs, PlantParams, State,
 };
+use std::collections::VecDeque;
 
 /// One simulated experiment.
 #[derive(Debug, Clone)]

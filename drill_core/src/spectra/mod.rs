@@ -16,7 +16,6 @@ crate::param_enum! {
 }
 
 impl Window {
-
     fn weights(self, n: usize) -> Vec<f64> {
         match self {
             Window::Rectangular => vec![1.0; n],

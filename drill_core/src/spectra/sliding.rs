@@ -56,11 +56,7 @@ impl SlidingWindow {
     /// The spectrum if the window is full and the newest stamp has crossed a multiple of
     /// `period` since the last one published: the instants are fixed in stamp time, so a bag
     /// replayed into the node (from any point, at any speed) gives the spectra of the live run.
-    pub fn due(
-        &mut self,
-        period: f64,
-        window: Window,
-    ) -> Option<(f64, Spectrum, f64)> {
+    pub fn due(&mut self, period: f64, window: Window) -> Option<(f64, Spectrum, f64)> {
         let &(t, _) = self.samples.back()?;
         let slot = (t / period).floor();
         if self.samples.len() < self.capacity || self.next_publish.is_some_and(|last| slot <= last)
