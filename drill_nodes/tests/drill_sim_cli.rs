@@ -62,6 +62,69 @@ fn run_writes_the_documented_csv_columns_in_si_units() {
     assert!((twist - (th_bit - th_top)).abs() < 1e-9);
 }
 
+/// `--param sensors.sample_rate=30` puts the rig's measurement chain in front of the
+/// controller: the measured columns follow at the end of the header, read whole encoder counts
+/// (Δθ/Ts of a 2048-count encoder at 30 Hz is a multiple of 2π/2048 × 30 before the FIR), and
+/// hold between polls; without it they are the true speeds.
+#[test]
+fn the_measured_columns_come_through_the_chain_when_sensors_are_on() {
+    let read = |extra: &[&str]| -> (Vec<String>, Vec<Vec<f64>>) {
+        let out = drill_sim()
+            .args(["run", "--params"])
+            .arg(repo("params/lab_rig.yaml"))
+            .args([
+                "--controller",
+                "open_loop",
+                "--setpoint",
+                "10.472",
+                "--duration",
+                "3",
+            ])
+            .args(extra)
+            .args(["--csv", "-"])
+            .assert()
+            .success();
+        let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+        let mut lines = text.lines();
+        let header = lines.next().unwrap().split(',').map(String::from).collect();
+        let rows = lines
+            .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+            .collect();
+        (header, rows)
+    };
+    let (header, ideal) = read(&[]);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    assert_eq!(
+        &header[header.len() - 3..],
+        &["omega_top_measured", "omega_bit_measured", "twist_measured"]
+    );
+    let (wb, wbm) = (col("omega_bit"), col("omega_bit_measured"));
+    assert!(ideal.iter().all(|r| r[wb] == r[wbm]));
+    let (_, chained) = read(&[
+        "--param",
+        "sensors.sample_rate=30",
+        "--param",
+        "sensors.fir_order=0",
+    ]);
+    let count_speed = std::f64::consts::TAU / 2048.0 * 30.0;
+    let late: Vec<&Vec<f64>> = chained.iter().filter(|r| r[0] >= 2.0).collect();
+    for r in &late {
+        let counts = r[wbm] / count_speed;
+        assert!(
+            (counts - counts.round()).abs() < 1e-6,
+            "t = {}: {} counts",
+            r[0],
+            counts
+        );
+    }
+    let distinct_times = late.windows(2).filter(|w| w[0][wbm] != w[1][wbm]).count();
+    assert!(
+        distinct_times <= 30 + 1,
+        "changed {distinct_times} times in 1 s at 30 Hz"
+    );
+    assert!(late.iter().any(|r| r[wb] != r[wbm]));
+}
+
 #[test]
 fn csv_to_stdout_and_summary_to_stderr() {
     let out = drill_sim()

@@ -61,7 +61,7 @@ declare_params! {
         drive_speed_ki: f64 = "drive.speed_ki", default 0.05, unit "N m/rad", range NON_NEGATIVE;
         /// speed_loop: the drive's current limit; the torque is clamped at min(motor.max_torque, motor.torque_constant x this).
         drive_max_current: f64 = "drive.max_current", default 3.1, unit "A", range POSITIVE;
-        /// fs of the measurement chain: how often the encoders are polled and the controller runs; 0 = ideal sensors read every sim.dt.
+        /// fs of the measurement chain in drill_sim runs: how often the encoders are polled and the controller runs; 0 = ideal sensors read every sim.dt. The ROS nodes do not apply the chain: their controller reads the joint states as published.
         sensors_sample_rate: f64 = "sensors.sample_rate", default 0.0, unit "Hz", range NON_NEGATIVE;
         /// Counts per revolution of each absolute encoder.
         sensors_counts_per_rev: i64 = "sensors.counts_per_rev", default 2048, unit "-", range Range::Integer { min: 1, max: 1 << 30 };

@@ -1,0 +1,82 @@
+//! The rig's speed-loop drive (thesis App. H) calibrated on Table 4.4 alone, then simulated:
+//! the plant must hold each row's speed where the fit says it does, below the drive's torque
+//! clamp at k_v V_in and above it at T_max / (c1 + c2). The rows the fit did not use (4 and 5)
+//! are reported, not asserted against the thesis: the fit predicts 259 and 329 rpm where the
+//! thesis measured 215 and 260 rpm.
+
+use drill_core::control::{ControlStack, ControllerMode};
+use drill_core::identify::{fit_speed_table, TABLE_4_4};
+use drill_core::model::{DrillString, PlantParams};
+use drill_core::nodes::Model;
+use drill_core::sim::{simulate, RunSpec};
+use std::path::Path;
+
+/// The rig file with the speed-loop drive at the Table 4.4 fit, the string at G J / L, and c1,
+/// c2 in Table 4.5's high-speed proportion (one level: the fit has one total).
+fn rig_as_built() -> (PlantParams, drill_core::control::ControllerParams) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../params/lab_rig.yaml");
+    let m = Model::load(Some(&path), &[], "--param").unwrap();
+    let mut p = m.plant_params();
+    let fit = fit_speed_table(&TABLE_4_4, &[0, 1, 2], 5, p.motor_max_torque);
+    p.drive_kind = drill_core::model::DriveKind::SpeedLoop;
+    p.drive_speed_per_volt = fit.speed_per_volt;
+    p.string_stiffness = 77.2e9 * std::f64::consts::PI * 0.006f64.powi(4) / 32.0 / 1.5;
+    let share = p.top_drive_damping_high / (p.top_drive_damping_high + p.bit_damping_high);
+    p.top_drive_damping_low = share * fit.total_damping;
+    p.top_drive_damping_high = share * fit.total_damping;
+    p.bit_damping_low = (1.0 - share) * fit.total_damping;
+    p.bit_damping_high = (1.0 - share) * fit.total_damping;
+    p.sim_dt = 1e-3;
+    (p, m.controller_params())
+}
+
+#[test]
+fn the_calibrated_rig_holds_table_4_4_where_the_fit_puts_it() {
+    let (p, mut c) = rig_as_built();
+    assert!(
+        (p.string_stiffness - 6.55).abs() < 0.01,
+        "{}",
+        p.string_stiffness
+    );
+    let fit = fit_speed_table(&TABLE_4_4, &[0, 1, 2], 5, p.motor_max_torque);
+    c.mode = ControllerMode::OpenLoop;
+    let plant = DrillString::new(&p);
+    for (row, (point, predicted)) in TABLE_4_4.iter().zip(&fit.predicted).enumerate() {
+        // Open loop asks the drive for the setpoint whose V_in is this row's.
+        let setpoint = fit.speed_per_volt * point.v_in;
+        let mut ctrl = ControlStack::new(&c, &plant);
+        let mut spec = RunSpec::new(&p, setpoint, 60.0);
+        spec.record_every = 100;
+        let run = simulate(&plant, &mut ctrl, &spec).unwrap();
+        let late: Vec<f64> = run
+            .samples
+            .iter()
+            .filter(|s| s.t >= 50.0)
+            .map(|s| s.omega_bit)
+            .collect();
+        let mean = late.iter().sum::<f64>() / late.len() as f64;
+        assert!(
+            (mean - predicted).abs() < 0.01 * predicted,
+            "row {}: {mean} rad/s where the fit puts {predicted} (thesis {})",
+            row + 1,
+            point.speed
+        );
+        let torque = run.samples.last().unwrap().motor_torque;
+        assert!(
+            torque <= p.motor_max_torque + 1e-12,
+            "row {}: {torque} N m",
+            row + 1
+        );
+    }
+    // The calibration rows come back within 15 % of the thesis, the torque-limited row
+    // exactly. The table is not linear to better than that: the thesis's own eq. 4.3 gives
+    // 114 rpm at row 2's 0.124 V, where the row says 100 rpm.
+    for row in [0, 1, 2, 5] {
+        let (w, thesis) = (fit.predicted[row], TABLE_4_4[row].speed);
+        assert!(
+            (w - thesis).abs() < 0.15 * thesis,
+            "row {}: {w} vs {thesis}",
+            row + 1
+        );
+    }
+}
