@@ -107,7 +107,9 @@ pin-ros:
 # Each part timed; the breakdown (target/make-test-times.txt) is printed at the end, and by
 # .ci/run also when a part fails. The pytest suite and the ROS graph tests share no port and no
 # DDS domain (the graph tests and make demo each run in a network namespace of their own), so
-# they run side by side, each target's output printed whole when it ends (-Otarget).
+# they run side by side, each target's output printed whole when it ends (-Otarget). The graph
+# tests run nodes in real time and judge them on wall-clock deadlines; the pytest suite's work is
+# batch, so it runs at a lower CPU priority (nice 10) and waits when both want the two cores.
 TEST_TIMES := target/make-test-times.txt
 TIMED := scripts/timed.sh $(TEST_TIMES)
 test:
@@ -121,7 +123,7 @@ test:
 
 .PHONY: timed-test-python timed-test-graph test-tools test-graph
 timed-test-python:
-	@$(TIMED) test-python $(MAKE) --no-print-directory test-python
+	@$(TIMED) test-python nice -n 10 $(MAKE) --no-print-directory test-python
 timed-test-graph:
 	@$(TIMED) test-graph $(MAKE) --no-print-directory test-graph
 

@@ -88,8 +88,16 @@ def logs(g: Graph) -> str:
     return "\n".join(f"--- {n} ---\n{g.log(n)[-3000:]}" for n in g.nodes)
 
 
-def cmdline(pid: int) -> list[str]:
-    return Path(f"/proc/{pid}/cmdline").read_bytes().decode().split("\0")[:-1]
+def cmdline(pid: int, timeout: float = 5.0) -> list[str]:
+    """The process's argv as /proc shows it. A fresh process's can read empty for a moment after
+    Popen returns: the kernel closes the close-on-exec pipe Popen waits on before it sets up
+    the new image's argument pages, so this polls until they are there (or `timeout`)."""
+    end = time.monotonic() + timeout
+    while True:
+        argv = Path(f"/proc/{pid}/cmdline").read_bytes().decode().split("\0")[:-1]
+        if argv or time.monotonic() > end:
+            return argv
+        time.sleep(0.01)  # polling /proc
 
 
 def test_kill_9_of_the_controller_leaves_plant_and_spectrum_running_and_the_watchdog_acts(tmp_path):

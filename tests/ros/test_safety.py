@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import signal
+import time
 
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -262,6 +263,18 @@ def test_plant_killed_and_restarted_the_others_carry_on_and_the_bag_keeps_both_r
 
     plant.send_signal(signal.SIGKILL)
     plant.wait(10)
+    # What the plant published before it died, and the controller's answers to it, may still be
+    # in DDS or this node's queues: take them in until nothing has arrived for 0.5 s, and count
+    # from there.
+    last = {"n": -1, "at": time.monotonic()}
+
+    def drained():
+        n = len(js) + len(volts)
+        if n != last["n"]:
+            last.update(n=n, at=time.monotonic())
+        return time.monotonic() - last["at"] > 0.5
+
+    assert spin_until(node, drained, 10), (len(js), len(volts))
     n_js, n_volts, n_spec = len(js), len(volts), len(spectra)
     # While the plant is gone: nothing reaches the controller, so it commands nothing; the
     # others keep running. spin_until paces this 2 s observation; the condition is never true.
