@@ -74,6 +74,10 @@ fn run(args: RosArgs, stop: Arc<AtomicBool>) -> Result<(), String> {
     let r = act(&mut node, note, &args, &stop);
     // On every path: dropping a node whose spinner still runs can hang the exit.
     node.stop_spinner();
+    // The report is complete here. The participant is not torn down but ends with the process:
+    // its teardown (the event loop's join and, secured, the handshakes' state) is nothing a
+    // one-shot probe needs, and a probe that hangs in it would stall the test that ran it.
+    std::mem::forget(node);
     r
 }
 

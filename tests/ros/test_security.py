@@ -110,7 +110,12 @@ def probe(keystore: Path | None, enclave: str | None, *argv: str, timeout: float
     else:
         cmd, env = [str(SEC / "examples/drill_probe"), *argv, "--ros-args", "--enclave", enclave], \
             sec_env(keystore)
-    r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout)
+    try:
+        r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired as e:
+        # What it had printed says how far it got.
+        raise AssertionError(f"{cmd}: still running after {timeout} s\nstdout: {e.stdout!r}\n"
+                             f"stderr: {e.stderr!r}") from None
     events = [json.loads(ln) for ln in r.stdout.splitlines() if ln.startswith("{")]
     assert events, f"{cmd}: no report\n{r.stderr}"
     return events
@@ -171,6 +176,9 @@ def secured(keystores, tmp_path_factory):
         plant_log = lambda: (logs / "0.log").read_text()  # noqa: E731
         ctrl_log = lambda: (logs / "1.log").read_text()  # noqa: E731
         assert w.wait(lambda: len(w.samples) > 20, 60), plant_log() + ctrl_log()
+        # The plant's stream says nothing of the controller, which may still be setting up its
+        # secured participant: the cases start once it has said it is up.
+        assert w.wait(lambda: "started" in ctrl_log(), 60), plant_log() + ctrl_log()
         yield {"watch": w, "plant_log": plant_log, "ctrl_log": ctrl_log, **keystores}
     finally:
         for p in procs:
