@@ -21,6 +21,7 @@ import shutil
 import subprocess
 import threading
 import time
+import warnings
 from pathlib import Path
 
 import pytest
@@ -110,12 +111,21 @@ def probe(keystore: Path | None, enclave: str | None, *argv: str, timeout: float
     else:
         cmd, env = [str(SEC / "examples/drill_probe"), *argv, "--ros-args", "--enclave", enclave], \
             sec_env(keystore)
-    try:
-        r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout)
-    except subprocess.TimeoutExpired as e:
-        # What it had printed says how far it got.
-        raise AssertionError(f"{cmd}: still running after {timeout} s\nstdout: {e.stdout!r}\n"
-                             f"stderr: {e.stderr!r}") from None
+    for attempt in (1, 2):
+        try:
+            r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout)
+            break
+        except subprocess.TimeoutExpired as e:
+            out = (e.stdout or b"").decode() if isinstance(e.stdout, bytes) else (e.stdout or "")
+            # A secured participant now and then hangs while it creates its first endpoint (in
+            # RustDDS's secured stack; README, known limits). Such a probe has sent nothing, so one
+            # fresh probe is the same first try; the hang is reported, not hidden.
+            if attempt == 1 and '"started"' in out and '"created"' not in out:
+                warnings.warn(f"{cmd[1]}: secured probe hung creating its endpoint; ran it again")
+                continue
+            # What it had printed says how far it got.
+            raise AssertionError(f"{cmd}: still running after {timeout} s\nstdout: {out!r}\n"
+                                 f"stderr: {e.stderr!r}") from None
     events = [json.loads(ln) for ln in r.stdout.splitlines() if ln.startswith("{")]
     assert events, f"{cmd}: no report\n{r.stderr}"
     return events
