@@ -106,10 +106,10 @@ pin-ros:
 
 # Each part timed; the breakdown (target/make-test-times.txt) is printed at the end, and by
 # .ci/run also when a part fails. The pytest suite and the ROS graph tests share no port and no
-# DDS domain (the graph tests and make demo each run in a network namespace of their own), so
-# they run side by side, each target's output printed whole when it ends (-Otarget). The graph
-# tests run nodes in real time and judge them on wall-clock deadlines; the pytest suite's work is
-# batch, so it runs at a lower CPU priority (nice 10) and waits when both want the two cores.
+# DDS domain, but they do not run side by side: the graph tests run nodes in real time and judge
+# them on wall-clock deadlines, and on a slow two-core machine the pytest suite beside them made
+# them miss those deadlines (they passed alone), so they get the machine to themselves. Both run
+# whatever the other's result.
 TEST_TIMES := target/make-test-times.txt
 TIMED := scripts/timed.sh $(TEST_TIMES)
 test:
@@ -117,13 +117,13 @@ test:
 	@$(TIMED) setup $(MAKE) --no-print-directory setup
 	@$(TIMED) test-rust $(MAKE) --no-print-directory test-rust
 	@$(TIMED) test-tools $(MAKE) --no-print-directory test-tools
-	@$(TIMED) pytest-both $(MAKE) --no-print-directory -j2 -Otarget timed-test-python timed-test-graph; \
-	  rc=$$?; echo "== make test: time per part (pytest-both: test-python and test-graph side by side)"; \
-	  cat $(TEST_TIMES); exit $$rc
+	@rc=0; $(MAKE) --no-print-directory timed-test-python || rc=$$?; \
+	  $(MAKE) --no-print-directory timed-test-graph || rc=$$?; \
+	  echo "== make test: time per part"; cat $(TEST_TIMES); exit $$rc
 
 .PHONY: timed-test-python timed-test-graph test-tools test-graph
 timed-test-python:
-	@$(TIMED) test-python nice -n 10 $(MAKE) --no-print-directory test-python
+	@$(TIMED) test-python $(MAKE) --no-print-directory test-python
 timed-test-graph:
 	@$(TIMED) test-graph $(MAKE) --no-print-directory test-graph
 
