@@ -57,8 +57,15 @@ def test_closed_loop_graph_holds_the_setpoint_under_load(graph, node):
         s = box["msgs"][-1].header.stamp
         return s.sec + s.nanosec * 1e-9
 
+    # The setpoint counts from when the controller has it: a reader that matched this writer
+    # later than the writer matched it takes the sample only at a later heartbeat, seconds of
+    # sim time at 5x. So it is sent until the top drive moves, and timed from there.
+    def moving():
+        sp.publish(Float64(data=6.0))
+        return abs(box["msgs"][-1].velocity[0]) > 0.05
+
+    assert spin_until(node, moving, 20), graph.log(0) + graph.log(1)
     start = sim_t()
-    sp.publish(Float64(data=6.0))
     assert spin_until(node, lambda: sim_t() > start + 25, 30)
     assert abs(box["msgs"][-1].velocity[1] - 6.0) < 0.12, box["msgs"][-1]
     wob.publish(Float64(data=97347.0))
