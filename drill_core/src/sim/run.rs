@@ -155,17 +155,17 @@ pub fn simulate(
         };
         // The torque the contact exerts on the bit right now (rock and, on the rig, the brake
         // that emulates it), for controllers that schedule on it; the ROS plant reports the same.
-        let contact = plant.outputs(
-            t,
-            &x,
-            &Inputs {
-                drive_command: 0.0,
-                weight_on_bit: last_wob,
-                friction_coefficient: spec.friction_coefficient,
-                brake: brake.profile(),
-            },
-        );
+        // Evaluated only in a period that polls or records: between the chain's polls it is not needed.
+        let held = Inputs {
+            drive_command: 0.0,
+            weight_on_bit: last_wob,
+            friction_coefficient: spec.friction_coefficient,
+            brake: brake.profile(),
+        };
+        let mut contact = None;
+        let mut contact_now = || *contact.get_or_insert_with(|| plant.outputs(t, &x, &held));
         if n % poll_every == 0 {
+            let contact = contact_now();
             let theta_bit = x[idx::THETA_TOP] + x[idx::TWIST];
             measured = match chain.as_mut() {
                 Some(c) => c.poll(x[idx::THETA_TOP], theta_bit),
@@ -202,7 +202,7 @@ pub fn simulate(
             let o = if wob_changed {
                 plant.outputs(t, &x, &inputs)
             } else {
-                contact
+                contact_now()
             };
             out.push(Sample {
                 t,
