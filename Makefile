@@ -151,14 +151,22 @@ test-tools: setup
 test-graph:
 	scripts/run_ros_tests.sh --durations=15
 
-# DDS Security (docs/security.md): the node binaries and the drill_probe test
-# tool with the `security` feature (RustDDS's plugins, linked to libssl), in a target dir of their
-# own so that target/release stays the default build, which needs no libssl.
+# DDS Security (docs/security.md): the node binaries and the drill_probe test tool with the
+# `security` feature (RustDDS's plugins, linked to libssl), copied to $(SEC_TARGET)/release so that
+# target/release stays the default build, which needs no libssl. The build shares target/: cargo
+# keeps each feature set's artifacts apart, so only the crates the feature changes (RustDDS and
+# what sits on it) compile a second time; the last step puts the default binaries back in
+# target/release (nothing compiles, cargo re-links its fresh artifacts).
 SEC_TARGET := target/security
+SEC_BINS := $(basename $(notdir $(wildcard drill_nodes/src/bin/*.rs)))
 # Phony: `keystore` is also the directory it makes, which must not make it "up to date".
 .PHONY: security-build keystore
 security-build:
-	CARGO_TARGET_DIR=$(SEC_TARGET) cargo build --release --features security --bins --example drill_probe --quiet
+	cargo build --release --features security --bins --example drill_probe --quiet
+	@mkdir -p $(SEC_TARGET)/release/examples
+	cp -f $(addprefix target/release/,$(SEC_BINS)) $(SEC_TARGET)/release/
+	cp -f target/release/examples/drill_probe $(SEC_TARGET)/release/examples/
+	cargo build --release --workspace --bins --example drill_probe --example drill_echo --quiet
 
 # An sros2-style keystore with one enclave per node, the operator and a monitor.
 KEYSTORE ?= keystore
