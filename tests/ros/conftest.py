@@ -87,5 +87,30 @@ def node(rclpy_ctx, request):
     n.destroy_node()
 
 
-# The product's own rclpy helpers, as a user's script uses them.
-from drill_experiments.live.rclpy_tools import call, spin_until  # noqa: E402,F401
+# The product's own rclpy helpers, as a user's script uses them, with the tests' deadlines scaled.
+from drill_experiments.live import rclpy_tools  # noqa: E402
+
+# A test awaits a condition until it holds or a wall-clock deadline passes, so a longer deadline
+# costs time only when the test fails. The deadlines are written for a quiet two-core machine;
+# shared CI runners have been several times slower (one built the workspace 5x slower), and there
+# discovery and service matching missed 10-20 s deadlines, so each is multiplied by this.
+DEADLINE_SCALE = float(os.environ.get("DRILL_TEST_DEADLINE_SCALE", "3"))
+
+
+def deadline(seconds: float) -> float:
+    return seconds * DEADLINE_SCALE
+
+
+def spin_until(node, cond: Callable[[], bool], timeout: float) -> bool:
+    """rclpy_tools.spin_until with the deadline scaled."""
+    return rclpy_tools.spin_until(node, cond, deadline(timeout))
+
+
+def spin_for(node, seconds: float) -> None:
+    """Spins `node` for exactly `seconds` (a measurement window, not a deadline: not scaled)."""
+    rclpy_tools.spin_until(node, lambda: False, seconds)
+
+
+def call(node, client, request, timeout: float = 10.0, **kw):
+    """rclpy_tools.call with the deadline scaled."""
+    return rclpy_tools.call(node, client, request, deadline(timeout), **kw)

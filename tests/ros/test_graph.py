@@ -8,7 +8,7 @@ import time
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from conftest import ROOT, call, spin_until
+from conftest import ROOT, call, deadline, spin_for, spin_until
 from drill_experiments.live.topics import (ACTIVE_SCHEDULE, ARMATURE_VOLTAGE, CLOCK, JOINT_STATES,
                                           SPECTRUM_BIT_SPEED, SPEED_SETPOINT, TORQUE_ON_BIT,
                                           TRIGGER_BRAKE, WOB_COMMAND)
@@ -29,7 +29,7 @@ def test_plant_publishes_joint_states_at_its_rate(graph, node):
     box = latest(node, JointState, JOINT_STATES)
     assert spin_until(node, lambda: len(box["msgs"]) >= 5, 15), graph.log(0)
     n0, t0 = len(box["msgs"]), time.monotonic()
-    spin_until(node, lambda: False, 2.0)
+    spin_for(node, 2.0)
     rate = (len(box["msgs"]) - n0) / (time.monotonic() - t0)
     assert 80 <= rate <= 120, f"{rate:.1f} Hz"
     m = box["msgs"][-1]
@@ -41,11 +41,14 @@ def test_plant_publishes_joint_states_at_its_rate(graph, node):
 
 def test_closed_loop_graph_holds_the_setpoint_under_load(graph, node):
     """Plant at 5x real time and the gain-scheduled controller: setpoint 6 rad/s, then the WOB of
-    the field set; the bit settles within 2 % as in `drill_sim scenario closed_loop_load_2s`."""
+    the field set; the bit settles within 2 % as in `drill_sim scenario closed_loop_load_2s`.
+    In lockstep (the plant waits for each answer, as `make demo` runs it): free-running, a plant
+    descheduled on a busy machine catches up 0.5 s of sim time on a stale command, and the loop's
+    quality would be the machine's, not the controller's."""
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64
     graph.start("drill_plant", "--params-file", FIELD, "-p", "node.real_time_factor:=5.0",
-                "-p", "node.publish_rate:=200.0")
+                "-p", "node.publish_rate:=200.0", "-p", "node.lockstep:=true")
     graph.start("drill_controller", "--params-file", FIELD)
     box = latest(node, JointState, JOINT_STATES)
     sp = node.create_publisher(Float64, SPEED_SETPOINT, 10)
@@ -142,7 +145,7 @@ def test_nodes_exit_cleanly_on_sigint_and_sigterm(graph):
     for sig in (signal.SIGINT, signal.SIGTERM):
         p = graph.start("drill_plant", "--params-file", FIELD)
         i = len(graph.procs) - 1
-        end = time.monotonic() + 15
+        end = time.monotonic() + deadline(15)
         while "plant: natural frequency" not in graph.log(i) and time.monotonic() < end:
             time.sleep(0.05)  # polling the log for the running state, not waiting it out
         assert "plant: natural frequency" in graph.log(i), graph.log(i)
@@ -272,7 +275,7 @@ def test_sim_time_follows_clock(graph, node):
     js = latest(node, JointState, JOINT_STATES)
     assert spin_until(node, lambda: len(clock["msgs"]) > 10 and js["msgs"], 20), graph.log(0)
     c0, w0 = clock["msgs"][-1].clock, time.monotonic()
-    spin_until(node, lambda: False, 2.0)
+    spin_for(node, 2.0)
     c1, w1 = clock["msgs"][-1].clock, time.monotonic()
     rate = ((c1.sec - c0.sec) + (c1.nanosec - c0.nanosec) * 1e-9) / (w1 - w0)
     assert 3.0 < rate < 4.5, rate
@@ -303,7 +306,7 @@ def test_every_drill_msgs_type_round_trips_between_rclpy_and_rust(graph, node):
         pub = node.create_publisher(type(msg), f"/echo_in/{name}", 10)
         assert spin_until(node, lambda: pub.get_subscription_count() > 0, 20), graph.log(0)
         # Resent until the echo arrives: the first sample may precede the reader's match (pitfall 6).
-        end = time.monotonic() + 10
+        end = time.monotonic() + deadline(10)
         while not got["msgs"] and time.monotonic() < end:
             pub.publish(msg)
             spin_until(node, lambda: bool(got["msgs"]), 0.5)

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from conftest import BIN, ROOT
+from conftest import BIN, ROOT, deadline
 
 from drill_experiments.live.launch import Graph
 
@@ -55,7 +55,7 @@ class Watcher:
         return box
 
     def spin_until(self, cond, timeout: float) -> bool:
-        end = time.monotonic() + timeout
+        end = time.monotonic() + deadline(timeout)
         while time.monotonic() < end:
             self.ex.spin_once(timeout_sec=0.02)
             if cond():
@@ -81,7 +81,7 @@ def start_graph(g: Graph) -> None:
     g.start_node("plant", FIELD, {"node.real_time_factor": 5.0})
     g.start_node("controller", FIELD, {"node.initial_setpoint": 6.0})
     g.start_node("spectrum", None, SPECTRUM_FAST)
-    g.wait_ready(timeout=30)
+    g.wait_ready(timeout=deadline(30))
 
 
 def logs(g: Graph) -> str:
@@ -164,14 +164,14 @@ def test_respawn_brings_back_a_killed_controller_and_a_killed_plant(tmp_path):
             argv = cmdline(old)
             plant_pid, spec_pid = g.pid("plant"), g.pid("spectrum")
             os.kill(old, signal.SIGKILL)
-            new = g.wait_respawned("controller", old, timeout=20)
+            new = g.wait_respawned("controller", old, timeout=deadline(20))
             assert new != old and cmdline(new) == argv, (argv, cmdline(new))
             assert any(f"controller (pid {old}) exited with signal SIGKILL; respawning" in m for m in said), said
             assert any(f"controller respawned (pid {new}" in m for m in said), said
             # The plant noticed the silence (0.2 s of sim time, 40 ms at 5x: well inside the
             # respawn delay) and returns to normal service on the new controller's commands.
             assert w.spin_until(lambda: any(s.state == SafetyState.STATE_WATCHDOG for s in safety), 10), logs(g)
-            g.wait_ready(names=["controller"], timeout=30)
+            g.wait_ready(names=["controller"], timeout=deadline(30))
             assert w.spin_until(lambda: safety[-1].state == SafetyState.STATE_NORMAL, 20), logs(g)
             assert "controller back" in g.log("plant")
             t_back = stamp(js[-1])
@@ -191,9 +191,9 @@ def test_respawn_brings_back_a_killed_controller_and_a_killed_plant(tmp_path):
         argv = cmdline(old_plant)
         ctrl_pid = g.pid("controller")
         os.kill(old_plant, signal.SIGKILL)
-        new_plant = g.wait_respawned("plant", old_plant, timeout=20)
+        new_plant = g.wait_respawned("plant", old_plant, timeout=deadline(20))
         assert cmdline(new_plant) == argv
-        g.wait_ready(names=["plant"], timeout=30)
+        g.wait_ready(names=["plant"], timeout=deadline(30))
         with watcher("launch_watch_plant") as w3:
             js2 = w3.subscribe(JointState, "/joint_states")
             safety2 = w3.subscribe(SafetyState, "/drill/safety", LATCHED)
@@ -230,14 +230,14 @@ def test_make_up_respawn_restarts_a_killed_spectrum_and_stops_on_ctrl_c(tmp_path
         return {m[0]: int(m[1]) for m in re.findall(r"drill_launch: (\w+) started \(pid (\d+)\)", text())}
 
     try:
-        end = time.monotonic() + 60
+        end = time.monotonic() + deadline(60)
         while "every node is ready" not in text() and p.poll() is None and time.monotonic() < end:
             time.sleep(0.05)  # polling the launcher's output for a line
         assert "every node is ready" in text(), text()
         pids = started()
         assert set(pids) == {"plant", "controller", "spectrum"}, text()
         os.kill(pids["spectrum"], signal.SIGKILL)
-        end = time.monotonic() + 20
+        end = time.monotonic() + deadline(20)
         while "spectrum respawned" not in text() and time.monotonic() < end:
             time.sleep(0.05)
         assert f"spectrum (pid {pids['spectrum']}) exited with signal SIGKILL; respawning" in text(), text()
@@ -246,7 +246,7 @@ def test_make_up_respawn_restarts_a_killed_spectrum_and_stops_on_ctrl_c(tmp_path
         for name in ("plant", "controller", "spectrum"):
             pid = new if name == "spectrum" else pids[name]
             assert Path(f"/proc/{pid}").exists(), (name, text())
-        end = time.monotonic() + 30
+        end = time.monotonic() + deadline(30)
         while text().count("spectrum ready") < 2 and time.monotonic() < end:
             time.sleep(0.05)
         assert text().count("spectrum ready") == 2, text()

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ROOT, spin_until
+from conftest import ROOT, deadline, spin_for, spin_until
 
 SEC = ROOT / "target" / "security" / "release"
 PLAIN_PROBE = ROOT / "target" / "release" / "examples" / "drill_probe"
@@ -151,7 +151,7 @@ class Watch:
         return [w for t, w in self.samples if t >= t0]
 
     def wait(self, cond, timeout) -> bool:
-        end = time.monotonic() + timeout
+        end = time.monotonic() + deadline(timeout)
         while time.monotonic() < end:
             if cond():
                 return True
@@ -326,7 +326,7 @@ def test_a_participant_without_a_certificate_can_neither_command_nor_brake(secur
     end = t0 + WINDOW
     while time.monotonic() < end:
         pub.publish(Float64(data=SETPOINT))
-        spin_until(node, lambda: False, 0.05)
+        spin_for(node, 0.05)
     assert pub.get_subscription_count() == 0
     setpoint_had_no_effect(secured, "rclpy", {"t0": t0})
     assert not node.create_client(TriggerBrake, "/drill/trigger_brake").wait_for_service(timeout_sec=WINDOW)
