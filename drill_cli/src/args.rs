@@ -6,28 +6,49 @@ use std::path::PathBuf;
 
 #[derive(Debug, Args)]
 pub struct ModelArgs {
-    /// ROS 2 params file (`drill_plant: ros__parameters: ...`); built-in defaults are the field set.
+    /// ROS 2 params file (`drill_plant: ros__parameters: ...`); built-in defaults are the field
+    /// set. Repeatable, as `--params-file` is: later files override earlier ones.
     #[arg(long, value_name = "FILE")]
-    pub params: Option<PathBuf>,
+    pub params: Vec<PathBuf>,
     /// Override one parameter, as `--ros-args -p` does (repeatable), e.g. `-p bit.radius=0.2`.
     #[arg(short = 'p', long = "param", value_name = "NAME=VALUE")]
     pub param: Vec<String>,
 }
 
 impl ModelArgs {
-    /// The params file's stem for output names, `defaults` without one.
+    /// The params files' stems, joined by '+', for output names; `defaults` without one.
     pub fn stem(&self) -> String {
-        self.params
-            .as_ref()
-            .and_then(|p| p.file_stem())
-            .map_or("defaults".to_string(), |s| s.to_string_lossy().into_owned())
+        if self.params.is_empty() {
+            return "defaults".to_string();
+        }
+        let stems: Vec<String> = self
+            .params
+            .iter()
+            .map(|p| p.file_stem().map_or(String::new(), |s| s.to_string_lossy().into_owned()))
+            .collect();
+        stems.join("+")
     }
 
-    /// The params file as given, for header comments.
+    /// The params files as given, for header comments.
     pub fn describe(&self) -> String {
-        self.params
-            .as_ref()
-            .map_or("built-in defaults".to_string(), |p| p.display().to_string())
+        if self.params.is_empty() {
+            return "built-in defaults".to_string();
+        }
+        let files: Vec<String> = self.params.iter().map(|p| p.display().to_string()).collect();
+        files.join(" + ")
+    }
+
+    /// The params files' names (no directories), for tables.
+    pub fn file_names(&self) -> String {
+        if self.params.is_empty() {
+            return "built-in defaults".to_string();
+        }
+        let names: Vec<String> = self
+            .params
+            .iter()
+            .map(|p| p.file_name().map_or(String::new(), |s| s.to_string_lossy().into_owned()))
+            .collect();
+        names.join(" + ")
     }
 }
 

@@ -9,9 +9,9 @@ pub use drill_core::nodes::controller::NODE_NAME as CONTROLLER_NODE;
 pub use drill_core::nodes::plant::NODE_NAME as PLANT_NODE;
 pub use drill_core::nodes::Model;
 
-/// Defaults, then the params file's sections for each node, then the `-p` overrides.
+/// Defaults, then each params file's sections for each node in order, then the `-p` overrides.
 pub fn load(m: &ModelArgs) -> Result<Model, CliError> {
-    Ok(Model::load(m.params.as_deref(), &m.param, "--param")?)
+    Ok(Model::load_files(&m.params, &m.param, "--param")?)
 }
 
 /// Applies `--controller`, `--wob-regulation` and `--observer`.

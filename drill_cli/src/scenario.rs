@@ -106,14 +106,7 @@ pub fn scenario_cmd(a: ScenarioArgs) -> Result<(), CliError> {
     }
     std::fs::create_dir_all(&a.out)
         .map_err(|e| CliError::Io(format!("--out {}: {e}", a.out.display())))?;
-    let params_name = a
-        .model
-        .params
-        .as_ref()
-        .and_then(|p| p.file_name())
-        .map_or("built-in defaults".to_string(), |s| {
-            s.to_string_lossy().into_owned()
-        });
+    let params_name = a.model.file_names();
     for sc in &chosen {
         if sc.feedback == Feedback::OpenLoop && a.controller.controller.is_some() && name != "all" {
             eprintln!(

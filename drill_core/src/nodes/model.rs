@@ -43,8 +43,20 @@ impl Model {
         overrides: &[String],
         flag: &str,
     ) -> Result<Self, ModelError> {
+        Self::load_files(params.as_slice(), overrides, flag)
+    }
+
+    /// [`Model::load`] with several params files, applied in order as rcl applies repeated
+    /// `--params-file` arguments: a later file's value replaces an earlier one's, so a file can
+    /// state only what differs from a base file.
+    pub fn load_files<P: AsRef<Path>>(
+        params: &[P],
+        overrides: &[String],
+        flag: &str,
+    ) -> Result<Self, ModelError> {
         let mut model = Self::default();
-        if let Some(path) = params {
+        for path in params {
+            let path = path.as_ref();
             apply_file(&mut model.plant, path, plant::NODE_NAME, "")?;
             apply_file(&mut model.controller, path, controller::NODE_NAME, "")?;
         }

@@ -1,0 +1,46 @@
+# The laboratory rig as it was built (docs/lab-rig.md), stated as what differs from
+# params/lab_rig.yaml. Apply both, this file second (a later file overrides an earlier one):
+#   drill_sim run --params params/lab_rig.yaml --params params/lab_rig_as_built.yaml ...
+#   drill_plant --ros-args --params-file params/lab_rig.yaml --params-file params/lab_rig_as_built.yaml
+# Each value is documented (the thesis line), identified (from which data) or chosen (why, and
+# the range it may take, fixed before any comparison with section 4.12). The checks that use it
+# are drill_core/tests/lab_rig.rs.
+drill_plant:
+  ros__parameters:
+    # Documented: the BL58 EB has its own speed loop and V_in is its setpoint (App. H, L2029,
+    # L2089); 116 mN m and 3.1 A (L2065-2066) are in lab_rig.yaml.
+    drive.kind: speed_loop
+    # Identified: Table 4.4 rows 1-3 (L1203-1205), least squares through the origin,
+    # 924.9 rpm/V (identify::fit_speed_table).
+    drive.speed_per_volt: 96.85      # [rad/s/V]
+    # Chosen: the drive's PI is tuned for its bare rotor, critically damped at wd = 100 rad/s:
+    # kp = 2 Jr wd, ki = Jr wd^2 with Jr = 1.29e-5 kg m^2 (App. H prints 129e-4, L2070, which a
+    # 550 g motor cannot have). Range: wd 30-300 rad/s (5-50 Hz speed loops), kp 7.7e-4 to
+    # 7.7e-3, ki 0.0116 to 1.16 at the same rule.
+    drive.speed_kp: 0.00258          # [N m s/rad]
+    drive.speed_ki: 0.129            # [N m/rad]
+    # Documented: G J / L of the 6 mm x 1.5 m stainless 303 string, G = 77.2 GPa (App. G,
+    # L2035). Table 4.5's 26.32 (L1300, derived nowhere) is the variant: -p string.stiffness=26.32.
+    string.stiffness: 6.55           # [N m/rad]
+    # Identified: the drag c1 + c2 = 3.258e-3 N m s/rad that holds row 6 (340 rpm) at the
+    # motor's 116 mN m (L1208), split 0.778 : 0.222 as Table 4.5's high-speed values (L1300).
+    # One level: Table 4.5's two levels would need 0.25 N m at 340 rpm, twice the motor's.
+    top_drive.damping_low: 0.002535  # c1 [N m s/rad]
+    top_drive.damping_high: 0.002535
+    bit.damping_low: 0.000723        # c2 [N m s/rad]
+    bit.damping_high: 0.000723
+    # Chosen: the pads' kinetic torque at the experiments' 1 N is 2 x 0.6 x 0.05 m = 60 mN m:
+    # rubber on dry aluminium (mu 0.5-0.7) at 40-65 mm inside the lower disc's 76 mm rim
+    # (6 in, L2031). Range 40-64 mN m: the upper end is what still lets the motor turn the
+    # rig at 150 rpm under 1 N (116 - 3.258e-3 x 15.7 rad/s), as it did (section 4.12, L1369-1379).
+    brake.pad_friction: 0.6
+    brake.effective_radius: 0.05     # [m]
+    # Calibrated on the 50 rpm stall (L1359-1362): the bit stays stopped only if the static pad
+    # torque exceeds the motor's 116 mN m, so static_ratio >= 0.116 / 0.060 = 1.93. Chosen 2.0;
+    # range 1.93-2.5. "The frictional resistance ... was higher at lower velocities" (L1362):
+    # the Stribeck drop, over 1 rad/s (chosen; range 0.3-3 rad/s).
+    brake.static_ratio: 2.0
+    brake.stribeck_velocity: 1.0     # [rad/s]
+    # Documented: LabVIEW polled the encoders at 30 Hz (L1652); the chain's other values are in
+    # lab_rig.yaml.
+    sensors.sample_rate: 30.0        # [Hz]
