@@ -157,6 +157,8 @@ def test_respawn_restarts_a_dead_node_with_the_same_arguments_but_not_a_stopped_
         first = g.pid("plant")
         os.kill(first, signal.SIGTERM)  # a clean exit is respawned too: the node was not asked to stop
         second = g.wait_respawned("plant", first, timeout=10)
+        # The respawn is logged before wait_respawned can see the new process.
+        assert any(f"plant respawned (pid {second}" in m for m in said), said
         g.wait_ready(names=["plant"], timeout=10)
         os.kill(second, signal.SIGKILL)
         third = g.wait_respawned("plant", second, timeout=10)

@@ -364,12 +364,15 @@ class Graph:
         return True
 
     def wait_respawned(self, name: str, old_pid: int, timeout: float = 30.0) -> int:
-        """Waits until node `name` runs a process other than `old_pid`; returns its PID."""
+        """Waits until node `name` runs a process other than `old_pid`; returns its PID. Read
+        under the supervisor's lock, which it holds from the spawn to the respawn event, so the
+        event is logged by the time this returns."""
         end = time.monotonic() + timeout
         while time.monotonic() < end:
-            node = self.nodes[name]
-            if node.run.pid != old_pid and node.run.popen.poll() is None:
-                return node.run.pid
+            with self._lock:
+                run = self.nodes[name].run
+            if run.pid != old_pid and run.popen.poll() is None:
+                return run.pid
             time.sleep(0.02)  # polling the supervisor's state
         raise GraphError(f"{name} was not respawned within {timeout:g} s (old pid {old_pid})")
 
