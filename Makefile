@@ -31,7 +31,7 @@ CONTROLLERS := gain_scheduled pid_bit stiff_pi soft_torque ztorque pid_motor ope
 # 2 N of brake force is about the motor's 116 mN m through the pads.
 LAB_GRID := --setpoints 5:35:7 --brake-force 0,0.5,1,1.5,2
 
-.PHONY: help setup setup-ros pin-ros test test-rust test-python test-ros up demo maps bench soak clean
+.PHONY: help setup setup-ros pin-ros test test-rust test-python test-ros up demo maps rig bench soak clean
 
 help:
 	@echo "make test   - set up, then run every test (cargo, pytest, then the ROS graph's)"
@@ -39,6 +39,7 @@ help:
 	@echo "make demo   - the thesis's programme: batch, then the ROS graph driven by rclpy, bags and $(DEMO_DIR)/report.md"
 	@echo "make up     - plant, controller and spectrum nodes with PARAMS=$(PARAMS) until Ctrl-C (RESPAWN=1: restart a node that dies)"
 	@echo "make maps   - stick-slip maps of every controller on both parameter sets, and their table"
+	@echo "make rig    - thesis section 4.12 uncontrolled on the rig as built, and the band over its chosen values"
 	@echo "make bench  - benchmarks: drill_sim vs SciPy, batch programme, maps, hot paths, the live graph at 1 kHz"
 	@echo "make soak   - the graph at 1 kHz for SOAK_HOURS=$(SOAK_HOURS) h of sim time; memory, rate, safety, bag checked"
 	@echo "make setup  - Python venv ($(VENV)), ROS 2 setup and release build of the Rust binaries"
@@ -195,6 +196,12 @@ demo: setup
 	@echo "== Thesis Table 3.2 in batch: the five scenarios, default controller (gain_scheduled) =="
 	$(BIN)/drill_sim scenario all --params params/field.yaml --out $(DEMO_DIR)/batch/scenarios
 	scripts/loopback.sh scripts/demo_graph.sh $(DEMO_DIR) $(DEMO_RTF)
+
+# Section 4.12's uncontrolled runs on params/lab_rig.yaml + params/lab_rig_as_built.yaml, beside
+# the thesis's, and the 100 rpm case over the chosen pad values' ranges; the table goes to
+# bags/rig/tables.md and docs/results/lab_rig.md.
+rig: setup
+	DRILL_SIM=$(BIN)/drill_sim $(PY) -m drill_experiments.batch.rig_targets
 
 # One map per controller: field string loaded after settling and from rest, lab rig braked.
 maps: setup

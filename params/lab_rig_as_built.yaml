@@ -13,12 +13,13 @@ drill_plant:
     # Identified: Table 4.4 rows 1-3 (L1203-1205), least squares through the origin,
     # 924.9 rpm/V (identify::fit_speed_table).
     drive.speed_per_volt: 96.85      # [rad/s/V]
-    # Chosen: the drive's PI is tuned for its bare rotor, critically damped at wd = 100 rad/s:
-    # kp = 2 Jr wd, ki = Jr wd^2 with Jr = 1.29e-5 kg m^2 (App. H prints 129e-4, L2070, which a
-    # 550 g motor cannot have). Range: wd 30-300 rad/s (5-50 Hz speed loops), kp 7.7e-4 to
-    # 7.7e-3, ki 0.0116 to 1.16 at the same rule.
-    drive.speed_kp: 0.00258          # [N m s/rad]
-    drive.speed_ki: 0.129            # [N m/rad]
+    # Chosen by rule, calibrated in its range: the drive's PI is tuned for its bare rotor,
+    # critically damped at wd: kp = 2 Jr wd, ki = Jr wd^2 with Jr = 1.29e-5 kg m^2 (App. H prints
+    # 129e-4, L2070, which a 550 g motor cannot have). Range stated first: wd 30-300 rad/s (5-50 Hz
+    # speed loops). The 50 rpm stall (below) happens only at the slow end: from 55 rad/s up the
+    # loop catches the 1 N brake before the bit stops, at every pad value in range. So wd = 30.
+    drive.speed_kp: 0.000774         # [N m s/rad]
+    drive.speed_ki: 0.01161          # [N m/rad]
     # Documented: G J / L of the 6 mm x 1.5 m stainless 303 string, G = 77.2 GPa (App. G,
     # L2035). Table 4.5's 26.32 (L1300, derived nowhere) is the variant: -p string.stiffness=26.32.
     string.stiffness: 6.55           # [N m/rad]
@@ -35,11 +36,13 @@ drill_plant:
     # rig at 150 rpm under 1 N (116 - 3.258e-3 x 15.7 rad/s), as it did (section 4.12, L1369-1379).
     brake.pad_friction: 0.6
     brake.effective_radius: 0.05     # [m]
-    # Calibrated on the 50 rpm stall (L1359-1362): the bit stays stopped only if the static pad
-    # torque exceeds the motor's 116 mN m, so static_ratio >= 0.116 / 0.060 = 1.93. Chosen 2.0;
-    # range 1.93-2.5. "The frictional resistance ... was higher at lower velocities" (L1362):
-    # the Stribeck drop, over 1 rad/s (chosen; range 0.3-3 rad/s).
-    brake.static_ratio: 2.0
+    # Calibrated on the 50 rpm stall (L1359-1362): a stopped bit stays stopped only if the static
+    # pad torque exceeds the motor's 116 mN m, and at wd = 30 it stops and stays stopped from
+    # 130 mN m of static torque: 2.17 x the kinetic 60. Range 130-160 mN m (160 = 2.5 x the
+    # kinetic range's top, rubber's static-to-kinetic ratio rarely exceeding that). "The
+    # frictional resistance ... was higher at lower velocities" (L1362): the Stribeck drop, over
+    # 1 rad/s (chosen; range 0.3-3 rad/s).
+    brake.static_ratio: 2.17
     brake.stribeck_velocity: 1.0     # [rad/s]
     # Documented: LabVIEW polled the encoders at 30 Hz (L1652); the chain's other values are in
     # lab_rig.yaml.

@@ -24,7 +24,10 @@ impl ModelArgs {
         let stems: Vec<String> = self
             .params
             .iter()
-            .map(|p| p.file_stem().map_or(String::new(), |s| s.to_string_lossy().into_owned()))
+            .map(|p| {
+                p.file_stem()
+                    .map_or(String::new(), |s| s.to_string_lossy().into_owned())
+            })
             .collect();
         stems.join("+")
     }
@@ -34,7 +37,11 @@ impl ModelArgs {
         if self.params.is_empty() {
             return "built-in defaults".to_string();
         }
-        let files: Vec<String> = self.params.iter().map(|p| p.display().to_string()).collect();
+        let files: Vec<String> = self
+            .params
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
         files.join(" + ")
     }
 
@@ -46,7 +53,10 @@ impl ModelArgs {
         let names: Vec<String> = self
             .params
             .iter()
-            .map(|p| p.file_name().map_or(String::new(), |s| s.to_string_lossy().into_owned()))
+            .map(|p| {
+                p.file_name()
+                    .map_or(String::new(), |s| s.to_string_lossy().into_owned())
+            })
             .collect();
         names.join(" + ")
     }

@@ -8,7 +8,7 @@ use clap::Args;
 use drill_core::model::{BrakeCommand, DrillString, PlantParams};
 use drill_core::params::Value;
 use drill_core::sim::map::STICK_THRESHOLD;
-use drill_core::sim::{simulate, window_metrics, write_csv, RunSpec, Sample};
+use drill_core::sim::{measured_oscillation, simulate, window_metrics, write_csv, RunSpec, Sample};
 use std::fs::File;
 use std::io::{self, BufWriter};
 use std::path::PathBuf;
@@ -226,11 +226,19 @@ fn summarize(plant: &DrillString, spec: &RunSpec, samples: &[Sample], from: f64)
     } else {
         format!("peak |string torque| {peak_torque:.4} N m")
     };
+    // Present whenever the window is: it has at least the four samples window_metrics needs.
+    let chain = measured_oscillation(samples, from).map_or(String::new(), |o| {
+        format!(
+            "\nmeasured bit speed (through sensors.*; the true one without a chain): amplitude {:.3} rad/s \
+             (half the 5-95 % span), peak {:.3} Hz (Hann, mean removed), mean {:.3} rad/s",
+            o.amplitude, o.frequency, o.mean
+        )
+    });
     format!(
         "window {from}..{} s: bit speed min {:.3} max {:.3} mean {:.3} rad/s (max {:.2}x setpoint)\n\
          stick-slip severity (max-min)/(2 mean) = {:.3}; stick time (|w_bit| < {STICK_THRESHOLD} rad/s) = {:.1} %\n\
          dominant frequency of w_bit (Hann, mean removed) = {:.3} Hz, amplitude {:.3} rad/s\n\
-         {torque_line}",
+         {torque_line}{chain}",
         spec.duration,
         m.omega_min,
         m.omega_max,

@@ -11,23 +11,39 @@ use drill_core::nodes::Model;
 use drill_core::sim::{simulate, RunSpec};
 use std::path::Path;
 
-/// The rig file with the speed-loop drive at the Table 4.4 fit, the string at G J / L, and c1,
-/// c2 in Table 4.5's high-speed proportion (one level: the fit has one total).
+/// The rig as built: params/lab_rig.yaml, then params/lab_rig_as_built.yaml over it.
 fn rig_as_built() -> (PlantParams, drill_core::control::ControllerParams) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../params/lab_rig.yaml");
-    let m = Model::load(Some(&path), &[], "--param").unwrap();
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../params");
+    let files = [dir.join("lab_rig.yaml"), dir.join("lab_rig_as_built.yaml")];
+    let m = Model::load_files(&files, &[], "--param").unwrap();
     let mut p = m.plant_params();
-    let fit = fit_speed_table(&TABLE_4_4, &[0, 1, 2], 5, p.motor_max_torque);
-    p.drive_kind = drill_core::model::DriveKind::SpeedLoop;
-    p.drive_speed_per_volt = fit.speed_per_volt;
-    p.string_stiffness = 77.2e9 * std::f64::consts::PI * 0.006f64.powi(4) / 32.0 / 1.5;
-    let share = p.top_drive_damping_high / (p.top_drive_damping_high + p.bit_damping_high);
-    p.top_drive_damping_low = share * fit.total_damping;
-    p.top_drive_damping_high = share * fit.total_damping;
-    p.bit_damping_low = (1.0 - share) * fit.total_damping;
-    p.bit_damping_high = (1.0 - share) * fit.total_damping;
     p.sim_dt = 1e-3;
     (p, m.controller_params())
+}
+
+/// What the file calls identified is what the identification gives, to its printed digits.
+#[test]
+fn the_as_built_file_holds_the_table_4_4_identification() {
+    let (p, _) = rig_as_built();
+    assert_eq!(p.drive_kind, drill_core::model::DriveKind::SpeedLoop);
+    let fit = fit_speed_table(&TABLE_4_4, &[0, 1, 2], 5, p.motor_max_torque);
+    assert!(
+        (p.drive_speed_per_volt - fit.speed_per_volt).abs() < 0.005,
+        "{} vs {}",
+        p.drive_speed_per_volt,
+        fit.speed_per_volt
+    );
+    let c1 = p.top_drive_damping_high;
+    let c2 = p.bit_damping_high;
+    assert_eq!((p.top_drive_damping_low, p.bit_damping_low), (c1, c2));
+    assert!(
+        (c1 + c2 - fit.total_damping).abs() < 1e-6,
+        "{} vs {}",
+        c1 + c2,
+        fit.total_damping
+    );
+    // Table 4.5's high-speed proportion, 5.427 : 1.547.
+    assert!((c1 / (c1 + c2) - 5.427 / (5.427 + 1.547)).abs() < 1e-3);
 }
 
 #[test]

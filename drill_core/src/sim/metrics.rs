@@ -103,6 +103,50 @@ pub fn window_metrics(
     })
 }
 
+/// An oscillation of the bit speed as the rig's instruments saw it. Thesis §4.12 compares
+/// "amplitude" and frequency without defining them, so these definitions are fixed here, before
+/// any comparison, and every comparison with §4.12 uses them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeasuredOscillation {
+    /// Half the span between the 5th and 95th percentiles of the chain-measured bit speed
+    /// [rad/s]: robust to the chain's single-sample steps, and equal to the amplitude of a
+    /// sinusoid times sin(0.45 pi) = 0.988.
+    pub amplitude: f64,
+    /// The peak of its single-sided amplitude spectrum (Hann window, mean removed) [Hz].
+    pub frequency: f64,
+    /// Mean of the chain-measured bit speed [rad/s].
+    pub mean: f64,
+}
+
+/// [`MeasuredOscillation`] of `omega_bit_measured` over the samples at and after `from`; `None`
+/// when fewer than four samples are there.
+pub fn measured_oscillation(samples: &[Sample], from: f64) -> Option<MeasuredOscillation> {
+    let w: Vec<&Sample> = samples.iter().filter(|s| s.t >= from).collect();
+    if w.len() < 4 {
+        return None;
+    }
+    let omega: Vec<f64> = w.iter().map(|s| s.omega_bit_measured).collect();
+    let mut sorted = omega.clone();
+    sorted.sort_by(f64::total_cmp);
+    let (f, _) = amplitude_spectrum(&omega, 1.0 / (w[1].t - w[0].t), Window::Hann).peak();
+    Some(MeasuredOscillation {
+        amplitude: 0.5 * (percentile(&sorted, 95.0) - percentile(&sorted, 5.0)),
+        frequency: f,
+        mean: omega.iter().sum::<f64>() / omega.len() as f64,
+    })
+}
+
+/// The `q`-th percentile of ascending `sorted` by linear interpolation between closest ranks
+/// (numpy's default), so that figures agree with the Python analysis.
+fn percentile(sorted: &[f64], q: f64) -> f64 {
+    let pos = q / 100.0 * (sorted.len() - 1) as f64;
+    let (i, frac) = (pos.floor() as usize, pos.fract());
+    match sorted.get(i + 1) {
+        Some(next) => sorted[i] + frac * (next - sorted[i]),
+        None => sorted[i],
+    }
+}
+
 /// Time with |ω_bit| < `threshold` among the samples with `from <= t < to`, counted from the
 /// first sample there at which the bit turns [s]. A bit that starts at rest under load is
 /// breaking away, not stalling, so its first stuck stretch does not count.
@@ -125,6 +169,37 @@ pub fn stuck_time(samples: &[Sample], from: f64, to: f64, threshold: f64) -> f64
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn percentile_interpolates_between_ranks_as_numpy_does() {
+        let x = [1.0, 2.0, 3.0, 4.0, 5.0];
+        assert_eq!(percentile(&x, 0.0), 1.0);
+        assert_eq!(percentile(&x, 100.0), 5.0);
+        assert!((percentile(&x, 95.0) - 4.8).abs() < 1e-12);
+        assert!((percentile(&x, 5.0) - 1.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn measured_oscillation_of_a_sinusoid_is_its_amplitude_and_frequency() {
+        // 0.2 Hz, 3 rad/s about 10 rad/s, 100 Hz for 100 s: 20 whole periods.
+        let mut s = samples(
+            |t| 10.0 + 3.0 * (std::f64::consts::TAU * 0.2 * t).sin(),
+            10_000,
+            0.01,
+        );
+        for x in &mut s {
+            x.omega_bit_measured = x.omega_bit;
+        }
+        let o = measured_oscillation(&s, 0.0).unwrap();
+        // Half the 5-95 % span of a sinusoid is A sin(0.45 pi).
+        let expect = 3.0 * (0.45 * std::f64::consts::PI).sin();
+        assert!((o.amplitude - expect).abs() < 1e-3, "{o:?}");
+        assert!((o.frequency - 0.2).abs() < 0.011, "{o:?}");
+        assert!((o.mean - 10.0).abs() < 1e-6, "{o:?}");
+        // From 50 s on, only that part counts; three samples are too few.
+        assert!((measured_oscillation(&s, 50.0).unwrap().mean - 10.0).abs() < 1e-3);
+        assert!(measured_oscillation(&s, 99.975).is_none());
+    }
 
     fn samples(omega: impl Fn(f64) -> f64, n: usize, dt: f64) -> Vec<Sample> {
         (0..n)

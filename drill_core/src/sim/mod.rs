@@ -16,6 +16,7 @@ pub mod tune;
 pub use map::{
     compute_map, window_metrics, Cell, MapConfig, MapGrid, Metrics, Start, StickSlipRule,
 };
+pub use metrics::{measured_oscillation, MeasuredOscillation};
 pub use record::{sample_buffer, write_csv, Sample, CSV_HEADER};
 pub use run::{simulate, Run, RunSpec, SimError};
 pub use scenarios::{

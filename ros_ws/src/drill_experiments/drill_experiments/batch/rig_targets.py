@@ -1,0 +1,166 @@
+"""Section 4.12 of the thesis on the rig as built: the uncontrolled 50, 100 and 150 rpm runs
+under the 1 N brake, predicted by `drill_sim run` with params/lab_rig.yaml and
+params/lab_rig_as_built.yaml, beside what the thesis measured; then the same over the
+stated ranges of the chosen pad values (the band).
+
+Each run is the one the issue fixes: brake at 30 s (`--brake 30:sudden:1`), 100 s, metrics
+from 40 s on the bit speed as the rig's measurement chain reports it (drill_sim's
+"measured bit speed" line: amplitude = half the 5-95 % span, frequency = the Hann spectrum's
+peak). Nothing here is tuned: the values come from the params files, and the band varies
+only what lab_rig_as_built.yaml calls chosen, over the ranges it states.
+
+    python -m drill_experiments.batch.rig_targets [--out bags/rig] [--no-band]
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from .. import results
+from ..programme.definition import drill_sim
+from ..repo import ROOT
+
+PARAMS = ("params/lab_rig.yaml", "params/lab_rig_as_built.yaml")
+DEFAULT_OUT = ROOT / "bags" / "rig"
+BRAKE = "30:sudden:1"
+DURATION = 100.0
+METRICS_FROM = 40.0
+STUCK = 0.1  # [rad/s] drill_sim's stick threshold
+
+
+@dataclass(frozen=True)
+class Case:
+    rpm: int
+    thesis: str  # what section 4.12 reports for the uncontrolled run
+    target: str  # the issue's target, as a test asserts it
+
+    @property
+    def setpoint(self) -> float:
+        return round(self.rpm * 2 * 3.141592653589793 / 60, 3)
+
+
+CASES = (
+    Case(50, "the bit slows and stalls (L1359-1362)", "stalls and stays stopped (calibration)"),
+    Case(100, "0.212 Hz, 6.58 rad/s (L1369-1379)", "0.16-0.27 Hz, 4.6-8.6 rad/s"),
+    Case(150, "oscillates; the controller cuts it by 71 % (L1369-1379)", "-"),
+)
+
+# The chosen pad values' ranges, as params/lab_rig_as_built.yaml states them: kinetic torque at
+# 1 N of 40-64 mN m, static torque of 130-160 mN m, Stribeck velocity 0.3-3 rad/s. The drive
+# loop is not in the band: the stall put it at the slow end of its range.
+PADS = 2 * 0.05  # brake.contact_points x brake.effective_radius [m]
+BAND = {
+    "kinetic [N m]": (0.04, 0.064),
+    "static [N m]": (0.13, 0.16),
+    "brake.stribeck_velocity": (0.3, 3.0),
+}
+
+
+def pad_overrides(kinetic: float, static: float, stribeck: float) -> dict[str, float]:
+    """The params that give these pad torques at 1 N."""
+    return {"brake.pad_friction": round(kinetic / PADS, 6), "brake.static_ratio": round(static / kinetic, 6),
+            "brake.stribeck_velocity": stribeck}
+
+
+MEASURED = re.compile(r"measured bit speed .*?: amplitude ([-\d.]+) rad/s .*?, peak ([-\d.]+) Hz .*?, "
+                      r"mean ([-\d.]+) rad/s")
+STICK = re.compile(r"stick time \(\|w_bit\| < [\d.]+ rad/s\) = ([\d.]+) %")
+
+
+@dataclass(frozen=True)
+class Prediction:
+    amplitude: float  # [rad/s]
+    frequency: float  # [Hz]
+    mean: float  # [rad/s]
+    stuck: float  # share of the window with the true bit speed under 0.1 rad/s [%]
+
+
+def command(case: Case, overrides: dict[str, float] | None = None) -> list[str]:
+    cmd = [drill_sim(), "run"]
+    for p in PARAMS:
+        cmd += ["--params", p]
+    cmd += ["--controller", "open_loop", "--setpoint", f"{case.setpoint}", "--brake", BRAKE,
+            "--duration", f"{DURATION:g}", "--metrics-from", f"{METRICS_FROM:g}"]
+    for k, v in (overrides or {}).items():
+        cmd += ["-p", f"{k}={v}"]
+    return cmd
+
+
+def predict(case: Case, overrides: dict[str, float] | None = None) -> Prediction:
+    cmd = command(case, overrides)
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600, check=False)
+    if r.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)}: exit {r.returncode}: {r.stderr.strip()[-500:]}")
+    m, s = MEASURED.search(r.stderr), STICK.search(r.stderr)
+    if not m or not s:
+        raise RuntimeError(f"{' '.join(cmd)}: no measured-speed summary in its output:\n{r.stderr[-800:]}")
+    return Prediction(float(m[1]), float(m[2]), float(m[3]), float(s[1]))
+
+
+def row(case: Case, p: Prediction) -> str:
+    return (f"| {case.rpm} | {case.thesis} | {case.target} | {p.amplitude:.3f} | {p.frequency:.3f} | "
+            f"{p.mean:.3f} | {p.stuck:.1f} |")
+
+
+HEAD = ("| rpm | thesis, uncontrolled | target | amplitude [rad/s] | peak [Hz] | mean [rad/s] | "
+        "bit stuck [%] |\n|---|---|---|---|---|---|---|")
+
+
+def centre_table() -> str:
+    return "\n".join([HEAD, *(row(c, predict(c)) for c in CASES)])
+
+
+def band_table() -> str:
+    """The 100 rpm case at each corner of the chosen pad values' box, and the amplitude's span."""
+    import itertools
+    case = CASES[1]
+    names = list(BAND)
+    lines = ["| " + " | ".join(f"`{n}`" for n in names) + " | amplitude [rad/s] | peak [Hz] | bit stuck [%] |",
+             "|" + "---|" * (len(names) + 3)]
+    amps = []
+    for corner in itertools.product(*(BAND[n] for n in names)):
+        p = predict(case, pad_overrides(*corner))
+        amps.append(p.amplitude)
+        lines.append("| " + " | ".join(f"{v:g}" for v in corner)
+                     + f" | {p.amplitude:.3f} | {p.frequency:.3f} | {p.stuck:.1f} |")
+    lines.append("")
+    lines.append(f"Amplitude at 100 rpm over the box: {min(amps):.3f}-{max(amps):.3f} rad/s "
+                 "(thesis 6.58, target 4.6-8.6).")
+    return "\n".join(lines)
+
+
+LEGEND = ("The uncontrolled rig of section 4.12 on `params/lab_rig.yaml` + `params/lab_rig_as_built.yaml`: "
+          f"open loop, brake `{BRAKE}`, {DURATION:g} s, metrics from {METRICS_FROM:g} s on the "
+          "chain-measured bit speed. What the values are and where they come from: "
+          "[model.md](../model.md#the-lab-rig-as-built).")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT,
+                    help=f"directory for tables.md (default {DEFAULT_OUT.relative_to(ROOT)}, which also "
+                         "publishes docs/results/lab_rig.md)")
+    ap.add_argument("--no-band", action="store_true", help="only the three cases at the files' values")
+    a = ap.parse_args(argv)
+    try:
+        text = "## At the params files' values\n\n" + centre_table()
+        if not a.no_band:
+            text += "\n\n## 100 rpm over the chosen pad values' ranges\n\n" + band_table()
+        print(text)
+        a.out.mkdir(parents=True, exist_ok=True)
+        (a.out / "tables.md").write_text(text + "\n")
+        if not a.no_band:
+            results.publish("lab_rig.md", "rig", __spec__.name, LEGEND + "\n\n" + text, a.out, DEFAULT_OUT)
+    except (OSError, RuntimeError) as e:
+        print(f"rig_targets: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
