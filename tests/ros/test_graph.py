@@ -15,6 +15,7 @@ from drill_experiments.live.topics import (ACTIVE_SCHEDULE, ARMATURE_VOLTAGE, CL
 
 FIELD = str(ROOT / "params/field.yaml")
 LAB = str(ROOT / "params/lab_rig.yaml")
+AS_BUILT = str(ROOT / "params/lab_rig_as_built.yaml")
 
 
 def latest(node, msg_type, topic, qos=10):
@@ -189,6 +190,23 @@ def test_spectrum_node_finds_the_stick_slip_frequency(graph, node):
 
 def stamp(m):
     return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+
+
+def test_the_rig_as_built_runs_in_the_graph_from_two_params_files(graph, node):
+    """The plant and the controller take lab_rig.yaml, then lab_rig_as_built.yaml over it, as
+    rcl applies repeated --params-file: the plant runs the speed-loop drive on the GJ/L string
+    (11.06 Hz, against 22.17 on Table 4.5's stiffness), and open loop at 100 rpm the controller
+    asks for V_in = 10.472 / 96.85 V, which the drive's speed loop turns into 100 rpm at the bit."""
+    from sensor_msgs.msg import JointState
+    both = ("--params-file", LAB, "--params-file", AS_BUILT)
+    graph.start("drill_plant", *both, "-p", "node.real_time_factor:=5.0", "-p", "node.lockstep:=true")
+    graph.start("drill_controller", *both, "-p", "controller.mode:=open_loop",
+                "-p", "node.initial_setpoint:=10.472")
+    js = latest(node, JointState, JOINT_STATES)
+    assert spin_until(node, lambda: js["msgs"] and stamp(js["msgs"][-1]) > 20.0, 30), graph.log(0) + graph.log(1)
+    assert "natural frequency 11.0588 Hz" in graph.log(0), graph.log(0)
+    late = [m.velocity[1] for m in js["msgs"] if stamp(m) > 15.0]
+    assert late and abs(sum(late) / len(late) - 10.472) < 0.01 * 10.472, late[-5:]
 
 
 def test_a_brake_trigger_raises_tob_and_slows_the_bit(graph, node):

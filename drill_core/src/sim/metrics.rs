@@ -191,9 +191,11 @@ mod tests {
             x.omega_bit_measured = x.omega_bit;
         }
         let o = measured_oscillation(&s, 0.0).unwrap();
-        // Half the 5-95 % span of a sinusoid is A sin(0.45 pi).
+        // Half the 5-95 % span of a sinusoid is A sin(0.45 pi), to the resolution of 500
+        // samples a period (a step of 2 pi / 500 in phase moves the value by up to 0.2 % of A
+        // where the percentiles lie).
         let expect = 3.0 * (0.45 * std::f64::consts::PI).sin();
-        assert!((o.amplitude - expect).abs() < 1e-3, "{o:?}");
+        assert!((o.amplitude - expect).abs() < 5e-3, "{o:?}");
         assert!((o.frequency - 0.2).abs() < 0.011, "{o:?}");
         assert!((o.mean - 10.0).abs() < 1e-6, "{o:?}");
         // From 50 s on, only that part counts; three samples are too few.
