@@ -55,9 +55,9 @@ CASES = (
 # loop is not in the band: the stall put it at the slow end of its range.
 PADS = 2 * 0.05  # brake.contact_points x brake.effective_radius [m]
 BAND = {
-    "kinetic [N m]": (0.04, 0.064),
+    "kinetic pad torque at 1 N [N m]": (0.04, 0.064),
     "static [N m]": (0.13, 0.16),
-    "brake.stribeck_velocity": (0.3, 3.0),
+    "`brake.stribeck_velocity` [rad/s]": (0.3, 3.0),
 }
 
 
@@ -120,7 +120,7 @@ def band_table() -> str:
     import itertools
     case = CASES[1]
     names = list(BAND)
-    lines = ["| " + " | ".join(f"`{n}`" for n in names) + " | amplitude [rad/s] | peak [Hz] | bit stuck [%] |",
+    lines = ["| " + " | ".join(names) + " | amplitude [rad/s] | peak [Hz] | bit stuck [%] |",
              "|" + "---|" * (len(names) + 3)]
     amps = []
     for corner in itertools.product(*(BAND[n] for n in names)):
@@ -137,7 +137,9 @@ def band_table() -> str:
 LEGEND = ("The uncontrolled rig of section 4.12 on `params/lab_rig.yaml` + `params/lab_rig_as_built.yaml`: "
           f"open loop, brake `{BRAKE}`, {DURATION:g} s, metrics from {METRICS_FROM:g} s on the "
           "chain-measured bit speed. What the values are and where they come from: "
-          "[model.md](../model.md#the-lab-rig-as-built).")
+          "[model.md](../model.md#the-lab-rig-as-built). Below about 0.1 rad/s the measured speed "
+          "is the encoders' one-count steps (2 pi / 2048 rad in 1/30 s is 0.092 rad/s), and the peak "
+          "is where their pattern puts it, not an oscillation of the bit.")
 
 
 def main(argv: list[str] | None = None) -> int:
