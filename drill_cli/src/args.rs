@@ -65,8 +65,8 @@ impl ModelArgs {
 /// Which controller runs, shared by every subcommand that simulates.
 #[derive(Debug, Args)]
 pub struct ControllerArgs {
-    /// Controller: open_loop, pid_motor, pid_bit, gain_scheduled, stiff_pi, soft_torque or
-    /// ztorque (default: controller.mode).
+    /// Controller: open_loop, pid_motor, pid_bit, pid_pwm (the thesis's rig PID, in PWM
+    /// counts), gain_scheduled, stiff_pi, soft_torque or ztorque (default: controller.mode).
     #[arg(long, value_name = "NAME")]
     pub controller: Option<String>,
     /// WOB regulation on filtered motor torque (default: wob_regulation.mode; auto = on for

@@ -33,5 +33,10 @@ pub fn apply_controller_args(model: &mut Model, c: &ControllerArgs) -> Result<()
             Value::Str("observer".into()),
         )?;
     }
-    Ok(())
+    let drive = model.plant_params().drive_kind;
+    model
+        .controller_params()
+        .mode
+        .fits(drive)
+        .map_err(CliError::Usage)
 }

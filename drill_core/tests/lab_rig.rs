@@ -96,3 +96,38 @@ fn the_calibrated_rig_holds_table_4_4_where_the_fit_puts_it() {
         );
     }
 }
+
+/// The thesis's own rig controller (Table 4.2's PWM gains at the chain's 30 Hz) holds each
+/// Table 4.4 speed the drive can reach, with no brake: the true bit speed within 2 % of the
+/// setpoint from 60 s on, without a limit cycle (its span under 2 % too). Row 6 is the drive's
+/// torque limit itself (the drag was identified there), so the loop only approaches it.
+#[test]
+fn the_thesis_controller_holds_the_table_4_4_speeds_without_the_brake() {
+    let (p, mut c) = rig_as_built();
+    c.mode = ControllerMode::PidPwm;
+    let plant = DrillString::new(&p);
+    for (row, point) in TABLE_4_4.iter().enumerate().take(5) {
+        let mut ctrl = ControlStack::new(&c, &plant);
+        let mut spec = RunSpec::new(&p, point.speed, 100.0);
+        spec.record_every = 100;
+        let run = simulate(&plant, &mut ctrl, &spec).unwrap();
+        let late: Vec<f64> = run
+            .samples
+            .iter()
+            .filter(|s| s.t >= 60.0)
+            .map(|s| s.omega_bit)
+            .collect();
+        let mean = late.iter().sum::<f64>() / late.len() as f64;
+        let (lo, hi) = late
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+                (l.min(x), h.max(x))
+            });
+        assert!(
+            (mean - point.speed).abs() < 0.02 * point.speed && hi - lo < 0.02 * point.speed,
+            "row {}: mean {mean}, span {lo}..{hi} rad/s at setpoint {}",
+            row + 1,
+            point.speed
+        );
+    }
+}

@@ -252,3 +252,45 @@ fn params_yaml_output_loads_back_unchanged() {
     let text = String::from_utf8_lossy(&out.get_output().stdout);
     assert!(text.contains("top_drive.inertia: 0.004615"), "{text}");
 }
+
+/// `--params` twice applies the files in order; a controller that cannot command the drive the
+/// files give is refused with both names, before anything runs.
+#[test]
+fn a_controller_that_cannot_command_the_drive_is_refused() {
+    let rig = |controller: &str| {
+        let mut cmd = drill_sim();
+        cmd.args(["run", "--params"])
+            .arg(repo("params/lab_rig.yaml"))
+            .arg("--params")
+            .arg(repo("params/lab_rig_as_built.yaml"))
+            .args([
+                "--controller",
+                controller,
+                "--setpoint",
+                "10.472",
+                "--duration",
+                "2",
+            ]);
+        cmd
+    };
+    let out = rig("gain_scheduled").assert().code(2).get_output().clone();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("controller.mode 'gain_scheduled' cannot command drive.kind 'speed_loop'"),
+        "{err}"
+    );
+    rig("pid_pwm").assert().success();
+    let out = drill_sim()
+        .args(["run", "--params"])
+        .arg(repo("params/field.yaml"))
+        .args(["--controller", "pid_pwm", "--duration", "2"])
+        .assert()
+        .code(2)
+        .get_output()
+        .clone();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("'pid_pwm' cannot command drive.kind 'dc_motor'"),
+        "{err}"
+    );
+}

@@ -91,8 +91,16 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
         apply_file(&mut plant_set, &f, &np.plant_node, &ns)
             .map_err(|e| StartError(e.to_string()))?;
     }
-    let plant = DrillString::new(&PlantParams::from_set(&plant_set));
+    let plant_params = PlantParams::from_set(&plant_set);
+    let plant = DrillString::new(&plant_params);
     let limits = Limits::from_set(&plant_set);
+    // The controller must be one that can command the plant's drive, at start and after any
+    // parameter change (a change to one that cannot is refused, the old mode kept).
+    let drive = plant_params.drive_kind;
+    let fits =
+        move |set: &drill_core::params::ParamSet| ControllerParams::from_set(set).mode.fits(drive);
+    fits(&n.params).map_err(StartError)?;
+    n.params.add_check(fits);
     let mut cp = ControllerParams::from_set(&n.params);
     let mut stack = ControlStack::new(&cp, &plant);
 

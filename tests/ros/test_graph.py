@@ -207,6 +207,24 @@ def test_the_rig_as_built_runs_in_the_graph_from_two_params_files(graph, node):
     assert "natural frequency 11.0588 Hz" in graph.log(0), graph.log(0)
     late = [m.velocity[1] for m in js["msgs"] if stamp(m) > 15.0]
     assert late and abs(sum(late) / len(late) - 10.472) < 0.01 * 10.472, late[-5:]
+    # A torque controller cannot command this drive: the change is refused with the reason and
+    # the loop keeps its mode; pid_pwm, which sends the drive's setpoint, is taken.
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import GetParameters, SetParameters
+    setp = node.create_client(SetParameters, "/drill_controller/set_parameters")
+    get = node.create_client(GetParameters, "/drill_controller/get_parameters")
+
+    def mode(name):
+        return SetParameters.Request(parameters=[Parameter(name="controller.mode", value=ParameterValue(
+            type=ParameterType.PARAMETER_STRING, string_value=name))])
+
+    r = call(node, setp, mode("gain_scheduled")).results[0]
+    assert not r.successful and "cannot command drive.kind 'speed_loop'" in r.reason, r
+    assert call(node, get, GetParameters.Request(names=["controller.mode"])).values[0].string_value == "open_loop"
+    assert call(node, setp, mode("pid_pwm")).results[0].successful
+    # Started with a mode that cannot command the drive, the controller exits 2 with the reason.
+    bad = graph.start("drill_controller", *both, "-r", "__node:=drill_controller_bad")
+    assert bad.wait(deadline(10)) == 2 and "cannot command drive.kind" in graph.log(2), graph.log(2)
 
 
 def test_a_brake_trigger_raises_tob_and_slows_the_bit(graph, node):

@@ -13,6 +13,7 @@ mod observer;
 mod open_loop;
 mod params;
 mod pid;
+mod pwm_pid;
 mod speed_pid;
 pub mod tuning;
 mod wob;
@@ -27,6 +28,7 @@ pub use params::{
     WobRegulationMode, CONTROLLER_NAMES,
 };
 pub use pid::{Pid, PidGains, PidTerms};
+pub use pwm_pid::{PwmPid, PwmStage};
 pub use speed_pid::{Feedback, SpeedPid};
 pub use wob::{WobRegulator, WobRegulatorConfig};
 
@@ -89,6 +91,7 @@ pub fn build(p: &ControllerParams, plant: &DrillString) -> Box<dyn Controller> {
         M::OpenLoop => Box::new(OpenLoop::new(plant)),
         M::PidMotor => Box::new(SpeedPid::new(Feedback::TopDrive, p.pid_motor.gains(), tmax)),
         M::PidBit => Box::new(SpeedPid::new(Feedback::Bit, p.pid_bit.gains(), tmax)),
+        M::PidPwm => Box::new(PwmPid::new(p.pid_pwm.gains(), p.pid_pwm.stage())),
         M::GainScheduled => Box::new(GainScheduled::new(schedule(p), p.startup_ramp_rate, tmax)),
         M::StiffPi => Box::new(StiffPi::new(
             p.stiff_pi.kp_per_impedance * z,

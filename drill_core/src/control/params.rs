@@ -1,7 +1,9 @@
 //! The controllers' parameters (node `drill_controller`), each declared once. Defaults are the
 //! field-set values of `params/field.yaml`, where the way they were found is written down.
 
-use crate::control::{PidGains, Schedule, ScheduleVariable, WobRegulatorConfig, ZTorqueFilters};
+use crate::control::{
+    PidGains, PwmStage, Schedule, ScheduleVariable, WobRegulatorConfig, ZTorqueFilters,
+};
 use crate::params::{DoubleArray, ParamSet, Range};
 use crate::{declare_params, param_enum};
 
@@ -18,10 +20,39 @@ param_enum! {
         OpenLoop = "open_loop",
         PidMotor = "pid_motor",
         PidBit = "pid_bit",
+        /// The thesis's rig controller: PID on bit speed in PWM counts, sent as the drive's V_in.
+        PidPwm = "pid_pwm",
         GainScheduled = "gain_scheduled",
         StiffPi = "stiff_pi",
         SoftTorque = "soft_torque",
         ZTorque = "ztorque",
+    }
+}
+
+impl ControllerMode {
+    /// Whether this controller can command `drive`: torque commands go through the DC drive's
+    /// current loop, PWM counts are a speed-loop drive's setpoint, and the open loop knows how to
+    /// hold either at the setpoint.
+    pub fn fits(self, drive: crate::model::DriveKind) -> Result<(), String> {
+        use crate::model::DriveKind;
+        let ok = match self {
+            ControllerMode::OpenLoop => true,
+            ControllerMode::PidPwm => drive == DriveKind::SpeedLoop,
+            _ => drive == DriveKind::DcMotor,
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(format!(
+                "controller.mode '{}' cannot command drive.kind '{}': {}",
+                self.name(),
+                drive.name(),
+                match self {
+                    ControllerMode::PidPwm => "pid_pwm sends a speed-loop drive's setpoint (use open_loop or a torque controller on dc_motor)",
+                    _ => "torque controllers need the DC drive's current loop (on speed_loop use open_loop or pid_pwm)",
+                }
+            ))
+        }
     }
 }
 
@@ -81,6 +112,29 @@ declare_params! {
         kd: f64 = "pid_bit.kd", default 396.7001, unit "N m s^2/rad", range GAIN;
         /// pid_bit: derivative filter bandwidth N.
         derivative_filter: f64 = "pid_bit.derivative_filter", default 20.0, unit "1/s", range POSITIVE;
+    }
+}
+
+declare_params! {
+    /// pid_pwm: the thesis's rig controller, a PID on bit speed whose output is PWM counts. The
+    /// defaults are Table 4.2's "closed loop with PWM" gains (L1027-1029), P 0.01, I 0.02 and
+    /// D 0.0001, read as counts per rpm (inferred: the table prints no units) and stated here per
+    /// rad/s: x 60/(2 pi).
+    pub struct PidPwmParams {
+        /// pid_pwm: proportional gain, PWM counts per rad/s of bit-speed error.
+        kp: f64 = "pid_pwm.kp", default 0.095493, unit "counts s/rad", range GAIN;
+        /// pid_pwm: integral gain.
+        ki: f64 = "pid_pwm.ki", default 0.190986, unit "counts/rad", range GAIN;
+        /// pid_pwm: derivative gain.
+        kd: f64 = "pid_pwm.kd", default 0.000955, unit "counts s^2/rad", range GAIN;
+        /// pid_pwm: derivative filter bandwidth N (Table 4.2 prints none for the PWM gains).
+        derivative_filter: f64 = "pid_pwm.derivative_filter", default 20.0, unit "1/s", range POSITIVE;
+        /// pid_pwm: largest PWM duty; LabVIEW clamped the PID output to 0-20 (L995).
+        max_counts: f64 = "pid_pwm.max_counts", default 20.0, unit "counts", range Range::Float { min: 1.0, max: 255.0 };
+        /// pid_pwm: V_in per PWM count: 8-bit PWM of 5 V (inferred).
+        volts_per_count: f64 = "pid_pwm.volts_per_count", default 0.019608, unit "V", range POSITIVE;
+        /// pid_pwm: send whole counts only (inferred reading of Table 4.4's voltages; off by default).
+        whole_counts: bool = "pid_pwm.whole_counts", default false, unit "-", range Range::Any;
     }
 }
 
@@ -182,6 +236,7 @@ declare_params! {
     groups {
         pid_motor: PidMotorParams,
         pid_bit: PidBitParams,
+        pid_pwm: PidPwmParams,
         schedule: ScheduleParams,
         wob_regulation: WobRegulationParams,
         stiff_pi: StiffPiParams,
@@ -254,6 +309,27 @@ impl PidBitParams {
             ki: self.ki,
             kd: self.kd,
             n: self.derivative_filter,
+        }
+    }
+}
+
+impl PidPwmParams {
+    /// The PID's gains, in counts.
+    pub fn gains(&self) -> PidGains {
+        PidGains {
+            kp: self.kp,
+            ki: self.ki,
+            kd: self.kd,
+            n: self.derivative_filter,
+        }
+    }
+
+    /// The output stage.
+    pub fn stage(&self) -> PwmStage {
+        PwmStage {
+            max_counts: self.max_counts,
+            volts_per_count: self.volts_per_count,
+            whole_counts: self.whole_counts,
         }
     }
 }

@@ -23,8 +23,17 @@ pub struct ParamSet {
 }
 
 /// A rule over several parameters (e.g. schedule arrays of equal length), run after every
-/// change; a change that breaks it is refused whole.
-pub type CrossCheck = fn(&ParamSet) -> Result<(), String>;
+/// change; a change that breaks it is refused whole. A closure, so that a node can check its
+/// own parameters against something fixed at its start (the controller against the plant's
+/// drive).
+#[derive(Clone)]
+pub struct CrossCheck(std::sync::Arc<dyn Fn(&ParamSet) -> Result<(), String> + Send + Sync>);
+
+impl std::fmt::Debug for CrossCheck {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("CrossCheck")
+    }
+}
 
 impl ParamSet {
     /// A set holding every default of `specs`.
@@ -47,9 +56,17 @@ impl ParamSet {
     }
 
     /// Adds a cross-parameter rule; the current values must already satisfy it.
-    pub fn add_check(&mut self, check: CrossCheck) {
+    pub fn add_check(
+        &mut self,
+        check: impl Fn(&ParamSet) -> Result<(), String> + Send + Sync + 'static,
+    ) {
         debug_assert!(check(self).is_ok(), "defaults break a cross-check");
-        self.checks.push(check);
+        self.checks.push(CrossCheck(std::sync::Arc::new(check)));
+    }
+
+    /// The first cross-check the current values break, if any.
+    pub fn check(&self) -> Result<(), String> {
+        self.checks.iter().try_for_each(|c| (c.0)(self))
     }
 
     pub fn spec(&self, name: &str) -> Option<&'static ParamSpec> {
@@ -91,7 +108,7 @@ impl ParamSet {
             staged.insert(key, value);
         }
         let before = std::mem::replace(&mut self.values, staged);
-        if let Some(err) = self.checks.iter().find_map(|c| c(self).err()) {
+        if let Err(err) = self.check() {
             self.values = before;
             return Err(ParamError::Invalid(err));
         }

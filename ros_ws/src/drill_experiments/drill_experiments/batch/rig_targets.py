@@ -1,6 +1,7 @@
 """Section 4.12 of the thesis on the rig as built: the uncontrolled 50, 100 and 150 rpm runs
 under the 1 N brake, predicted by `drill_sim run` with params/lab_rig.yaml and
-params/lab_rig_as_built.yaml, beside what the thesis measured; then the same over the
+params/lab_rig_as_built.yaml, beside what the thesis measured; the 100 and 150 rpm runs with
+the thesis's own controller (`pid_pwm`, Table 4.2); then the uncontrolled 100 rpm run over the
 stated ranges of the chosen pad values (the band).
 
 Each run is the one the issue fixes: brake at 30 s (`--brake 30:sudden:1`), 100 s, metrics
@@ -80,19 +81,19 @@ class Prediction:
     stuck: float  # share of the window with the true bit speed under 0.1 rad/s [%]
 
 
-def command(case: Case, overrides: dict[str, float] | None = None) -> list[str]:
+def command(case: Case, overrides: dict[str, float] | None = None, controller: str = "open_loop") -> list[str]:
     cmd = [drill_sim(), "run"]
     for p in PARAMS:
         cmd += ["--params", p]
-    cmd += ["--controller", "open_loop", "--setpoint", f"{case.setpoint}", "--brake", BRAKE,
+    cmd += ["--controller", controller, "--setpoint", f"{case.setpoint}", "--brake", BRAKE,
             "--duration", f"{DURATION:g}", "--metrics-from", f"{METRICS_FROM:g}"]
     for k, v in (overrides or {}).items():
         cmd += ["-p", f"{k}={v}"]
     return cmd
 
 
-def predict(case: Case, overrides: dict[str, float] | None = None) -> Prediction:
-    cmd = command(case, overrides)
+def predict(case: Case, overrides: dict[str, float] | None = None, controller: str = "open_loop") -> Prediction:
+    cmd = command(case, overrides, controller)
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600, check=False)
     if r.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)}: exit {r.returncode}: {r.stderr.strip()[-500:]}")
@@ -113,6 +114,25 @@ HEAD = ("| rpm | thesis, uncontrolled | target | amplitude [rad/s] | peak [Hz] |
 
 def centre_table() -> str:
     return "\n".join([HEAD, *(row(c, predict(c)) for c in CASES)])
+
+
+# The thesis's changes of the amplitude with its controller (section 4.12, L1369-1379).
+THESIS_CHANGE = {100: "-58 %", 150: "-71 %"}
+
+
+def controlled_table() -> str:
+    """Section 4.12's controlled runs with the thesis's own controller (`pid_pwm`, Table 4.2's
+    PWM gains at 30 Hz), and the change of the amplitude from the uncontrolled run."""
+    lines = ["| rpm | thesis: change of amplitude | amplitude [rad/s] | peak [Hz] | mean [rad/s] | "
+             "change from uncontrolled |", "|---|---|---|---|---|---|"]
+    for c in CASES:
+        if c.rpm not in THESIS_CHANGE:
+            continue
+        free, ctl = predict(c), predict(c, controller="pid_pwm")
+        change = 100 * (ctl.amplitude - free.amplitude) / free.amplitude
+        lines.append(f"| {c.rpm} | {THESIS_CHANGE[c.rpm]} | {ctl.amplitude:.3f} | {ctl.frequency:.3f} | "
+                     f"{ctl.mean:.3f} | {change:+.0f} % |")
+    return "\n".join(lines)
 
 
 def band_table() -> str:
@@ -150,7 +170,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-band", action="store_true", help="only the three cases at the files' values")
     a = ap.parse_args(argv)
     try:
-        text = "## At the params files' values\n\n" + centre_table()
+        text = ("## Uncontrolled, at the params files' values\n\n" + centre_table()
+                + "\n\n## With the thesis's controller (`--controller pid_pwm`)\n\n" + controlled_table())
         if not a.no_band:
             text += "\n\n## 100 rpm over the chosen pad values' ranges\n\n" + band_table()
         print(text)
