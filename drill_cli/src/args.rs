@@ -18,47 +18,34 @@ pub struct ModelArgs {
 impl ModelArgs {
     /// The params files' stems, joined by '+', for output names; `defaults` without one.
     pub fn stem(&self) -> String {
-        if self.params.is_empty() {
-            return "defaults".to_string();
-        }
-        let stems: Vec<String> = self
-            .params
-            .iter()
-            .map(|p| {
-                p.file_stem()
-                    .map_or(String::new(), |s| s.to_string_lossy().into_owned())
-            })
-            .collect();
-        stems.join("+")
+        self.joined("defaults", "+", |p| p.file_stem())
     }
 
     /// The params files as given, for header comments.
     pub fn describe(&self) -> String {
-        if self.params.is_empty() {
-            return "built-in defaults".to_string();
-        }
-        let files: Vec<String> = self
-            .params
-            .iter()
-            .map(|p| p.display().to_string())
-            .collect();
-        files.join(" + ")
+        self.joined("built-in defaults", " + ", |p| Some(p.as_os_str()))
     }
 
     /// The params files' names (no directories), for tables.
     pub fn file_names(&self) -> String {
+        self.joined("built-in defaults", " + ", |p| p.file_name())
+    }
+
+    fn joined(
+        &self,
+        none: &str,
+        sep: &str,
+        part: impl Fn(&std::path::Path) -> Option<&std::ffi::OsStr>,
+    ) -> String {
         if self.params.is_empty() {
-            return "built-in defaults".to_string();
+            return none.to_string();
         }
-        let names: Vec<String> = self
+        let parts: Vec<String> = self
             .params
             .iter()
-            .map(|p| {
-                p.file_name()
-                    .map_or(String::new(), |s| s.to_string_lossy().into_owned())
-            })
+            .map(|p| part(p).map_or(String::new(), |s| s.to_string_lossy().into_owned()))
             .collect();
-        names.join(" + ")
+        parts.join(sep)
     }
 }
 

@@ -289,41 +289,26 @@ pub fn schedule_is_consistent(set: &ParamSet) -> Result<(), String> {
     Ok(())
 }
 
-impl PidMotorParams {
-    /// The PID's gains.
-    pub fn gains(&self) -> PidGains {
-        PidGains {
-            kp: self.kp,
-            ki: self.ki,
-            kd: self.kd,
-            n: self.derivative_filter,
+/// `gains()` for the parameter groups of one PID (kp, ki, kd, derivative_filter).
+macro_rules! pid_gains {
+    ($($group:ty),+) => {$(
+        impl $group {
+            /// The PID's gains.
+            pub fn gains(&self) -> PidGains {
+                PidGains {
+                    kp: self.kp,
+                    ki: self.ki,
+                    kd: self.kd,
+                    n: self.derivative_filter,
+                }
+            }
         }
-    }
+    )+};
 }
 
-impl PidBitParams {
-    /// The PID's gains.
-    pub fn gains(&self) -> PidGains {
-        PidGains {
-            kp: self.kp,
-            ki: self.ki,
-            kd: self.kd,
-            n: self.derivative_filter,
-        }
-    }
-}
+pid_gains!(PidMotorParams, PidBitParams, PidPwmParams);
 
 impl PidPwmParams {
-    /// The PID's gains, in counts.
-    pub fn gains(&self) -> PidGains {
-        PidGains {
-            kp: self.kp,
-            ki: self.ki,
-            kd: self.kd,
-            n: self.derivative_filter,
-        }
-    }
-
     /// The output stage.
     pub fn stage(&self) -> PwmStage {
         PwmStage {
