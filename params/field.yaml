@@ -110,6 +110,15 @@ drill_controller:
     pid_motor.kd: 0.0
     pid_motor.ki: 1000.0
     pid_motor.kp: 2000.0
+    # pid_pwm is the lab rig's controller (PWM counts to a speed-loop drive); it cannot command
+    # this set's DC drive and is stated at its defaults, Table 4.2's PWM gains per rad/s.
+    pid_pwm.derivative_filter: 20.0
+    pid_pwm.kd: 0.000955
+    pid_pwm.ki: 0.190986
+    pid_pwm.kp: 0.095493
+    pid_pwm.max_counts: 20.0
+    pid_pwm.volts_per_count: 0.019608
+    pid_pwm.whole_counts: false
     schedule.breakpoints: [0, 100, 400, 1000]
     schedule.derivative_filter: 20.0
     schedule.interpolation: linear

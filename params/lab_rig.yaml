@@ -107,6 +107,15 @@ drill_controller:
     pid_motor.kd: 0.0
     pid_motor.ki: 45.4
     pid_motor.kp: 2.19
+    # pid_pwm: the thesis's rig controller, Table 4.2's PWM gains read per rpm, here per rad/s;
+    # it commands the speed-loop drive of lab_rig_as_built.yaml (not this file's DC motor).
+    pid_pwm.derivative_filter: 20.0
+    pid_pwm.kd: 0.000955
+    pid_pwm.ki: 0.190986
+    pid_pwm.kp: 0.095493
+    pid_pwm.max_counts: 20.0
+    pid_pwm.volts_per_count: 0.019608
+    pid_pwm.whole_counts: false
     schedule.breakpoints: [0, 0.0037, 0.0093]
     schedule.derivative_filter: 20.0
     schedule.interpolation: linear

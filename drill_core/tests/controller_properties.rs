@@ -4,8 +4,10 @@
 //! first with the default gains, then with any gains, commands and a retune; last, in closed
 //! loop on the plant, the motor's actual torque.
 
-use drill_core::control::{ControlStack, ControllerParams, Sensors, CONTROLLER_NAMES};
-use drill_core::model::{DrillString, PlantParams};
+use drill_core::control::{
+    ControlStack, ControllerMode, ControllerParams, Sensors, CONTROLLER_NAMES,
+};
+use drill_core::model::{DrillString, DriveKind, PlantParams};
 use drill_core::params::{ParamSet, Range, Value};
 use drill_core::sim::{simulate, RunSpec};
 use proptest::prelude::*;
@@ -182,6 +184,18 @@ proptest! {
     }
 }
 
+/// The controllers that command torque, which the field's DC drive turns into current.
+fn torque_controllers() -> Vec<&'static str> {
+    CONTROLLER_NAMES
+        .iter()
+        .copied()
+        .filter(|m| {
+            let mode: ControllerMode = m.parse().expect("a declared name");
+            mode != ControllerMode::OpenLoop && mode.fits(DriveKind::DcMotor).is_ok()
+        })
+        .collect()
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
 
@@ -194,7 +208,7 @@ proptest! {
     /// That (the shift twice over, a from the period's change of speed) is the only allowance.
     #[test]
     fn closed_loop_motor_torque_stays_within_the_motor_limit(
-        mode in prop::sample::select(CONTROLLER_NAMES.iter().copied().filter(|m| *m != "open_loop").collect::<Vec<_>>()),
+        mode in prop::sample::select(torque_controllers()),
         observer in any::<bool>(),
         setpoint in 0.5..20.0f64,
         load_at in 0.0..4.0f64,
