@@ -8,7 +8,7 @@ use drill_core::control::{ControlStack, ControllerMode};
 use drill_core::identify::{fit_speed_table, TABLE_4_4};
 use drill_core::model::{DrillString, PlantParams};
 use drill_core::nodes::Model;
-use drill_core::sim::{simulate, RunSpec};
+use drill_core::sim::{simulate, window_metrics, RunSpec};
 use std::path::Path;
 
 /// The rig as built: params/lab_rig.yaml, then params/lab_rig_as_built.yaml over it.
@@ -64,13 +64,9 @@ fn the_calibrated_rig_holds_table_4_4_where_the_fit_puts_it() {
         let mut spec = RunSpec::new(&p, setpoint, 60.0);
         spec.record_every = 100;
         let run = simulate(&plant, &mut ctrl, &spec).unwrap();
-        let late: Vec<f64> = run
-            .samples
-            .iter()
-            .filter(|s| s.t >= 50.0)
-            .map(|s| s.omega_bit)
-            .collect();
-        let mean = late.iter().sum::<f64>() / late.len() as f64;
+        let mean = window_metrics(&run.samples, 50.0, f64::INFINITY, 0.1)
+            .unwrap()
+            .omega_mean;
         assert!(
             (mean - predicted).abs() < 0.01 * predicted,
             "row {}: {mean} rad/s where the fit puts {predicted} (thesis {})",
@@ -111,18 +107,8 @@ fn the_thesis_controller_holds_the_table_4_4_speeds_without_the_brake() {
         let mut spec = RunSpec::new(&p, point.speed, 100.0);
         spec.record_every = 100;
         let run = simulate(&plant, &mut ctrl, &spec).unwrap();
-        let late: Vec<f64> = run
-            .samples
-            .iter()
-            .filter(|s| s.t >= 60.0)
-            .map(|s| s.omega_bit)
-            .collect();
-        let mean = late.iter().sum::<f64>() / late.len() as f64;
-        let (lo, hi) = late
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
-                (l.min(x), h.max(x))
-            });
+        let m = window_metrics(&run.samples, 60.0, f64::INFINITY, 0.1).unwrap();
+        let (mean, lo, hi) = (m.omega_mean, m.omega_min, m.omega_max);
         assert!(
             (mean - point.speed).abs() < 0.02 * point.speed && hi - lo < 0.02 * point.speed,
             "row {}: mean {mean}, span {lo}..{hi} rad/s at setpoint {}",

@@ -16,6 +16,8 @@ only what lab_rig_as_built.yaml calls chosen, over the ranges it states.
 from __future__ import annotations
 
 import argparse
+import itertools
+import math
 import re
 import subprocess
 import sys
@@ -42,7 +44,7 @@ class Case:
 
     @property
     def setpoint(self) -> float:
-        return round(self.rpm * 2 * 3.141592653589793 / 60, 3)
+        return round(self.rpm * 2 * math.pi / 60, 3)
 
 
 CASES = (
@@ -137,7 +139,6 @@ def controlled_table() -> str:
 
 def band_table() -> str:
     """The 100 rpm case at each corner of the chosen pad values' box, and the amplitude's span."""
-    import itertools
     case = CASES[1]
     names = list(BAND)
     lines = ["| " + " | ".join(names) + " | amplitude [rad/s] | peak [Hz] | bit stuck [%] |",
