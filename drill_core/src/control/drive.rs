@@ -1,6 +1,9 @@
-//! The drive: turns a torque command into armature voltage through a current loop.
+//! The drive: turns a controller's command into the plant's drive command. On the field's DC
+//! motor a torque command becomes armature voltage through a current loop; on the rig's
+//! speed-loop drive a motor-speed reference becomes V_in through the Arduino's PWM stage.
 
-use crate::model::DrillString;
+use super::pwm_pid::PwmStage;
+use crate::model::{DrillString, DriveModel, SpeedLoopDrive};
 
 /// What a controller asks of the motor.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -9,6 +12,9 @@ pub enum Command {
     Voltage(f64),
     /// Motor torque [N m], limited to the motor's maximum and tracked by the current loop.
     Torque(f64),
+    /// Motor-shaft speed reference [rad/s] for a drive with its own speed loop, sent as the
+    /// V_in that asks for it, within the PWM stage's range.
+    MotorSpeed(f64),
 }
 
 /// A DC drive's current loop: i_ref = T/kt, tracked with time constant τ.
@@ -25,10 +31,14 @@ pub struct Drive {
     pub max_torque: f64,
     /// τ [s], at least one control period.
     pub current_time_constant: f64,
+    /// The plant's speed loop, when it has one.
+    pub speed_loop: Option<SpeedLoopDrive>,
+    /// What V_in can be: the PWM stage every speed reference passes through.
+    pub pwm: PwmStage,
 }
 
 impl Drive {
-    pub fn new(plant: &DrillString, current_time_constant: f64) -> Self {
+    pub fn new(plant: &DrillString, current_time_constant: f64, pwm: PwmStage) -> Self {
         Self {
             kt: plant.kt,
             ke: plant.ke,
@@ -36,7 +46,19 @@ impl Drive {
             l: plant.l,
             max_torque: plant.max_torque,
             current_time_constant,
+            speed_loop: match plant.drive {
+                DriveModel::SpeedLoop(d) => Some(d),
+                DriveModel::DcMotor => None,
+            },
+            pwm,
         }
+    }
+
+    /// The largest motor-speed reference the PWM stage can send [rad/s]; 0 without a speed loop.
+    pub fn max_speed_reference(&self) -> f64 {
+        self.speed_loop.map_or(0.0, |d| {
+            d.reference(self.pwm.max_counts * self.pwm.volts_per_count)
+        })
     }
 
     /// The torque a command actually asks for, after the motor's limit.
@@ -48,6 +70,12 @@ impl Drive {
     pub fn voltage(&self, cmd: Command, current: f64, omega_top: f64, dt: f64) -> f64 {
         match cmd {
             Command::Voltage(v) => v,
+            // Controllers that send speed references are only built for a speed-loop plant
+            // (ControllerMode::fits); without one there is nothing to ask, so 0 V.
+            Command::MotorSpeed(w) => self.speed_loop.map_or(0.0, |d| {
+                self.pwm
+                    .voltage(d.command_for(w) / self.pwm.volts_per_count)
+            }),
             Command::Torque(t) => {
                 let i_ref = self.limit(t) / self.kt;
                 let tau = self.current_time_constant.max(dt);

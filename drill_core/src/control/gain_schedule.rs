@@ -1,6 +1,11 @@
 //! The thesis's gain-scheduled bit-speed PID (Figs. 3.6-3.8): one gain set for a smooth
 //! start-up, another for fast rejection of the bit-rock load, chosen by a scheduling variable
 //! (torque on bit in simulation, bit speed on the rig).
+//!
+//! On the field's DC drive the PID's output is motor torque. A speed-loop drive (the rig's)
+//! takes a speed reference instead, and there the PID's output is a correction to the motor
+//! speed the drive is asked for, on top of the reference itself: the drive's own loop holds
+//! the motor shaft, and the schedule acts on what the string does between motor and bit.
 
 use super::drive::Command;
 use super::filters::LowPass1;
@@ -54,10 +59,21 @@ impl Schedule {
     }
 }
 
+/// What the scheduled PID commands.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ScheduleOutput {
+    /// Motor torque within ±`max` [N m].
+    Torque { max: f64 },
+    /// A motor-speed reference: the tracked reference plus the PID's correction, within
+    /// 0..`max` [rad/s].
+    MotorSpeed { max: f64 },
+}
+
 /// Gain-scheduled PID on bit speed with a ramped setpoint for start-up.
 #[derive(Debug, Clone)]
 pub struct GainScheduled {
     schedule: Schedule,
+    output: ScheduleOutput,
     pid: Pid,
     /// [rad/s²]; 0 applies setpoint steps at once.
     ramp_rate: f64,
@@ -68,11 +84,16 @@ pub struct GainScheduled {
 }
 
 impl GainScheduled {
-    pub fn new(schedule: Schedule, ramp_rate: f64, max_torque: f64) -> Self {
+    pub fn new(schedule: Schedule, ramp_rate: f64, output: ScheduleOutput) -> Self {
         let g0 = schedule.gains[0];
+        let (lo, hi) = match output {
+            ScheduleOutput::Torque { max } => (-max, max),
+            ScheduleOutput::MotorSpeed { max } => (-max, max),
+        };
         Self {
             schedule,
-            pid: Pid::new(g0, -max_torque, max_torque),
+            output,
+            pid: Pid::new(g0, lo, hi),
             ramp_rate,
             reference: None,
             var_filter: LowPass1::new(0.2),
@@ -123,9 +144,25 @@ impl Controller for GainScheduled {
         let x = self.var_filter.update(x, dt);
         let g = self.schedule.gains_at(x);
         if g != self.pid.gains() {
-            self.pid.set_gains(g);
+            match self.output {
+                ScheduleOutput::Torque { .. } => self.pid.set_gains(g),
+                // The feedforward carries the operating point and the correction is small, so
+                // letting it follow interpolated gains costs no bump worth absorbing; absorbing
+                // them drifted the rig 3.3 rad/s above a 15.7 rad/s setpoint, the chain's
+                // quantisation noise rectified through the gain changes.
+                ScheduleOutput::MotorSpeed { .. } => self.pid.set_gains_unabsorbed(g),
+            }
         }
-        Command::Torque(self.pid.update(r - m.omega_bit, dt))
+        match self.output {
+            ScheduleOutput::Torque { .. } => Command::Torque(self.pid.update(r - m.omega_bit, dt)),
+            ScheduleOutput::MotorSpeed { max } => {
+                // The correction's limits follow the reference, so that the integral stops
+                // winding when the whole reference reaches the stage's end.
+                self.pid.out_min = -r.clamp(0.0, max);
+                self.pid.out_max = max - r.clamp(0.0, max);
+                Command::MotorSpeed(r + self.pid.update(r - m.omega_bit, dt))
+            }
+        }
     }
     fn retune(&mut self, p: &super::ControllerParams) -> bool {
         // The next update picks the gains at the current scheduling variable; Pid::set_gains
@@ -169,7 +206,7 @@ mod tests {
 
     #[test]
     fn start_up_ramps_the_reference() {
-        let mut c = GainScheduled::new(schedule(true), 0.5, 1e9);
+        let mut c = GainScheduled::new(schedule(true), 0.5, ScheduleOutput::Torque { max: 1e9 });
         let m = Measurement::default();
         for _ in 0..1000 {
             c.update(&m, 6.0, 0.01);
@@ -179,7 +216,7 @@ mod tests {
 
     #[test]
     fn switching_gains_is_bumpless() {
-        let mut c = GainScheduled::new(schedule(false), 0.0, 1e9);
+        let mut c = GainScheduled::new(schedule(false), 0.0, ScheduleOutput::Torque { max: 1e9 });
         let mut m = Measurement {
             omega_bit: 5.0,
             ..Default::default()
@@ -200,5 +237,79 @@ mod tests {
             }
         }
         assert!(jumps < 0.1, "largest step between periods {jumps}");
+    }
+
+    #[test]
+    fn on_a_speed_loop_the_output_is_the_reference_plus_a_correction_within_the_stage() {
+        let g = PidGains {
+            kp: 0.5,
+            ki: 0.0,
+            kd: 0.0,
+            n: 20.0,
+        };
+        let s = Schedule {
+            variable: ScheduleVariable::BitSpeed,
+            interpolate: true,
+            breakpoints: vec![0.0],
+            gains: vec![g],
+        };
+        let mut c = GainScheduled::new(s, 0.0, ScheduleOutput::MotorSpeed { max: 30.0 });
+        let at = |w: f64| Measurement {
+            omega_bit: w,
+            ..Default::default()
+        };
+        // The bit lags the 10 rad/s setpoint by 2 rad/s: 10 + 0.5 x 2.
+        c.update(&at(10.0), 10.0, 0.01);
+        let Command::MotorSpeed(w) = c.update(&at(8.0), 10.0, 0.01) else {
+            panic!("a speed-loop schedule sends speed references")
+        };
+        assert!((w - 11.0).abs() < 1e-12, "{w}");
+        // However far the bit lags, the reference stays within the stage's 0..30 rad/s.
+        let Command::MotorSpeed(w) = c.update(&at(-100.0), 10.0, 0.01) else {
+            unreachable!()
+        };
+        assert!((w - 30.0).abs() < 1e-12, "{w}");
+        let Command::MotorSpeed(w) = c.update(&at(100.0), 10.0, 0.01) else {
+            unreachable!()
+        };
+        assert!(w.abs() < 1e-12, "{w}");
+    }
+
+    #[test]
+    fn interpolated_gains_do_not_turn_measurement_noise_into_drift_on_a_speed_loop() {
+        // kp falls from 3 to 1 across the setpoint, and the measured bit speed jitters around
+        // the setpoint by the encoders' one-count step. With no integral gain nothing may
+        // accumulate: the mean reference stays the setpoint.
+        let g = |kp: f64| PidGains {
+            kp,
+            ki: 0.0,
+            kd: 0.0,
+            n: 20.0,
+        };
+        let s = Schedule {
+            variable: ScheduleVariable::BitSpeed,
+            interpolate: true,
+            breakpoints: vec![14.0, 17.0],
+            gains: vec![g(3.0), g(1.0)],
+        };
+        let mut c = GainScheduled::new(s, 0.0, ScheduleOutput::MotorSpeed { max: 40.0 });
+        let (setpoint, step) = (15.7, 0.092);
+        let mut sum = 0.0;
+        let n = 30_000;
+        for k in 0..n {
+            // A deterministic pattern of -1, 0, +1 counts whose mean is zero.
+            let noise = [-1.0, 0.0, 1.0, 1.0, 0.0, -1.0, 0.0][k % 7] * step;
+            let m = Measurement {
+                omega_bit: setpoint + noise,
+                ..Default::default()
+            };
+            let Command::MotorSpeed(w) = c.update(&m, setpoint, 1.0 / 30.0) else {
+                unreachable!()
+            };
+            sum += w;
+        }
+        let mean = sum / n as f64;
+        assert!((mean - setpoint).abs() < 1e-3, "mean reference {mean}");
+        assert_eq!(c.pid.terms().i, 0.0);
     }
 }

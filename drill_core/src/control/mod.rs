@@ -20,7 +20,7 @@ mod wob;
 
 pub use baselines::{SoftTorque, StiffPi, ZTorque, ZTorqueFilters};
 pub use drive::{Command, Drive};
-pub use gain_schedule::{GainScheduled, Schedule, ScheduleVariable};
+pub use gain_schedule::{GainScheduled, Schedule, ScheduleOutput, ScheduleVariable};
 pub use observer::{BitObserver, Estimate};
 pub use open_loop::OpenLoop;
 pub use params::{
@@ -32,7 +32,7 @@ pub use pwm_pid::{PwmPid, PwmStage};
 pub use speed_pid::{Feedback, SpeedPid};
 pub use wob::{WobRegulator, WobRegulatorConfig};
 
-use crate::model::DrillString;
+use crate::model::{DrillString, DriveModel};
 use crate::safety::SlewLimiter;
 
 /// What a controller may read at one control instant. `omega_bit` and `torque_on_bit` come
@@ -82,6 +82,11 @@ pub fn schedule(p: &ControllerParams) -> Schedule {
     p.schedule.schedule()
 }
 
+/// The drive stage between the controller and `plant`.
+fn drive(p: &ControllerParams, plant: &DrillString) -> Drive {
+    Drive::new(plant, p.drive_current_time_constant, p.pid_pwm.stage())
+}
+
 /// Builds the controller `p.mode` names for `plant`.
 pub fn build(p: &ControllerParams, plant: &DrillString) -> Box<dyn Controller> {
     let tmax = plant.max_torque;
@@ -92,7 +97,15 @@ pub fn build(p: &ControllerParams, plant: &DrillString) -> Box<dyn Controller> {
         M::PidMotor => Box::new(SpeedPid::new(Feedback::TopDrive, p.pid_motor.gains(), tmax)),
         M::PidBit => Box::new(SpeedPid::new(Feedback::Bit, p.pid_bit.gains(), tmax)),
         M::PidPwm => Box::new(PwmPid::new(p.pid_pwm.gains(), p.pid_pwm.stage())),
-        M::GainScheduled => Box::new(GainScheduled::new(schedule(p), p.startup_ramp_rate, tmax)),
+        M::GainScheduled => {
+            let output = match plant.drive {
+                DriveModel::DcMotor => ScheduleOutput::Torque { max: tmax },
+                DriveModel::SpeedLoop(_) => ScheduleOutput::MotorSpeed {
+                    max: drive(p, plant).max_speed_reference(),
+                },
+            };
+            Box::new(GainScheduled::new(schedule(p), p.startup_ramp_rate, output))
+        }
         M::StiffPi => Box::new(StiffPi::new(
             p.stiff_pi.kp_per_impedance * z,
             p.stiff_pi.ki_per_inertia * plant.j_top,
@@ -160,7 +173,7 @@ impl ControlStack {
         };
         Self {
             controller: build(p, plant),
-            drive: Drive::new(plant, p.drive_current_time_constant),
+            drive: drive(p, plant),
             observer: BitObserver::new(plant, p.observer_pole_scale),
             use_observer: p.bit_speed_source == BitSpeedSource::Observer,
             wob: wob_on.then(|| WobRegulator::new(p.wob_regulation.config(plant.max_torque))),
@@ -239,7 +252,7 @@ impl ControlStack {
         let cmd = self.controller.update(&m, setpoint, dt);
         let torque_command = match cmd {
             Command::Torque(t) => Some(self.drive.limit(t)),
-            Command::Voltage(_) => None,
+            Command::Voltage(_) | Command::MotorSpeed(_) => None,
         };
         let voltage = self.drive.voltage(cmd, s.motor_current, s.omega_top, dt);
         let weight_on_bit = match self.wob.as_mut() {

@@ -31,12 +31,12 @@ param_enum! {
 
 impl ControllerMode {
     /// Whether this controller can command `drive`: torque commands go through the DC drive's
-    /// current loop, PWM counts are a speed-loop drive's setpoint, and the open loop knows how to
-    /// hold either at the setpoint.
+    /// current loop, PWM counts are a speed-loop drive's setpoint, and the open loop and the gain
+    /// schedule (torque on one, a speed reference on the other) command either.
     pub fn fits(self, drive: crate::model::DriveKind) -> Result<(), String> {
         use crate::model::DriveKind;
         let ok = match self {
-            ControllerMode::OpenLoop => true,
+            ControllerMode::OpenLoop | ControllerMode::GainScheduled => true,
             ControllerMode::PidPwm => drive == DriveKind::SpeedLoop,
             _ => drive == DriveKind::DcMotor,
         };
@@ -49,7 +49,7 @@ impl ControllerMode {
                 drive.name(),
                 match self {
                     ControllerMode::PidPwm => "pid_pwm sends a speed-loop drive's setpoint (use open_loop or a torque controller on dc_motor)",
-                    _ => "torque controllers need the DC drive's current loop (on speed_loop use open_loop or pid_pwm)",
+                    _ => "torque controllers need the DC drive's current loop (on speed_loop use open_loop, gain_scheduled or pid_pwm)",
                 }
             ))
         }
@@ -129,7 +129,7 @@ declare_params! {
         kd: f64 = "pid_pwm.kd", default 0.000955, unit "counts s^2/rad", range GAIN;
         /// pid_pwm: derivative filter bandwidth N (Table 4.2 prints none for the PWM gains).
         derivative_filter: f64 = "pid_pwm.derivative_filter", default 20.0, unit "1/s", range POSITIVE;
-        /// pid_pwm: largest PWM duty; LabVIEW clamped the PID output to 0-20 (L995).
+        /// pid_pwm: largest PWM duty; LabVIEW clamped the PID output to 0-20 (L995). Every V_in sent to a speed-loop drive passes this stage (gain_scheduled's too).
         max_counts: f64 = "pid_pwm.max_counts", default 20.0, unit "counts", range Range::Float { min: 1.0, max: 255.0 };
         /// pid_pwm: V_in per PWM count: 8-bit PWM of 5 V (inferred).
         volts_per_count: f64 = "pid_pwm.volts_per_count", default 0.019608, unit "V", range POSITIVE;
@@ -147,12 +147,12 @@ declare_params! {
         interpolation: Interpolation = "schedule.interpolation", default Interpolation::Linear, unit "-", range Range::OneOf(Interpolation::NAMES);
         /// Breakpoints of the scheduling variable, increasing (N m for TOB, rad/s for bit speed).
         breakpoints: DoubleArray = "schedule.breakpoints", default [0.0, 100.0, 400.0, 1000.0], unit "N m | rad/s", range Range::Float { min: -1e9, max: 1e9 };
-        /// Proportional gain at each breakpoint (first = start-up set, last = load set).
-        kp: DoubleArray = "schedule.kp", default [0.0, 0.0, 0.0, 0.0], unit "N m s/rad", range GAIN;
-        /// Integral gain at each breakpoint.
-        ki: DoubleArray = "schedule.ki", default [344.8834, 344.8834, 68.9767, 34.4883], unit "N m/rad", range GAIN;
-        /// Derivative gain at each breakpoint.
-        kd: DoubleArray = "schedule.kd", default [396.7001, 396.7001, 396.7001, 274.6385], unit "N m s^2/rad", range GAIN;
+        /// Proportional gain at each breakpoint (first = start-up set, last = load set); on a speed-loop drive, rad/s of motor-speed reference per rad/s of bit-speed error.
+        kp: DoubleArray = "schedule.kp", default [0.0, 0.0, 0.0, 0.0], unit "N m s/rad | -", range GAIN;
+        /// Integral gain at each breakpoint (on a speed-loop drive, per second).
+        ki: DoubleArray = "schedule.ki", default [344.8834, 344.8834, 68.9767, 34.4883], unit "N m/rad | 1/s", range GAIN;
+        /// Derivative gain at each breakpoint (on a speed-loop drive, in seconds).
+        kd: DoubleArray = "schedule.kd", default [396.7001, 396.7001, 396.7001, 274.6385], unit "N m s^2/rad | s", range GAIN;
         /// Derivative filter bandwidth N of the scheduled PID.
         derivative_filter: f64 = "schedule.derivative_filter", default 20.0, unit "1/s", range POSITIVE;
     }

@@ -95,6 +95,18 @@ impl Pid {
         self.gains = g;
     }
 
+    /// Changes gains and lets the output follow them: the integral keeps its value. For gains
+    /// that move continuously with a noisy scheduling variable, where absorbing every small
+    /// change (as [`Pid::set_gains`] does) would rectify the noise into integral drift.
+    pub fn set_gains_unabsorbed(&mut self, g: PidGains) {
+        if self.gains.kd != 0.0 {
+            self.d_state *= g.kd / self.gains.kd;
+        } else {
+            self.d_state = 0.0;
+        }
+        self.gains = g;
+    }
+
     /// One control period: error `e` in, saturated output out.
     pub fn update(&mut self, e: f64, dt: f64) -> f64 {
         let g = self.gains;
