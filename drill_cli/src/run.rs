@@ -8,7 +8,9 @@ use clap::Args;
 use drill_core::model::{BrakeCommand, DrillString, PlantParams};
 use drill_core::params::Value;
 use drill_core::sim::map::STICK_THRESHOLD;
-use drill_core::sim::{measured_oscillation, simulate, window_metrics, write_csv, RunSpec, Sample};
+use drill_core::sim::{
+    brake_response, measured_oscillation, simulate, window_metrics, write_csv, RunSpec, Sample,
+};
 use std::fs::File;
 use std::io::{self, BufWriter};
 use std::path::PathBuf;
@@ -234,11 +236,29 @@ fn summarize(plant: &DrillString, spec: &RunSpec, samples: &[Sample], from: f64)
             o.amplitude, o.frequency, o.mean
         )
     });
+    // The first brake that applies force: how the bit took it (the true speed; 5 % band).
+    let first_brake = spec
+        .brake_events
+        .iter()
+        .filter(|(_, c)| !matches!(c, BrakeCommand::Release))
+        .map(|(t, _)| *t)
+        .min_by(f64::total_cmp);
+    let brake = first_brake
+        .and_then(|tb| brake_response(samples, tb, spec.setpoint, 0.05).map(|r| (tb, r)))
+        .map_or(String::new(), |(tb, r)| {
+            format!(
+                "\nafter the brake at {tb} s: the bit fell {:.1} % below the setpoint at most and {}",
+                100.0 * r.dip,
+                r.recovery.map_or("was not back within 5 % of it by the end".to_string(), |d| {
+                    format!("was back within 5 % of it for good {d:.2} s after the brake")
+                })
+            )
+        });
     format!(
         "window {from}..{} s: bit speed min {:.3} max {:.3} mean {:.3} rad/s (max {:.2}x setpoint)\n\
          stick-slip severity (max-min)/(2 mean) = {:.3}; stick time (|w_bit| < {STICK_THRESHOLD} rad/s) = {:.1} %\n\
          dominant frequency of w_bit (Hann, mean removed) = {:.3} Hz, amplitude {:.3} rad/s\n\
-         {torque_line}{chain}",
+         {torque_line}{chain}{brake}",
         spec.duration,
         m.omega_min,
         m.omega_max,

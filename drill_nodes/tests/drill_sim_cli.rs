@@ -273,13 +273,15 @@ fn a_controller_that_cannot_command_the_drive_is_refused() {
             ]);
         cmd
     };
-    let out = rig("gain_scheduled").assert().code(2).get_output().clone();
+    let out = rig("stiff_pi").assert().code(2).get_output().clone();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("controller.mode 'gain_scheduled' cannot command drive.kind 'speed_loop'"),
+        err.contains("controller.mode 'stiff_pi' cannot command drive.kind 'speed_loop'"),
         "{err}"
     );
     rig("pid_pwm").assert().success();
+    // The gain schedule sends a speed reference to a speed-loop drive.
+    rig("gain_scheduled").assert().success();
     let out = drill_sim()
         .args(["run", "--params"])
         .arg(repo("params/field.yaml"))
@@ -293,4 +295,66 @@ fn a_controller_that_cannot_command_the_drive_is_refused() {
         err.contains("'pid_pwm' cannot command drive.kind 'dc_motor'"),
         "{err}"
     );
+}
+
+/// `drill_sim tune` on the speed-loop rig: the search over its own grid, the schedule on bit
+/// speed as params file lines, the check with the held-out case marked; flags that belong to
+/// the DC-drive design are refused.
+#[test]
+fn tune_on_the_rig_searches_speeds_and_brakes_and_marks_what_it_held_out() {
+    let rig = || {
+        let mut cmd = drill_sim();
+        cmd.args(["tune", "--params"])
+            .arg(repo("params/lab_rig.yaml"))
+            .arg("--params")
+            .arg(repo("params/lab_rig_as_built.yaml"));
+        cmd
+    };
+    let out = rig()
+        .args(["--setpoints", "10,15", "--brake-forces", "0.5,1"])
+        .args(["--hold-out", "10:1", "--kp", "0.5,2", "--ki", "0"])
+        .args(["--brake-at", "10", "--duration", "24", "--jobs", "1"])
+        .assert()
+        .success()
+        .get_output()
+        .clone();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("2 candidate gain sets; held out: 10.0000 rad/s at 1 N"),
+        "{text}"
+    );
+    assert!(
+        text.contains("schedule.breakpoints: [10.0000, 15.0000]"),
+        "{text}"
+    );
+    assert!(text.contains("schedule.variable: bit_speed"), "{text}");
+    let held: Vec<&str> = text.lines().filter(|l| l.contains(" yes |")).collect();
+    assert_eq!(held.len(), 2, "sudden and ramped at 10 rad/s, 1 N:\n{text}");
+    assert!(
+        held.iter().all(|l| l.trim_start().starts_with("10.0000")),
+        "{held:?}"
+    );
+    // The design at 10 rad/s used its two 0.5 N cases; 15 rad/s all four.
+    assert!(
+        text.lines()
+            .any(|l| l.trim_start().starts_with("10.0000      2 ")),
+        "{text}"
+    );
+    assert!(
+        text.lines()
+            .any(|l| l.trim_start().starts_with("15.0000      4 ")),
+        "{text}"
+    );
+    let fails = |args: &[&str], needle: &str| {
+        let out = rig().args(args).assert().code(2).get_output().clone();
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(err.contains(needle), "{args:?}: {err}");
+    };
+    fails(&["--mu", "0.3"], "--mu");
+    fails(
+        &["--setpoints", "10", "--hold-out", "10:0.5,10:0.75,10:1"],
+        "held out",
+    );
+    fails(&["--hold-out", "10"], "--hold-out 10");
+    fails(&["--kp=-1"], "--kp");
 }

@@ -136,6 +136,46 @@ pub fn measured_oscillation(samples: &[Sample], from: f64) -> Option<MeasuredOsc
     })
 }
 
+/// How the bit took a brake applied at some time: how far it fell and when it came back.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BrakeResponse {
+    /// Deepest fall of the true bit speed at or after the brake, as a fraction of the setpoint
+    /// (0 when it never fell below it).
+    pub dip: f64,
+    /// Seconds from the brake until the true bit speed is within the band of the setpoint for
+    /// good, 0 if it never left it; `None` if it is still outside in the last second recorded.
+    pub recovery: Option<f64>,
+}
+
+/// [`BrakeResponse`] of the samples at and after `brake_at`, with the band a fraction of
+/// `setpoint` (> 0); `None` when no sample is there.
+pub fn brake_response(
+    samples: &[Sample],
+    brake_at: f64,
+    setpoint: f64,
+    band: f64,
+) -> Option<BrakeResponse> {
+    let after = samples.iter().filter(|s| s.t >= brake_at);
+    let end = after.clone().next_back()?.t;
+    let low = after
+        .clone()
+        .map(|s| s.omega_bit)
+        .fold(f64::INFINITY, f64::min);
+    let tol = band * setpoint;
+    let last_out = after
+        .filter(|s| (s.omega_bit - setpoint).abs() > tol)
+        .map(|s| s.t)
+        .next_back();
+    Some(BrakeResponse {
+        dip: ((setpoint - low) / setpoint).max(0.0),
+        recovery: match last_out {
+            None => Some(0.0),
+            Some(t) if t < end - 1.0 => Some(t - brake_at),
+            Some(_) => None,
+        },
+    })
+}
+
 /// The `q`-th percentile of ascending `sorted` by linear interpolation between closest ranks
 /// (numpy's default), so that figures agree with the Python analysis.
 fn percentile(sorted: &[f64], q: f64) -> f64 {

@@ -6,6 +6,7 @@ pub mod live;
 pub mod map;
 pub mod metrics;
 mod record;
+pub mod rig_tune;
 mod run;
 pub mod scenarios;
 pub mod settling;
@@ -16,7 +17,7 @@ pub mod tune;
 pub use map::{
     compute_map, window_metrics, Cell, MapConfig, MapGrid, Metrics, Start, StickSlipRule,
 };
-pub use metrics::{measured_oscillation, MeasuredOscillation};
+pub use metrics::{brake_response, measured_oscillation, BrakeResponse, MeasuredOscillation};
 pub use record::{sample_buffer, write_csv, Sample, CSV_HEADER};
 pub use run::{simulate, Run, RunSpec, SimError};
 pub use scenarios::{
