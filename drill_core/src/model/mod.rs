@@ -1,7 +1,9 @@
-//! The physics: plant, friction laws, damping, brake and their parameters. No DDS here.
+//! The physics: plant, friction laws, damping, brake and their parameters, and the
+//! distributed (wave-equation) string. No DDS here.
 
 pub mod brake;
 pub mod damping;
+pub mod distributed;
 pub mod drive;
 pub mod friction;
 pub mod params;
