@@ -16,9 +16,10 @@
 //! first-order upwind transport of α and β (the scheme of Aarsnes & Shor 2018, eqs. 23–24),
 //! and at Courant number 1 the transport is exact.
 //!
-//! A cell held by static friction has no twist rate: the interfaces next to it take its zero
-//! speed for the twist update, so the torque stored in a stuck stretch stays as it is instead
-//! of diffusing through the scheme's interface speeds.
+//! Cells held by static friction do not twist one another: a face between two held cells is
+//! at rest for the twist update, so the torque stored in a stuck stretch stays exactly as it
+//! is instead of diffusing through the scheme's interface speeds, which are not zero where the
+//! stored torque varies along the stretch.
 
 use super::{BitBoundary, DistributedConfig, DistributedError, TopBoundary, WallFriction};
 
@@ -227,7 +228,14 @@ impl DistributedString {
             BitBoundary::Law(law) => law.torque(alpha_n, 1.0 / inv_zeta[n - 1]),
         };
         self.tau_face[n] = t_bit;
-        self.omega_face[n] = alpha_n - t_bit * inv_zeta[n - 1];
+        let w_bit = alpha_n - t_bit * inv_zeta[n - 1];
+        // A law that holds the bit returns ζ·α, whose quotient by ζ need not give α back to
+        // the last bit: what is below that rounding is a held bit, not a creeping one.
+        self.omega_face[n] = if w_bit.abs() <= 4.0 * f64::EPSILON * alpha_n.abs() {
+            0.0
+        } else {
+            w_bit
+        };
 
         // Cells: angular momentum, with wall friction and implicit viscous damping.
         let inv_dt = 1.0 / dt;
@@ -268,10 +276,12 @@ impl DistributedString {
                 omega[i] = w1;
             }
             if any_held {
-                // A held cell does not twist: the faces beside it move with it (the top face
-                // stays with the top drive).
+                // Between two held cells the face is at rest, so a stuck stretch keeps its
+                // twist; the bit is the end of the last cell. A face beside a moving cell keeps
+                // its speed: that cell's motion twists its held neighbour, as it physically
+                // does. The top face stays with the top drive.
                 for i in 1..n {
-                    if self.held[i - 1] || self.held[i] {
+                    if self.held[i - 1] && self.held[i] {
                         self.omega_face[i] = 0.0;
                     }
                 }
