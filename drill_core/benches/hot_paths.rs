@@ -1,12 +1,16 @@
 //! Criterion benchmarks of the core's hot paths: one plant RK4 step (field string and the braked
-//! lab rig), one control-loop step, a 65 536-point FFT and one stick-slip map cell.
+//! lab rig), one control-loop step, a 65 536-point FFT, one stick-slip map cell and one control
+//! period of the distributed string.
 //!
 //! `cargo bench --bench hot_paths`; `make bench` runs them and tabulates the estimates
 //! (target/criterion/<group>/<name>/new/estimates.json) with the other benchmark figures.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use drill_core::control::Sensors;
 use drill_core::integrate::rk4_step;
+use drill_core::model::distributed::{
+    aarsnes_shor_well_b, BitBoundary, DistributedString, TopBoundary, TopDrivePi, WellBCase,
+};
 use drill_core::model::{ForceProfile, HeldInputs, Inputs, State};
 use drill_core::nodes::Model;
 use drill_core::sim::{compute_map, MapConfig, MapGrid, Settling, Start, StickSlipRule};
@@ -131,11 +135,44 @@ fn map_cell(c: &mut Criterion) {
     g.finish();
 }
 
+fn distributed_period(c: &mut Criterion) {
+    // One 10 ms control period (all its CFL sub-steps) of the distributed string off bottom,
+    // top drive on MAIN.m's PI, after 15 s so that it is in stick-slip. The throughput is in
+    // cell-steps, so criterion's time per element is the cost of one cell for one sub-step.
+    let mut g = c.benchmark_group("distributed_period");
+    for (name, md, cells) in [
+        ("well_b_1000_cells", 2500.0, 1000),
+        ("3000m_10m_cells", 3000.0, 300),
+    ] {
+        let mut cfg = aarsnes_shor_well_b(md, 0.3, 0.65, 1.5).unwrap();
+        cfg.cells = cells;
+        let mut s = DistributedString::new(cfg).unwrap();
+        let case = WellBCase::MAIN;
+        let mut pi = TopDrivePi::aarsnes_shor();
+        let mut period = |s: &mut DistributedString| {
+            let tm = pi.torque(case.setpoint, s.top_drive_speed(), case.dt);
+            s.step(
+                TopBoundary::MotorTorque(tm),
+                BitBoundary::OffBottom,
+                case.dt,
+            )
+            .unwrap();
+        };
+        while s.time() < 15.0 {
+            period(&mut s);
+        }
+        let (substeps, _) = s.substeps_for(case.dt).unwrap();
+        g.throughput(Throughput::Elements((substeps * cells) as u64));
+        g.bench_function(name, |b| b.iter(|| period(black_box(&mut s))));
+    }
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default()
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(2));
-    targets = plant_step, control_step, fft, map_cell
+    targets = plant_step, control_step, fft, map_cell, distributed_period
 }
 criterion_main!(benches);

@@ -556,33 +556,40 @@ fn a_coulomb_bit_holds_until_the_string_brings_its_static_torque() {
 
 #[test]
 #[ignore = "timing, not a check: run with --ignored --nocapture in release"]
-fn speed_3000_m_at_10_m_cells() {
-    // A 3000 m string at 10 m cells, Well B's friction, PI and 10 ms control period.
-    let mut cfg = aarsnes_shor_well_b(3000.0, 0.3, 0.65, 1.5).unwrap();
-    cfg.cells = 300;
-    let mut s = build(cfg);
-    let mut pi = TopDrivePi::aarsnes_shor();
-    let case = WellBCase::MAIN;
-    let mut rec = Vec::with_capacity(6001);
-    let t0 = std::time::Instant::now();
-    let sim = 60.0;
-    while s.time() < sim - 1e-9 {
-        let tm = pi.torque(case.setpoint, s.top_drive_speed(), case.dt);
-        s.step(
-            TopBoundary::MotorTorque(tm),
-            BitBoundary::OffBottom,
-            case.dt,
-        )
-        .unwrap();
-        rec.push((s.bit_speed(), s.top_torque()));
+fn speed_report() {
+    // Whole runs as drill_sim would make them: the PI at the 10 ms control period, all CFL
+    // sub-steps, and a recording of bit speed and surface torque each period.
+    for (name, md, cells) in [
+        ("3000 m at 10 m cells", 3000.0, 300),
+        ("Well B, 1000 cells", 2500.0, 1000),
+    ] {
+        let mut cfg = aarsnes_shor_well_b(md, 0.3, 0.65, 1.5).unwrap();
+        cfg.cells = cells;
+        let mut s = build(cfg);
+        let mut pi = TopDrivePi::aarsnes_shor();
+        let case = WellBCase::MAIN;
+        let sim = 300.0;
+        let mut rec = Vec::with_capacity((sim / case.dt) as usize + 1);
+        let t0 = std::time::Instant::now();
+        while s.time() < sim - 1e-9 {
+            let tm = pi.torque(case.setpoint, s.top_drive_speed(), case.dt);
+            s.step(
+                TopBoundary::MotorTorque(tm),
+                BitBoundary::OffBottom,
+                case.dt,
+            )
+            .unwrap();
+            rec.push((s.bit_speed(), s.top_torque()));
+        }
+        let wall = t0.elapsed().as_secs_f64();
+        let cell_steps = s.substeps() as f64 * s.cell_count() as f64;
+        println!(
+            "{name}: {sim} s simulated in {wall:.3} s = {:.0}x real time; {:.2} ns per cell-step ({} sub-steps of {} cells)",
+            sim / wall,
+            1e9 * wall / cell_steps,
+            s.substeps(),
+            s.cell_count()
+        );
+        assert_eq!(rec.len(), (sim / case.dt).round() as usize);
     }
-    let wall = t0.elapsed().as_secs_f64();
-    let cell_steps = s.substeps() as f64 * s.cell_count() as f64;
-    println!(
-        "3000 m / 300 cells: {sim} s simulated in {wall:.3} s = {:.0}x real time; {:.2} ns per cell-step ({} sub-steps)",
-        sim / wall,
-        1e9 * wall / cell_steps,
-        s.substeps()
-    );
-    assert_eq!(rec.len(), 6000);
 }

@@ -61,8 +61,9 @@ pub struct DistributedString {
     // Per cell: constants.
     depth: Vec<f64>,
     inv_zeta: Vec<f64>,
-    /// [kg m²] ρ·J·dx.
+    /// [kg m²] ρ·J·dx, and its inverse.
     inertia: Vec<f64>,
+    inv_inertia: Vec<f64>,
     /// [N m/rad] G·J/dx.
     stiffness: Vec<f64>,
     /// [N m] the static wall-friction torque the cell can take.
@@ -122,6 +123,7 @@ impl DistributedString {
             })
             .collect();
         let frictionless = static_limit.iter().all(|&s| s == 0.0);
+        let inv_inertia = inertia.iter().map(|m| 1.0 / m).collect();
         Ok(Self {
             config,
             section_cells,
@@ -131,6 +133,7 @@ impl DistributedString {
             depth,
             inv_zeta,
             inertia,
+            inv_inertia,
             stiffness,
             static_limit,
             coupling,
@@ -212,16 +215,8 @@ impl DistributedString {
         self.tau_face[0] = z0 * (w_top - beta0);
         self.omega_face[0] = w_top;
 
-        // Interior interfaces.
-        for i in 0..n - 1 {
-            let a = omega[i] + tau[i] * inv_zeta[i];
-            let b = omega[i + 1] - tau[i + 1] * inv_zeta[i + 1];
-            let t = self.coupling[i] * (a - b);
-            self.tau_face[i + 1] = t;
-            self.omega_face[i + 1] = a - t * inv_zeta[i];
-        }
-
-        // Bit interface: only the downgoing invariant of the last cell reaches it.
+        // Bit interface, from the old state like every face: only the downgoing invariant of
+        // the last cell reaches it.
         let alpha_n = omega[n - 1] + tau[n - 1] * inv_zeta[n - 1];
         let t_bit = match bit {
             BitBoundary::OffBottom => 0.0,
@@ -237,64 +232,24 @@ impl DistributedString {
             w_bit
         };
 
-        // Cells: angular momentum, with wall friction and implicit viscous damping.
-        let inv_dt = 1.0 / dt;
-        let damp = 1.0 / (1.0 + dt * self.config.damping_rate);
-        let k_t = self.config.damping_rate;
-        let wf: WallFriction = self.config.wall_friction;
-        let (mut e_fric, mut e_damp) = (0.0, 0.0);
-        if self.frictionless {
-            for i in 0..n {
-                let q = self.tau_face[i] - self.tau_face[i + 1];
-                let m = self.inertia[i];
-                let w0 = omega[i];
-                let w1 = (w0 + dt * q / m) * damp;
-                e_damp += k_t * m * w1 * (w0 + w1);
-                omega[i] = w1;
-            }
+        let cells = Cells {
+            omega,
+            tau,
+            inv_zeta,
+            inv_inertia: &self.inv_inertia,
+            inertia: &self.inertia,
+            stiffness: &self.stiffness,
+            static_limit: &self.static_limit,
+            coupling: &self.coupling,
+            tau_face: &mut self.tau_face,
+            omega_face: &mut self.omega_face,
+            held: &mut self.held,
+        };
+        let (e_fric, e_damp) = if self.frictionless {
+            cells.update::<false>(&self.config.wall_friction, self.config.damping_rate, dt)
         } else {
-            let mut any_held = false;
-            for i in 0..n {
-                let q = self.tau_face[i] - self.tau_face[i + 1];
-                let m = self.inertia[i];
-                let w0 = omega[i];
-                let s = self.static_limit[i];
-                let (f, held) = if s > 0.0 {
-                    wf.resolve(w0, q, m * inv_dt, s)
-                } else {
-                    (0.0, false)
-                };
-                let w1 = if held {
-                    0.0
-                } else {
-                    (w0 + dt * (q - f) / m) * damp
-                };
-                e_fric += f * (w0 + w1);
-                e_damp += k_t * m * w1 * (w0 + w1);
-                self.held[i] = held;
-                any_held |= held;
-                omega[i] = w1;
-            }
-            if any_held {
-                // Between two held cells the face is at rest, so a stuck stretch keeps its
-                // twist; the bit is the end of the last cell. A face beside a moving cell keeps
-                // its speed: that cell's motion twists its held neighbour, as it physically
-                // does. The top face stays with the top drive.
-                for i in 1..n {
-                    if self.held[i - 1] && self.held[i] {
-                        self.omega_face[i] = 0.0;
-                    }
-                }
-                if self.held[n - 1] {
-                    self.omega_face[n] = 0.0;
-                }
-            }
-        }
-
-        // Cells: twist, from the interface speeds.
-        for i in 0..n {
-            tau[i] -= dt * self.stiffness[i] * (self.omega_face[i + 1] - self.omega_face[i]);
-        }
+            cells.update::<true>(&self.config.wall_friction, self.config.damping_rate, dt)
+        };
 
         let w_bit = self.omega_face[n];
         self.ledger.work_into_string += self.tau_face[0] * w_top * dt;
@@ -404,6 +359,103 @@ impl DistributedString {
         e.top_drive_kinetic =
             0.5 * self.config.top_drive_inertia * self.top_drive_speed * self.top_drive_speed;
         e
+    }
+}
+
+/// The per-cell arrays of one sub-step, borrowed apart so that the update is one pass.
+struct Cells<'a> {
+    omega: &'a mut [f64],
+    tau: &'a mut [f64],
+    inv_zeta: &'a [f64],
+    inv_inertia: &'a [f64],
+    inertia: &'a [f64],
+    stiffness: &'a [f64],
+    static_limit: &'a [f64],
+    coupling: &'a [f64],
+    tau_face: &'a mut [f64],
+    omega_face: &'a mut [f64],
+    held: &'a mut [bool],
+}
+
+impl Cells<'_> {
+    /// Interior faces, angular momentum with wall friction and implicit damping, and twist,
+    /// in one sweep down the string; the top and bit faces are already set. Returns twice the
+    /// energy the wall friction and the damping took out, per unit of sub-step.
+    ///
+    /// The sweep keeps every face on the old state: face i+1 is computed before cell i is
+    /// updated, and cell i's twist is updated once face i+1 is final (after cell i+1 has been
+    /// resolved, which decides whether that face rests).
+    #[inline]
+    fn update<const FRICTION: bool>(
+        self,
+        wf: &WallFriction,
+        damping_rate: f64,
+        dt: f64,
+    ) -> (f64, f64) {
+        let n = self.omega.len();
+        // Equal lengths stated once, so that the sweep's indexing needs no bounds checks.
+        assert!(
+            n >= 1
+                && self.tau.len() == n
+                && self.inv_zeta.len() == n
+                && self.inv_inertia.len() == n
+                && self.inertia.len() == n
+                && self.stiffness.len() == n
+                && self.static_limit.len() == n
+                && self.held.len() == n
+                && self.coupling.len() + 1 == n
+                && self.tau_face.len() == n + 1
+                && self.omega_face.len() == n + 1
+        );
+        let inv_dt = 1.0 / dt;
+        let damp = 1.0 / (1.0 + dt * damping_rate);
+        let (mut e_fric, mut e_damp) = (0.0, 0.0);
+        let mut prev_held = false;
+        for i in 0..n {
+            if i + 1 < n {
+                let a = self.omega[i] + self.tau[i] * self.inv_zeta[i];
+                let b = self.omega[i + 1] - self.tau[i + 1] * self.inv_zeta[i + 1];
+                let t = self.coupling[i] * (a - b);
+                self.tau_face[i + 1] = t;
+                self.omega_face[i + 1] = a - t * self.inv_zeta[i];
+            }
+            let q = self.tau_face[i] - self.tau_face[i + 1];
+            let w0 = self.omega[i];
+            let (f, held) = if FRICTION && self.static_limit[i] > 0.0 {
+                wf.resolve(w0, q, self.inertia[i] * inv_dt, self.static_limit[i])
+            } else {
+                (0.0, false)
+            };
+            let w1 = if held {
+                0.0
+            } else {
+                (w0 + dt * (q - f) * self.inv_inertia[i]) * damp
+            };
+            if FRICTION {
+                e_fric += f * (w0 + w1);
+                self.held[i] = held;
+            }
+            e_damp += damping_rate * self.inertia[i] * w1 * (w0 + w1);
+            self.omega[i] = w1;
+            if i > 0 {
+                // Between two held cells the face is at rest, so a stuck stretch keeps its
+                // twist. A face beside a moving cell keeps its speed: that cell's motion
+                // twists its held neighbour, as it physically does.
+                if FRICTION && held && prev_held {
+                    self.omega_face[i] = 0.0;
+                }
+                let k = i - 1;
+                self.tau[k] -= dt * self.stiffness[k] * (self.omega_face[i] - self.omega_face[k]);
+            }
+            prev_held = held;
+        }
+        // The bit is the end of the last cell; the top face stays with the top drive.
+        if FRICTION && prev_held {
+            self.omega_face[n] = 0.0;
+        }
+        let k = n - 1;
+        self.tau[k] -= dt * self.stiffness[k] * (self.omega_face[n] - self.omega_face[k]);
+        (e_fric, e_damp)
     }
 }
 
