@@ -234,7 +234,7 @@ fn static_twist_under_uniform_friction_is_quadratic() {
     }
     let err = |a: f64, b: f64| 100.0 * (a - b) / b;
     println!(
-        "static twist, turning at {w0} rad/s: top-to-bit twist {twist:.4} rad vs f'L²/2GJ = {steady_angle:.4} rad          ({:+.3} %); torque profile within {:.3} % of f'(L−x); twist profile within {:.3} % of f'(L−x)²/2GJ;          start-up: bit first moved with the top turned {breakaway:.4} rad vs fL²/2GJ = {static_angle:.4} rad ({:+.2} %)",
+        "static twist, turning at {w0} rad/s: top-to-bit twist {twist:.4} rad vs f'L²/2GJ = {steady_angle:.4} rad ({:+.3} %); torque profile within {:.3} % of f'(L−x); twist profile within {:.3} % of f'(L−x)²/2GJ; start-up: bit first moved with the top turned {breakaway:.4} rad vs fL²/2GJ = {static_angle:.4} rad ({:+.2} %)",
         err(twist, steady_angle),
         100.0 * torque_err,
         100.0 * twist_err,
@@ -426,17 +426,29 @@ fn paper_period_estimate(cfg: &DistributedConfig, f_rat: f64, omega_td: f64) -> 
     (t_bu, below)
 }
 
+/// Breakaways of the bit after the start-up (10 s), ending stick phases of a second or more:
+/// after a breakaway the bit chatters (it dips under the 1.5 rad/s threshold and is caught for
+/// a few tens of ms), and those are not the cycle's stick phases.
+fn cycle_breakaways(trace: &[(f64, f64, f64)]) -> Vec<f64> {
+    stick_phases(trace)
+        .into_iter()
+        .filter(|p| p.1 - p.0 >= 1.0 && p.1 > 10.0)
+        .map(|p| p.1)
+        .collect()
+}
+
+fn mean_period(breaks: &[f64]) -> f64 {
+    (breaks[breaks.len() - 1] - breaks[0]) / (breaks.len() - 1) as f64
+}
+
 #[test]
 fn well_b_off_bottom_sticks_and_slips() {
     let trace = well_b_run(1000, WellBCase::MAIN.duration);
-    // After a breakaway the bit chatters (it dips under the 1.5 rad/s threshold and is caught
-    // for a few tens of ms); a stick phase of the cycle is one that lasts a second or more.
     let phases: Vec<(f64, f64)> = stick_phases(&trace)
         .into_iter()
         .filter(|p| p.1 - p.0 >= 1.0)
         .collect();
-    // Breakaways after the start-up (the string starts at rest, stuck).
-    let breaks: Vec<f64> = phases.iter().map(|p| p.1).filter(|&t| t > 10.0).collect();
+    let breaks = cycle_breakaways(&trace);
     let peak_bit = trace.iter().map(|p| p.1).fold(0.0, f64::max);
     let peak_torque = trace.iter().map(|p| p.2).fold(0.0, f64::max);
     assert!(breaks.len() >= 3, "breakaways after 10 s: {breaks:?}");
@@ -456,7 +468,7 @@ fn well_b_off_bottom_sticks_and_slips() {
     let (t_bu, tau_break) = paper_period_estimate(&cfg, 0.65, WellBCase::MAIN.setpoint);
     let t_fp = 1.0 / 0.19296;
     println!(
-        "paper's estimate: build-up {t_bu:.2} s + fundamental period {t_fp:.2} s = {:.2} s;          static break-off torque ∫F_c = {:.1} kN m",
+        "paper's estimate: build-up {t_bu:.2} s + fundamental period {t_fp:.2} s = {:.2} s; static break-off torque ∫F_c = {:.1} kN m",
         t_bu + t_fp,
         tau_break / 1e3
     );
@@ -497,6 +509,22 @@ fn grid_convergence_from_n_to_2n() {
         if n1 >= 1000 {
             assert!(dt < 0.01, "{n1}->{n2}: breakaway {dt}");
             assert!(dp < 0.01, "{n1}->{n2}: torque {dp}");
+        }
+    }
+    // The stick-slip period over a minute at MAIN.m's settings.
+    let periods: Vec<(usize, f64)> = [500, 1000, 2000]
+        .iter()
+        .map(|&n| (n, mean_period(&cycle_breakaways(&well_b_run(n, 60.0)))))
+        .collect();
+    for w in periods.windows(2) {
+        let ((n1, p1), (n2, p2)) = (w[0], w[1]);
+        let d = (p2 - p1).abs() / p2;
+        println!(
+            "convergence {n1} -> {n2} cells: stick-slip period {p1:.3} -> {p2:.3} s ({:.3} %)",
+            100.0 * d
+        );
+        if n1 >= 1000 {
+            assert!(d < 0.01, "{n1}->{n2}: period {d}");
         }
     }
     // Frictionless step response of the same string: bit speed over 10 s, RMS difference.
