@@ -159,6 +159,17 @@ impl DistributedString {
         dt_control: f64,
     ) -> Result<(), DistributedError> {
         let (n, dt) = self.substeps_for(dt_control)?;
+        let (name, value) = match top {
+            TopBoundary::Speed(w) => ("top speed", w),
+            TopBoundary::MotorTorque(t) => ("motor torque", t),
+        };
+        if !value.is_finite() {
+            return Err(DistributedError::Parameter {
+                name,
+                value,
+                reason: "a boundary value must be finite",
+            });
+        }
         for _ in 0..n {
             self.substep(top, &mut bit, dt);
         }
@@ -519,6 +530,16 @@ mod tests {
             }
         }
         assert!(s.substeps_for(0.0).is_err());
+        let mut s = s;
+        let e = s
+            .step(
+                TopBoundary::MotorTorque(f64::NAN),
+                BitBoundary::OffBottom,
+                0.01,
+            )
+            .unwrap_err();
+        assert!(e.to_string().contains("motor torque = NaN"), "{e}");
+        assert_eq!(s.time(), 0.0);
         assert!(s.substeps_for(f64::NAN).is_err());
     }
 
