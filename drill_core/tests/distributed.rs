@@ -127,18 +127,14 @@ fn spectral_peak(x: &[f64], dt: f64, f0: f64, f1: f64, df: f64) -> f64 {
     best.0 + 0.5 * df * (pm - pp) / (pm - 2.0 * p0 + pp)
 }
 
-#[test]
-fn pipe_and_collar_fundamental_matches_the_frequency_equation() {
-    // Well B's string without friction or damping: pipe on top, collars below.
-    let mut cfg = aarsnes_shor_well_b(2500.0, 0.3, 0.65, 1.5).unwrap();
-    cfg.wall_friction = WallFriction::NONE;
-    cfg.damping_rate = 0.0;
-    let (p, c) = (cfg.sections[0], cfg.sections[1]);
+/// [Hz] the lowest natural frequency of pipe `p` over collars `c`, top fixed, bit free.
+///
+/// The mode is sin(k_p x) in the pipe and cos(k_c (L − x)) in the collars; continuity of angle
+/// and torque at the joint gives ζp·cos(Ω Tp)·cos(Ω Tc) − ζc·sin(Ω Tp)·sin(Ω Tc) = 0 with T
+/// the travel times, solved here by bisection below Ω Tp = π/2.
+fn fixed_free_fundamental(p: &Section, c: &Section) -> f64 {
     let (tp, tc) = (p.travel_time(), c.travel_time());
     let (zp, zc) = (p.impedance(), c.impedance());
-    // Fixed top, free bit: the mode sin(k_p x) in the pipe, cos(k_c (L - x)) in the collars;
-    // continuity of angle and torque at the joint gives
-    //   ζp·cos(Ω Tp)·cos(Ω Tc) − ζc·sin(Ω Tp)·sin(Ω Tc) = 0.
     let g = |w: f64| zp * (w * tp).cos() * (w * tc).cos() - zc * (w * tp).sin() * (w * tc).sin();
     let (mut lo, mut hi) = (1e-9, PI / (2.0 * tp));
     assert!(g(lo) > 0.0 && g(hi) < 0.0);
@@ -150,7 +146,19 @@ fn pipe_and_collar_fundamental_matches_the_frequency_equation() {
             hi = mid
         }
     }
-    let f_root = 0.5 * (lo + hi) / (2.0 * PI);
+    0.5 * (lo + hi) / (2.0 * PI)
+}
+
+#[test]
+fn pipe_and_collar_fundamental_matches_the_frequency_equation() {
+    // Well B's string without friction or damping: pipe on top, collars below.
+    let mut cfg = aarsnes_shor_well_b(2500.0, 0.3, 0.65, 1.5).unwrap();
+    cfg.wall_friction = WallFriction::NONE;
+    cfg.damping_rate = 0.0;
+    let (p, c) = (cfg.sections[0], cfg.sections[1]);
+    let (tp, tc) = (p.travel_time(), c.travel_time());
+    let (zp, zc) = (p.impedance(), c.impedance());
+    let f_root = fixed_free_fundamental(&p, &c);
     let mut s = build(cfg);
     let dt = 0.005;
     let trace = run_bit_speed(&mut s, 120.0, dt, |_| TopBoundary::Speed(1.0));
@@ -426,51 +434,74 @@ fn paper_period_estimate(cfg: &DistributedConfig, f_rat: f64, omega_td: f64) -> 
     (t_bu, below)
 }
 
-/// Breakaways of the bit after the start-up (10 s), ending stick phases of a second or more:
-/// after a breakaway the bit chatters (it dips under the 1.5 rad/s threshold and is caught for
-/// a few tens of ms), and those are not the cycle's stick phases.
-fn cycle_breakaways(trace: &[(f64, f64, f64)]) -> Vec<f64> {
-    stick_phases(trace)
+/// Onsets of the slip phases after the start-up (10 s): the bit's speed crossing the
+/// setpoint upwards. (A breakaway is not a clean marker: the bit first creeps out below the
+/// 1.5 rad/s threshold and is caught again for tens of ms, several times, before it slips.)
+fn slip_onsets(trace: &[(f64, f64, f64)]) -> Vec<f64> {
+    let pairs: Vec<(f64, f64)> = trace.iter().map(|p| (p.0, p.1)).collect();
+    up_crossings(&pairs, WellBCase::MAIN.setpoint)
         .into_iter()
-        .filter(|p| p.1 - p.0 >= 1.0 && p.1 > 10.0)
-        .map(|p| p.1)
+        .filter(|&t| t > 10.0)
         .collect()
 }
 
-fn mean_period(breaks: &[f64]) -> f64 {
-    (breaks[breaks.len() - 1] - breaks[0]) / (breaks.len() - 1) as f64
+fn mean_period(onsets: &[f64]) -> f64 {
+    (onsets[onsets.len() - 1] - onsets[0]) / (onsets.len() - 1) as f64
 }
 
 #[test]
 fn well_b_off_bottom_sticks_and_slips() {
     let trace = well_b_run(1000, WellBCase::MAIN.duration);
-    let phases: Vec<(f64, f64)> = stick_phases(&trace)
+    let onsets = slip_onsets(&trace);
+    assert!(onsets.len() >= 4, "slip onsets after 10 s: {onsets:?}");
+    let periods: Vec<f64> = onsets.windows(2).map(|w| w[1] - w[0]).collect();
+    let mean = mean_period(&onsets);
+    // Every cycle has a stick phase: the bit at exactly zero speed for a second or more.
+    let sticks: Vec<(f64, f64)> = stick_phases(&trace)
         .into_iter()
         .filter(|p| p.1 - p.0 >= 1.0)
         .collect();
-    let breaks = cycle_breakaways(&trace);
+    for w in onsets.windows(2) {
+        assert!(
+            sticks.iter().any(|p| p.0 > w[0] && p.1 < w[1]),
+            "no stick phase between {} and {} s",
+            w[0],
+            w[1]
+        );
+    }
+    // Surface torque over the cycles: its peak before each slip (break-off) and its minimum.
+    let window = |t0: f64, t1: f64| trace.iter().filter(move |p| p.0 > t0 && p.0 <= t1);
+    let break_off: Vec<f64> = onsets
+        .iter()
+        .map(|&t| window(t - 3.0, t).map(|p| p.2).fold(0.0, f64::max))
+        .collect();
+    let low = window(onsets[0], onsets[onsets.len() - 1])
+        .map(|p| p.2)
+        .fold(f64::INFINITY, f64::min);
     let peak_bit = trace.iter().map(|p| p.1).fold(0.0, f64::max);
-    let peak_torque = trace.iter().map(|p| p.2).fold(0.0, f64::max);
-    assert!(breaks.len() >= 3, "breakaways after 10 s: {breaks:?}");
-    let periods: Vec<f64> = breaks.windows(2).map(|w| w[1] - w[0]).collect();
-    let mean = periods.iter().sum::<f64>() / periods.len() as f64;
+    let round = |v: &[f64], k: f64| v.iter().map(|x| (x * k).round() / k).collect::<Vec<_>>();
     println!(
-        "Well B off bottom, 40 rpm: {} stick phases; breakaways at {:?} s; period {mean:.2} s \
-         (each {:?}); bit peaks at {peak_bit:.2} rad/s (setpoint {:.2}); surface torque peaks at {:.1} kN m",
-        phases.len(),
-        breaks.iter().map(|t| (t * 100.0).round() / 100.0).collect::<Vec<_>>(),
-        periods.iter().map(|t| (t * 100.0).round() / 100.0).collect::<Vec<_>>(),
-        WellBCase::MAIN.setpoint,
-        peak_torque / 1e3
+        "Well B off bottom, 40 rpm: slip onsets at {:?} s, period {mean:.3} s (each {:?}); \
+         {} stick phases of 1 s or more; bit peaks at {peak_bit:.2} rad/s; surface torque before each slip {:?} kN m, \
+         lowest {:.2} kN m",
+        round(&onsets, 100.0),
+        round(&periods, 100.0),
+        sticks.len(),
+        round(&break_off.iter().map(|t| t / 1e3).collect::<Vec<_>>(), 10.0),
+        low / 1e3
     );
-    // The paper's estimate, for comparison only (nothing is fitted to it).
+    // The paper's estimates, for comparison only (nothing is fitted to them): break-off
+    // torque ∫F_c (eq. 27), the lowest torque ∫F_c·(1 − 2(1 − f_rat)) (eq. 30), the period
+    // t_bu + t_fp (eq. 40).
     let cfg = aarsnes_shor_well_b(2500.0, 0.3, 0.65, 1.5).unwrap();
     let (t_bu, tau_break) = paper_period_estimate(&cfg, 0.65, WellBCase::MAIN.setpoint);
-    let t_fp = 1.0 / 0.19296;
+    let t_fp = 1.0 / fixed_free_fundamental(&cfg.sections[0], &cfg.sections[1]);
     println!(
-        "paper's estimate: build-up {t_bu:.2} s + fundamental period {t_fp:.2} s = {:.2} s; static break-off torque ∫F_c = {:.1} kN m",
+        "paper's estimates: period = build-up {t_bu:.2} s + fundamental period {t_fp:.2} s = {:.2} s; \
+         break-off torque ∫F_c = {:.2} kN m; lowest torque {:.2} kN m",
         t_bu + t_fp,
-        tau_break / 1e3
+        tau_break / 1e3,
+        tau_break * (1.0 - 2.0 * (1.0 - 0.65)) / 1e3
     );
     // Stick-slip: the bit stops for seconds, then overshoots the setpoint, again and again,
     // at a steady period.
@@ -514,7 +545,7 @@ fn grid_convergence_from_n_to_2n() {
     // The stick-slip period over a minute at MAIN.m's settings.
     let periods: Vec<(usize, f64)> = [500, 1000, 2000]
         .iter()
-        .map(|&n| (n, mean_period(&cycle_breakaways(&well_b_run(n, 60.0)))))
+        .map(|&n| (n, mean_period(&slip_onsets(&well_b_run(n, 60.0)))))
         .collect();
     for w in periods.windows(2) {
         let ((n1, p1), (n2, p2)) = (w[0], w[1]);
