@@ -303,13 +303,13 @@ fn energy_balance_closes_and_numerical_dissipation_is_measured() {
     // small; at Courant 1 in a uniform string it is nil.
     for (courant, sections, bound) in [
         (1.0, vec![pipe(1000.0)], 1e-9),
-        (0.9, vec![pipe(1000.0)], 0.1),
+        (0.9, vec![pipe(1000.0)], 0.01),
         (
             0.99,
             aarsnes_shor_well_b(2500.0, 0.3, 0.65, 1.5)
                 .unwrap()
                 .sections,
-            0.1,
+            0.01,
         ),
     ] {
         let mut s = build(DistributedConfig::bare(sections, 500, courant));
