@@ -422,50 +422,64 @@ impl Cells<'_> {
         let damp = 1.0 / (1.0 + dt * damping_rate);
         let (mut e_fric, mut e_damp) = (0.0, 0.0);
         let mut prev_held = false;
+        // Carried down the sweep: cell i's old state and the face above it, and the old torque
+        // and upper face speed of cell i − 1, whose twist is updated once face i is final.
+        let (mut w_i, mut t_i, mut iz_i) = (self.omega[0], self.tau[0], self.inv_zeta[0]);
+        let (mut tf_i, mut wf_i) = (self.tau_face[0], self.omega_face[0]);
+        let (mut t_prev, mut wf_prev) = (0.0, 0.0);
         for i in 0..n {
+            let (tf_next, wf_next, w_next, t_next, iz_next);
             if i + 1 < n {
-                let a = self.omega[i] + self.tau[i] * self.inv_zeta[i];
-                let b = self.omega[i + 1] - self.tau[i + 1] * self.inv_zeta[i + 1];
-                let t = self.coupling[i] * (a - b);
-                self.tau_face[i + 1] = t;
-                self.omega_face[i + 1] = a - t * self.inv_zeta[i];
+                w_next = self.omega[i + 1];
+                t_next = self.tau[i + 1];
+                iz_next = self.inv_zeta[i + 1];
+                let a = w_i + t_i * iz_i;
+                let b = w_next - t_next * iz_next;
+                tf_next = self.coupling[i] * (a - b);
+                wf_next = a - tf_next * iz_i;
+                self.tau_face[i + 1] = tf_next;
+            } else {
+                (w_next, t_next, iz_next) = (0.0, 0.0, 0.0);
+                (tf_next, wf_next) = (self.tau_face[n], self.omega_face[n]);
             }
-            let q = self.tau_face[i] - self.tau_face[i + 1];
-            let w0 = self.omega[i];
+            let q = tf_i - tf_next;
             let (f, held) = if FRICTION && self.static_limit[i] > 0.0 {
-                wf.resolve(w0, q, self.inertia[i] * inv_dt, self.static_limit[i])
+                wf.resolve(w_i, q, self.inertia[i] * inv_dt, self.static_limit[i])
             } else {
                 (0.0, false)
             };
             let w1 = if held {
                 0.0
             } else {
-                (w0 + dt * (q - f) * self.inv_inertia[i]) * damp
+                (w_i + dt * (q - f) * self.inv_inertia[i]) * damp
             };
             if FRICTION {
-                e_fric += f * (w0 + w1);
+                e_fric += f * (w_i + w1);
                 self.held[i] = held;
             }
-            e_damp += damping_rate * self.inertia[i] * w1 * (w0 + w1);
+            e_damp += damping_rate * self.inertia[i] * w1 * (w_i + w1);
             self.omega[i] = w1;
             if i > 0 {
                 // Between two held cells the face is at rest, so a stuck stretch keeps its
                 // twist. A face beside a moving cell keeps its speed: that cell's motion
                 // twists its held neighbour, as it physically does.
                 if FRICTION && held && prev_held {
-                    self.omega_face[i] = 0.0;
+                    wf_i = 0.0;
                 }
-                let k = i - 1;
-                self.tau[k] -= dt * self.stiffness[k] * (self.omega_face[i] - self.omega_face[k]);
+                self.omega_face[i] = wf_i;
+                self.tau[i - 1] = t_prev - dt * self.stiffness[i - 1] * (wf_i - wf_prev);
             }
             prev_held = held;
+            (t_prev, wf_prev) = (t_i, wf_i);
+            (w_i, t_i, iz_i) = (w_next, t_next, iz_next);
+            (tf_i, wf_i) = (tf_next, wf_next);
         }
         // The bit is the end of the last cell; the top face stays with the top drive.
         if FRICTION && prev_held {
-            self.omega_face[n] = 0.0;
+            wf_i = 0.0;
         }
-        let k = n - 1;
-        self.tau[k] -= dt * self.stiffness[k] * (self.omega_face[n] - self.omega_face[k]);
+        self.omega_face[n] = wf_i;
+        self.tau[n - 1] = t_prev - dt * self.stiffness[n - 1] * (wf_i - wf_prev);
         (e_fric, e_damp)
     }
 }
