@@ -6,7 +6,7 @@
 
 use drill_core::model::distributed::{
     aarsnes_shor_well_b, BitBoundary, CoulombBit, DistributedConfig, DistributedString, Section,
-    SlipLaw, Survey, TopBoundary, TopDrivePi, WallFriction, WellBCase,
+    SlipLaw, SpeedLaw, Survey, TopBoundary, TopDrivePi, WallFriction, WellBCase,
 };
 use std::f64::consts::PI;
 
@@ -578,6 +578,52 @@ fn grid_convergence_from_n_to_2n() {
         .sqrt();
     println!("convergence 1000 -> 2000 cells, frictionless bit speed: RMS difference {rms:.4} rad/s (step 1 rad/s)");
     assert!(rms < 0.05, "{rms}");
+}
+
+#[test]
+fn an_on_bottom_bit_law_given_as_a_closure_is_met_at_every_period() {
+    // The thesis's velocity-weakening torque on bit (eqs. 3.6-3.7) as a closure of bit speed,
+    // 4 kN m peak at 1 rad/s: far steeper near rest (8 kN m s/rad) than the collars' impedance,
+    // which an explicit evaluation at the bit would not survive.
+    let (peak, k) = (4000.0, 1.0);
+    let tob = |w: f64| peak * 2.0 * k * w / (w * w + k * k);
+    let mut law = SpeedLaw(tob);
+    let mut s = build(aarsnes_shor_well_b(2500.0, 0.3, 0.65, 1.5).unwrap());
+    let mut pi = TopDrivePi::aarsnes_shor();
+    let case = WellBCase::MAIN;
+    let mut worst: f64 = 0.0;
+    let mut peak_bit: f64 = 0.0;
+    let (mut periods, mut held) = (0, 0);
+    while s.time() < 40.0 {
+        let tm = pi.torque(case.setpoint, s.top_drive_speed(), case.dt);
+        s.step(
+            TopBoundary::MotorTorque(tm),
+            BitBoundary::Law(&mut law),
+            case.dt,
+        )
+        .unwrap();
+        assert!(s.bit_speed().is_finite() && s.bit_torque().is_finite());
+        periods += 1;
+        // When wall friction holds the last cell the bit reads at rest while the law's torque,
+        // from the face relation before the hold, acted on that cell; the law is checked where
+        // the bit turns.
+        if *s.held_cells().last().unwrap() {
+            held += 1;
+            continue;
+        }
+        worst = worst.max((s.bit_torque() - tob(s.bit_speed())).abs());
+        peak_bit = peak_bit.max(s.bit_speed());
+    }
+    let e = s.energy();
+    println!(
+        "on-bottom closure law: bit torque within {worst:.2e} N m of T(ω_bit) over 40 s \
+         ({held} of {periods} periods ended with the last cell held); bit peaked at {peak_bit:.2} rad/s; \
+         the rock took {:.3e} J",
+        e.work_at_bit
+    );
+    assert!(held < periods / 2);
+    assert!(worst < 1e-6 * peak, "{worst}");
+    assert!(e.work_at_bit > 0.0);
 }
 
 #[test]
