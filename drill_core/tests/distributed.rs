@@ -6,7 +6,8 @@
 
 use drill_core::model::distributed::{
     aarsnes_shor_well_b, BitBoundary, CoulombBit, DistributedConfig, DistributedString, Section,
-    SlipLaw, SpeedLaw, Survey, TopBoundary, TopDrivePi, WallFriction, WellBCase,
+    SideForce, SlipLaw, SpeedLaw, Station, Survey, TopBoundary, TopDrivePi, WallFriction,
+    WellBCase,
 };
 use std::f64::consts::PI;
 
@@ -254,6 +255,74 @@ fn static_twist_under_uniform_friction_is_quadratic() {
     // The start-up's waves can free the bit a little before the full static profile is
     // wound in (the paper's remark in §4.2), never after.
     assert!(breakaway < 1.005 * static_angle && breakaway > 0.85 * static_angle);
+}
+
+#[test]
+fn soft_string_normal_force_in_a_constant_build() {
+    // A string hanging in a hole that builds at a constant rate κ from vertical at the top:
+    // θ = κs, tension T(s) = T_b + (w/κ)(sin κL − sin κs), so the normal force per metre
+    // |w sin θ − T κ| is |2w sin κs − w sin κL − κ T_b|, for T_b = 0 (off bottom) and
+    // T_b = −50 kN (on bottom, the compression pressing the string to the low side).
+    let length = 1000.0;
+    let kappa = (60f64).to_radians() / length;
+    for bit_axial_force in [0.0, -50e3] {
+        let mut cfg = DistributedConfig::bare(vec![pipe(length)], 400, 0.9);
+        cfg.survey = Survey::new(vec![
+            Station {
+                md: 0.0,
+                inclination: 0.0,
+            },
+            Station {
+                md: length,
+                inclination: kappa * length,
+            },
+        ])
+        .unwrap();
+        cfg.fluid_density = 1200.0;
+        cfg.side_force = SideForce::SoftString { bit_axial_force };
+        cfg.wall_friction = WallFriction {
+            static_coefficient: 0.3,
+            kinetic_ratio: 0.65,
+            slip_law: SlipLaw::Coulomb,
+            stick_band: 0.0,
+        };
+        let p = cfg.sections[0];
+        let w = (7850.0 - 1200.0) * p.area * 9.81;
+        let s = build(cfg);
+        let dx = length / 400.0;
+        let worst = s
+            .static_limits()
+            .iter()
+            .zip(s.depths())
+            .map(|(lim, &x)| {
+                let n = lim / (0.3 * p.contact_radius * dx);
+                let exact = (2.0 * w * (kappa * x).sin()
+                    - w * (kappa * length).sin()
+                    - kappa * bit_axial_force)
+                    .abs();
+                (n - exact).abs() / w
+            })
+            .fold(0.0, f64::max);
+        println!(
+            "soft string, build {:.2}°/30 m, bit axial force {bit_axial_force} N: normal force within {worst:.1e} w of the closed form",
+            kappa.to_degrees() * 30.0
+        );
+        assert!(worst < 1e-5, "{worst}");
+    }
+    // What the curvature term would do to Well B (whose fixture, like the source, uses gravity
+    // alone): the static break-off torque, Σ of the cells' static limits.
+    let mut cfg = aarsnes_shor_well_b(2500.0, 0.3, 0.65, 1.5).unwrap();
+    let gravity: f64 = build(cfg.clone()).static_limits().iter().sum();
+    cfg.side_force = SideForce::SoftString {
+        bit_axial_force: 0.0,
+    };
+    let soft: f64 = build(cfg).static_limits().iter().sum();
+    println!(
+        "Well B break-off torque ∫F_c: gravity alone {:.2} kN m, soft string off bottom {:.2} kN m",
+        gravity / 1e3,
+        soft / 1e3
+    );
+    assert!(soft != gravity);
 }
 
 #[test]

@@ -77,6 +77,17 @@ pub enum DistributedError {
     },
 }
 
+/// The model of the normal force between string and wall.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SideForce {
+    /// Buoyed weight × sin(inclination) only, as the source has it.
+    Gravity,
+    /// Soft string in the vertical plane: gravity and tension × build rate, the tension being
+    /// the buoyed weight of the string below plus `bit_axial_force` [N] at the bit (0 off
+    /// bottom, −WOB on bottom).
+    SoftString { bit_axial_force: f64 },
+}
+
 /// Everything a [`DistributedString`] is built from, in SI units.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DistributedConfig {
@@ -89,6 +100,8 @@ pub struct DistributedConfig {
     pub fluid_density: f64,
     /// [m/s²] acceleration of gravity.
     pub gravity: f64,
+    /// How the wall's normal force is found from the survey.
+    pub side_force: SideForce,
     /// [1/s] k_t: viscous damping along the string, as a rate (torque per metre k_t·ρ·J·ω).
     pub damping_rate: f64,
     /// [kg m²] the top drive's inertia, used when the top is driven by a motor torque.
@@ -112,6 +125,7 @@ impl DistributedConfig {
             wall_friction: WallFriction::NONE,
             fluid_density: 0.0,
             gravity: 9.81,
+            side_force: SideForce::Gravity,
             damping_rate: 0.0,
             top_drive_inertia: 1.0,
             cells,
@@ -178,6 +192,15 @@ impl DistributedConfig {
         }
         if !(self.gravity.is_finite() && self.gravity >= 0.0) {
             return param("gravity", self.gravity, "must be finite and not negative");
+        }
+        if let SideForce::SoftString { bit_axial_force } = self.side_force {
+            if !bit_axial_force.is_finite() {
+                return param(
+                    "side_force.bit_axial_force",
+                    bit_axial_force,
+                    "must be finite",
+                );
+            }
         }
         if !(self.damping_rate.is_finite() && self.damping_rate >= 0.0) {
             return param(

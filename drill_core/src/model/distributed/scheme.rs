@@ -21,7 +21,9 @@
 //! is instead of diffusing through the scheme's interface speeds, which are not zero where the
 //! stored torque varies along the stretch.
 
-use super::{BitBoundary, DistributedConfig, DistributedError, TopBoundary, WallFriction};
+use super::{
+    BitBoundary, DistributedConfig, DistributedError, SideForce, TopBoundary, WallFriction,
+};
 
 /// Energy terms [J] since construction, for balances: the stored energies now, the work and
 /// the dissipation accumulated over all sub-steps. What is left of
@@ -95,27 +97,51 @@ impl DistributedString {
         let mut inv_zeta = Vec::with_capacity(n);
         let mut inertia = Vec::with_capacity(n);
         let mut stiffness = Vec::with_capacity(n);
-        let mut static_limit = Vec::with_capacity(n);
         let mut dt_max = f64::INFINITY;
         let mut top = 0.0;
-        let wf = config.wall_friction;
+        // Per cell, for the normal force: buoyed weight per metre, length, contact radius.
+        let mut weight = Vec::with_capacity(n);
+        let mut cell_dx = Vec::with_capacity(n);
+        let mut radius = Vec::with_capacity(n);
         for (s, &k) in config.sections.iter().zip(&section_cells) {
             let dx = s.length / k as f64;
             dt_max = dt_max.min(config.courant * dx / s.wave_speed());
             let buoyed_weight = (s.density - config.fluid_density) * s.area * config.gravity;
             for j in 0..k {
-                let md = top + (j as f64 + 0.5) * dx;
-                depth.push(md);
+                depth.push(top + (j as f64 + 0.5) * dx);
                 inv_zeta.push(1.0 / s.impedance());
                 inertia.push(s.density * s.polar_moment * dx);
                 stiffness.push(s.shear_modulus * s.polar_moment / dx);
-                // A string lighter than the fluid would float to the high side: the normal
-                // force is the magnitude either way.
-                let normal = config.survey.side_force_per_length(md, buoyed_weight).abs();
-                static_limit.push(wf.static_coefficient * normal * s.contact_radius * dx);
+                weight.push(buoyed_weight);
+                cell_dx.push(dx);
+                radius.push(s.contact_radius);
             }
             top += s.length;
         }
+        let survey = &config.survey;
+        let normal: Vec<f64> = match config.side_force {
+            // A string lighter than the fluid would float to the high side: the normal force
+            // is the magnitude either way.
+            SideForce::Gravity => (0..n)
+                .map(|i| survey.side_force_per_length(depth[i], weight[i]).abs())
+                .collect(),
+            SideForce::SoftString { bit_axial_force } => {
+                // Tension at each cell centre: the axial force at the bit plus the axial
+                // component of the buoyed weight below, summed up from the bit.
+                let mut normal = vec![0.0; n];
+                let mut below = bit_axial_force;
+                for i in (0..n).rev() {
+                    let axial = weight[i] * survey.inclination_at(depth[i]).cos() * cell_dx[i];
+                    let tension = below + 0.5 * axial;
+                    normal[i] = survey.soft_string_normal_force(depth[i], weight[i], tension);
+                    below += axial;
+                }
+                normal
+            }
+        };
+        let static_limit: Vec<f64> = (0..n)
+            .map(|i| config.wall_friction.static_coefficient * normal[i] * radius[i] * cell_dx[i])
+            .collect();
         let coupling = (0..n.saturating_sub(1))
             .map(|i| {
                 let (za, zb) = (1.0 / inv_zeta[i], 1.0 / inv_zeta[i + 1]);

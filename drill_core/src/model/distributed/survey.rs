@@ -101,14 +101,30 @@ impl Survey {
         a.inclination + (b.inclination - a.inclination) * (md - a.md) / (b.md - a.md)
     }
 
-    /// [N/m] soft-string normal force per metre at `md` for a string whose buoyed weight is
-    /// `buoyed_weight` N/m: the weight's component across the hole, w·sin(inclination).
-    ///
-    /// The curvature term (tension × dogleg) of the full soft-string model is left out, as in
-    /// the source (parameters_WellB.m line 82); off bottom the tension is only the hanging
-    /// weight, and in the build section it is the smaller term.
+    /// [rad/m] rate of change of inclination with measured depth at `md` (positive while
+    /// building angle, negative while dropping, zero outside the survey).
+    pub fn build_rate_at(&self, md: f64) -> f64 {
+        let s = &self.stations;
+        if md <= s[0].md || md >= s[s.len() - 1].md {
+            return 0.0;
+        }
+        let k = s.partition_point(|st| st.md <= md);
+        let (a, b) = (s[k - 1], s[k]);
+        (b.inclination - a.inclination) / (b.md - a.md)
+    }
+
+    /// [N/m] normal force per metre from gravity alone: the buoyed weight `buoyed_weight` [N/m]
+    /// across the hole, w·sin(inclination) (the source's parameters_WellB.m line 82).
     pub fn side_force_per_length(&self, md: f64, buoyed_weight: f64) -> f64 {
         buoyed_weight * self.inclination_at(md).sin()
+    }
+
+    /// [N/m] soft-string normal force per metre in the vertical plane, with the string under
+    /// axial tension `tension` [N]: |w·sin θ − T·dθ/ds|. Where the hole builds angle its
+    /// centre of curvature is on the high side, so tension pulls the string up against the
+    /// weight; where it drops, both push to the low side. Azimuth changes are not modelled.
+    pub fn soft_string_normal_force(&self, md: f64, buoyed_weight: f64, tension: f64) -> f64 {
+        (buoyed_weight * self.inclination_at(md).sin() - tension * self.build_rate_at(md)).abs()
     }
 }
 
@@ -131,6 +147,12 @@ mod tests {
         assert!((s.inclination_at(3000.0) - 60f64.to_radians()).abs() < 1e-12);
         let w = 100.0;
         assert!((s.side_force_per_length(3000.0, w) - w * 60f64.to_radians().sin()).abs() < 1e-12);
+        let rate = 60f64.to_radians() / 1100.0;
+        assert!((s.build_rate_at(1000.0) - rate).abs() < 1e-15);
+        assert_eq!(s.build_rate_at(3000.0), 0.0);
+        // In the build, tension lifts the string off the low side.
+        let n = s.soft_string_normal_force(1050.0, w, 1e5);
+        assert!((n - (w * 0.5 - 1e5 * rate).abs()).abs() < 1e-9, "{n}");
     }
 
     #[test]

@@ -7,7 +7,9 @@
 //! closest by geometry to the paper's synthetic case (its Fig. 4, called Well A there); the
 //! paper's Well B is a field well with a 45° tangent whose survey is not in the repository.
 
-use super::{DistributedConfig, DistributedError, Section, SlipLaw, Station, Survey, WallFriction};
+use super::{
+    DistributedConfig, DistributedError, Section, SideForce, SlipLaw, Station, Survey, WallFriction,
+};
 
 /// The case MAIN.m runs, alongside the string: setpoint and output step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -108,6 +110,8 @@ pub fn aarsnes_shor_well_b(
         fluid_density: 0.0,
         // Line 80.
         gravity: 9.81,
+        // Line 82: gravity alone, no tension × curvature term.
+        side_force: SideForce::Gravity,
         damping_rate: 2.0 * 50.0 * (0.01 / 12.0),
         // Line 49: measured top-drive inertia.
         top_drive_inertia: 2900.0,
