@@ -733,16 +733,19 @@ fn a_coulomb_bit_holds_until_the_string_brings_its_static_torque() {
 fn speed_report() {
     // Whole runs as drill_sim would make them: the PI at the 10 ms control period, all CFL
     // sub-steps, and a recording of bit speed and surface torque each period.
-    for (name, md, cells) in [
-        ("3000 m at 10 m cells", 3000.0, 300),
-        ("Well B, 1000 cells", 2500.0, 1000),
+    // Well B at 300, 1000 and 3000 cells shows how the cost grows: per cell-step it should
+    // stay flat, while the sub-steps per period grow with the cell count.
+    for (name, md, cells, sim) in [
+        ("3000 m at 10 m cells", 3000.0, 300, 300.0),
+        ("Well B, 300 cells", 2500.0, 300, 300.0),
+        ("Well B, 1000 cells", 2500.0, 1000, 300.0),
+        ("Well B, 3000 cells", 2500.0, 3000, 60.0),
     ] {
         let mut cfg = aarsnes_shor_well_b(md, 0.3, 0.65, 1.5).unwrap();
         cfg.cells = cells;
         let mut s = build(cfg);
         let mut pi = TopDrivePi::aarsnes_shor();
         let case = WellBCase::MAIN;
-        let sim = 300.0;
         let mut rec = Vec::with_capacity((sim / case.dt) as usize + 1);
         let t0 = std::time::Instant::now();
         while s.time() < sim - 1e-9 {
