@@ -72,7 +72,8 @@ pub struct DistributedString {
     static_limit: Vec<f64>,
     // Per interior interface: ζ_a·ζ_b/(ζ_a + ζ_b).
     coupling: Vec<f64>,
-    // Per interface, scratch of the current sub-step (top interface first).
+    // Per interface, top first: torque and speed over the last sub-step (speeds as used for
+    // the twist, so at rest between held cells).
     tau_face: Vec<f64>,
     omega_face: Vec<f64>,
     held: Vec<bool>,
@@ -261,8 +262,8 @@ impl DistributedString {
         };
         self.tau_face[n] = t_bit;
         let w_bit = alpha_n - t_bit * inv_zeta[n - 1];
-        // A law that holds the bit returns ζ·α, whose quotient by ζ need not give α back to
-        // the last bit: what is below that rounding is a held bit, not a creeping one.
+        // A law that holds the bit returns ζ·α, and dividing that by ζ need not give α back
+        // exactly: a remainder within that rounding is a held bit, not a creeping one.
         self.omega_face[n] = if w_bit.abs() <= 4.0 * f64::EPSILON * alpha_n.abs() {
             0.0
         } else {
@@ -327,7 +328,7 @@ impl DistributedString {
         self.top_drive_speed
     }
 
-    /// [rad/s] the bit's speed at the end of the last sub-step (0 before the first).
+    /// [rad/s] the bit's speed over the last sub-step (0 before the first).
     pub fn bit_speed(&self) -> f64 {
         self.omega_face[self.omega.len()]
     }
