@@ -605,6 +605,33 @@ mod tests {
     }
 
     #[test]
+    fn a_motor_torque_goes_into_angular_momentum_exactly() {
+        // No friction, no damping, free bit: everything the motor gives is in the top drive's
+        // and the cells' angular momentum, I·ω_td + Σ m·ω = Σ τm·dt, whatever the inertia.
+        let collar = Section::tube(200.0, 0.2, 0.08, 67e9, 7850.0);
+        let mut cfg = DistributedConfig::bare(vec![pipe(1800.0), collar], 300, 0.9);
+        cfg.top_drive_inertia = 5.0;
+        let mut s = DistributedString::new(cfg).unwrap();
+        let mut impulse = 0.0;
+        for k in 0..2000 {
+            let tm = 3000.0 * (k as f64 * 0.01).sin();
+            s.step(TopBoundary::MotorTorque(tm), BitBoundary::OffBottom, 0.01)
+                .unwrap();
+            impulse += tm * 0.01;
+        }
+        let momentum = 5.0 * s.top_drive_speed()
+            + s.omega
+                .iter()
+                .zip(&s.inertia)
+                .map(|(w, m)| w * m)
+                .sum::<f64>();
+        assert!(
+            (momentum - impulse).abs() < 1e-9 * impulse.abs().max(1.0),
+            "{momentum} vs {impulse}"
+        );
+    }
+
+    #[test]
     fn bad_configurations_are_refused_with_the_value() {
         let e = DistributedString::new(DistributedConfig::bare(vec![pipe(100.0)], 0, 0.9))
             .unwrap_err()
