@@ -484,19 +484,21 @@ fn stick_phases(trace: &[(f64, f64, f64)]) -> Vec<(f64, f64)> {
 /// ∫ τ̄/GJ, over the top-drive speed, plus the string's fundamental period.
 fn paper_period_estimate(cfg: &DistributedConfig, f_rat: f64, omega_td: f64) -> (f64, f64) {
     let s = build(cfg.clone());
-    // τ̄ at each cell from the static limits below it; GJ per cell from its section.
+    // τ̄ at each cell from the static limits below it; dx/GJ per cell from its section.
     let limits = s.static_limits();
-    let mut gj = Vec::new();
+    let mut compliance = Vec::new();
     for (sec, &k) in cfg.sections.iter().zip(s.section_cells()) {
-        gj.extend(std::iter::repeat_n(sec.shear_modulus * sec.polar_moment, k));
+        let dx = sec.length / k as f64;
+        compliance.extend(std::iter::repeat_n(
+            dx / (sec.shear_modulus * sec.polar_moment),
+            k,
+        ));
     }
     let mut below = 0.0;
     let mut twist = 0.0;
     for i in (0..limits.len()).rev() {
-        let dx = cfg.sections[if i < s.section_cells()[0] { 0 } else { 1 }].length
-            / s.section_cells()[if i < s.section_cells()[0] { 0 } else { 1 }] as f64;
         let tau_bar = below + 0.5 * limits[i];
-        twist += tau_bar / gj[i] * dx;
+        twist += tau_bar * compliance[i];
         below += limits[i];
     }
     let t_bu = 2.0 * (1.0 - f_rat) * twist / omega_td;
