@@ -178,6 +178,76 @@ fn pipe_and_collar_fundamental_matches_the_frequency_equation() {
     assert!(f_root < 0.9 * f_uniform);
 }
 
+/// [Hz] the lowest natural frequency of any stack of sections, top fixed, bit free, by
+/// transfer matrices: across a uniform section of length l, with k = Ω/c and ζ its impedance,
+/// the angle and transmitted torque amplitudes go to θ·cos kl − T·sin kl/(ζΩ) and
+/// ζΩ·θ·sin kl + T·cos kl. From (θ, T) = (0, 1) at the top, the root is where T vanishes at the
+/// bit, found by scanning up from zero and bisecting the first sign change.
+fn fixed_free_fundamental_of(sections: &[Section]) -> f64 {
+    let torque_at_bit = |w: f64| {
+        let (mut th, mut t) = (0.0, 1.0);
+        for s in sections {
+            let (kl, zw) = (w * s.travel_time(), s.impedance() * w);
+            (th, t) = (
+                th * kl.cos() - t * kl.sin() / zw,
+                zw * th * kl.sin() + t * kl.cos(),
+            );
+        }
+        t
+    };
+    let (mut lo, mut w) = (1e-6, 1e-6);
+    while torque_at_bit(w) > 0.0 {
+        lo = w;
+        w += 1e-3;
+    }
+    let mut hi = w;
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if torque_at_bit(mid) > 0.0 {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    0.5 * (lo + hi) / (2.0 * PI)
+}
+
+#[test]
+fn a_bha_of_four_components_rings_at_its_transfer_matrix_frequency() {
+    // Well B's bottom-hole assembly as its four listed components (parameters_WellB.m lines
+    // 30-32, 259 m) under 2241 m of pipe: four impedance changes, up and down.
+    let (g_c, rho) = (67e9, 7850.0);
+    let bha = [
+        (48.700, 0.150473, 0.096207),
+        (114.800, 0.187322, 0.098912),
+        (56.700, 0.209550, 0.071438),
+        (38.880, 0.247280, 0.123391),
+    ];
+    let mut sections = vec![pipe(2500.0 - bha.iter().map(|b| b.0).sum::<f64>())];
+    sections.extend(
+        bha.iter()
+            .map(|&(l, od, id)| Section::tube(l, od, id, g_c, rho)),
+    );
+    // The two-section equation and the transfer matrices agree where both apply.
+    let two = [sections[0], Section::tube(230.0, 0.2, 0.09, g_c, rho)];
+    assert!(
+        (fixed_free_fundamental_of(&two) - fixed_free_fundamental(&two[0], &two[1])).abs() < 1e-9
+    );
+    let f_root = fixed_free_fundamental_of(&sections);
+    let mut s = build(DistributedConfig::bare(sections.clone(), 1000, 0.99));
+    let dt = 0.005;
+    let trace = run_bit_speed(&mut s, 120.0, dt, |_| TopBoundary::Speed(1.0));
+    let x: Vec<f64> = trace.iter().map(|p| p.1).collect();
+    let f_sim = spectral_peak(&x, dt, 0.05, 1.0, 1e-3);
+    let err = (f_sim - f_root) / f_root;
+    println!(
+        "pipe + 4-component BHA: {f_sim:.5} Hz, transfer matrices {f_root:.5} Hz ({:+.3} %); cells per section {:?}",
+        100.0 * err,
+        s.section_cells()
+    );
+    assert!(err.abs() < 0.005, "{f_sim} vs {f_root}");
+}
+
 /// A horizontal pipe with Coulomb wall friction at one level (static = kinetic).
 fn horizontal_with_friction(length: f64, cells: usize, mu: f64) -> DistributedConfig {
     let mut cfg = DistributedConfig::bare(vec![pipe(length)], cells, 0.9);
