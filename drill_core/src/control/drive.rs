@@ -2,7 +2,6 @@
 //! motor a torque command becomes armature voltage through a current loop; on the rig's
 //! speed-loop drive a motor-speed reference becomes V_in through the Arduino's PWM stage.
 
-use super::pwm_pid::PwmStage;
 use crate::model::{DrillString, DriveModel, SpeedLoopDrive};
 
 /// What a controller asks of the motor.
@@ -15,6 +14,27 @@ pub enum Command {
     /// Motor-shaft speed reference [rad/s] for a drive with its own speed loop, sent as the
     /// V_in that asks for it, within the PWM stage's range.
     MotorSpeed(f64),
+}
+
+/// The Arduino's PWM output stage in front of a speed-loop drive (thesis L995, L969): what a
+/// count is worth and how many there are. Every V_in a controller sends passes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PwmStage {
+    /// Largest duty the PID may ask for [counts]; the smallest is 0 (the drive only turns forward).
+    pub max_counts: f64,
+    /// V_in per count [V].
+    pub volts_per_count: f64,
+    /// Send whole counts only (the Arduino's `analogWrite` takes an integer duty).
+    pub whole_counts: bool,
+}
+
+impl PwmStage {
+    /// The V_in [V] that `counts` become, after the clamp and, if asked, the rounding.
+    pub fn voltage(&self, counts: f64) -> f64 {
+        let c = counts.clamp(0.0, self.max_counts);
+        let c = if self.whole_counts { c.round() } else { c };
+        c * self.volts_per_count
+    }
 }
 
 /// A DC drive's current loop: i_ref = T/kt, tracked with time constant τ.

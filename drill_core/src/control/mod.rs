@@ -19,7 +19,7 @@ pub mod tuning;
 mod wob;
 
 pub use baselines::{SoftTorque, StiffPi, ZTorque, ZTorqueFilters};
-pub use drive::{Command, Drive};
+pub use drive::{Command, Drive, PwmStage};
 pub use gain_schedule::{GainScheduled, Schedule, ScheduleOutput, ScheduleVariable};
 pub use observer::{BitObserver, Estimate};
 pub use open_loop::OpenLoop;
@@ -28,7 +28,7 @@ pub use params::{
     WobRegulationMode, CONTROLLER_NAMES,
 };
 pub use pid::{Pid, PidGains, PidTerms};
-pub use pwm_pid::{PwmPid, PwmStage};
+pub use pwm_pid::PwmPid;
 pub use speed_pid::{Feedback, SpeedPid};
 pub use wob::{WobRegulator, WobRegulatorConfig};
 

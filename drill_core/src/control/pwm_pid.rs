@@ -4,29 +4,9 @@
 //! 5 V gives 5/255 V a count (an inferred reading, docs/model.md). No feedforward: the
 //! integral carries the operating point, as LabVIEW's PID did.
 
-use super::drive::Command;
+use super::drive::{Command, PwmStage};
 use super::pid::{Pid, PidGains};
 use super::{Controller, Measurement};
-
-/// The PWM output stage: what a count is worth and how many there are.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PwmStage {
-    /// Largest duty the PID may ask for [counts]; the smallest is 0 (the drive only turns forward).
-    pub max_counts: f64,
-    /// V_in per count [V].
-    pub volts_per_count: f64,
-    /// Send whole counts only (the Arduino's `analogWrite` takes an integer duty).
-    pub whole_counts: bool,
-}
-
-impl PwmStage {
-    /// The V_in [V] that `counts` become, after the clamp and, if asked, the rounding.
-    pub fn voltage(&self, counts: f64) -> f64 {
-        let c = counts.clamp(0.0, self.max_counts);
-        let c = if self.whole_counts { c.round() } else { c };
-        c * self.volts_per_count
-    }
-}
 
 /// PID on bit speed, in PWM counts, sent as V_in.
 #[derive(Debug, Clone)]
