@@ -47,3 +47,22 @@ drill_plant:
     # Documented: LabVIEW polled the encoders at 30 Hz (L1652); the chain's other values are in
     # lab_rig.yaml.
     sensors.sample_rate: 30.0        # [Hz]
+
+drill_controller:
+  ros__parameters:
+    # Our controller on the rig (--controller gain_scheduled): on a speed-loop drive the
+    # schedule's PID corrects the motor-speed reference the drive is sent, on top of the
+    # setpoint (docs/controllers.md), scheduled on bit speed as the thesis's was (L1041).
+    # Identified by simulation on the rig's own grid, with section 4.12's 100 and 150 rpm at
+    # 1 N held out as its test:
+    #   drill_sim tune --params params/lab_rig.yaml --params params/lab_rig_as_built.yaml
+    # (50-250 rpm x brake 0.5, 0.75, 1 N x sudden and ramped over 5 s; kp and ki from its
+    # default candidate lists; kd 0: at 30 Hz behind the FIR a derivative is noise).
+    # Gains in rad/s of motor-speed reference per rad/s of bit-speed error (kp) and per rad of
+    # its integral (ki, 1/s).
+    schedule.variable: bit_speed
+    schedule.interpolation: linear
+    schedule.breakpoints: [5.2360, 7.8540, 10.4720, 13.0900, 15.7080, 20.9440, 26.1799]
+    schedule.kp: [3.0, 2.0, 1.5, 2.0, 2.0, 3.0, 5.0]
+    schedule.ki: [0.01, 0.01, 0.0, 0.03, 0.0, 0.01, 0.01]
+    schedule.kd: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]

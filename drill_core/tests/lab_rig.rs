@@ -93,14 +93,13 @@ fn the_calibrated_rig_holds_table_4_4_where_the_fit_puts_it() {
     }
 }
 
-/// The thesis's own rig controller (Table 4.2's PWM gains at the chain's 30 Hz) holds each
-/// Table 4.4 speed the drive can reach, with no brake: the true bit speed within 2 % of the
-/// setpoint from 60 s on, without a limit cycle (its span under 2 % too). Row 6 is the drive's
-/// torque limit itself (the drag was identified there), so the loop only approaches it.
-#[test]
-fn the_thesis_controller_holds_the_table_4_4_speeds_without_the_brake() {
+/// Runs `mode` at each of the first five Table 4.4 speeds with no brake and checks that the
+/// true bit speed holds within 2 % of the setpoint from 60 s on, without a limit cycle (its
+/// span under 2 % too). Row 6 is the drive's torque limit itself (the drag was identified
+/// there), so a loop only approaches it.
+fn holds_the_table_4_4_speeds(mode: ControllerMode) {
     let (p, mut c) = rig_as_built();
-    c.mode = ControllerMode::PidPwm;
+    c.mode = mode;
     let plant = DrillString::new(&p);
     for (row, point) in TABLE_4_4.iter().enumerate().take(5) {
         let mut ctrl = ControlStack::new(&c, &plant);
@@ -111,9 +110,33 @@ fn the_thesis_controller_holds_the_table_4_4_speeds_without_the_brake() {
         let (mean, lo, hi) = (m.omega_mean, m.omega_min, m.omega_max);
         assert!(
             (mean - point.speed).abs() < 0.02 * point.speed && hi - lo < 0.02 * point.speed,
-            "row {}: mean {mean}, span {lo}..{hi} rad/s at setpoint {}",
+            "{}, row {}: mean {mean}, span {lo}..{hi} rad/s at setpoint {}",
+            mode.name(),
             row + 1,
             point.speed
         );
     }
+}
+
+/// The thesis's own rig controller: Table 4.2's PWM gains at the chain's 30 Hz.
+#[test]
+fn the_thesis_controller_holds_the_table_4_4_speeds_without_the_brake() {
+    holds_the_table_4_4_speeds(ControllerMode::PidPwm);
+}
+
+/// Ours: the schedule on bit speed that `drill_sim tune` found on the rig (section 4.12's
+/// cases held out), sent to the drive as a speed reference.
+#[test]
+fn our_controller_holds_the_table_4_4_speeds_without_the_brake() {
+    let (_, c) = rig_as_built();
+    assert_eq!(
+        c.schedule.variable,
+        drill_core::control::ScheduleVariable::BitSpeed
+    );
+    assert_eq!(
+        c.schedule.breakpoints.len(),
+        7,
+        "the overlay's tuned schedule"
+    );
+    holds_the_table_4_4_speeds(ControllerMode::GainScheduled);
 }

@@ -196,7 +196,8 @@ def test_the_rig_as_built_runs_in_the_graph_from_two_params_files(graph, node):
     """The plant and the controller take lab_rig.yaml, then lab_rig_as_built.yaml over it, as
     rcl applies repeated --params-file: the plant runs the speed-loop drive on the GJ/L string
     (11.06 Hz, against 22.17 on Table 4.5's stiffness), and open loop at 100 rpm the controller
-    asks for V_in = 10.472 / 96.85 V, which the drive's speed loop turns into 100 rpm at the bit."""
+    asks for V_in = 10.472 / 96.85 V, which the drive's speed loop turns into 100 rpm at the bit;
+    switched live to our gain schedule, the rig stays there."""
     from sensor_msgs.msg import JointState
     both = ("--params-file", LAB, "--params-file", AS_BUILT)
     graph.start("drill_plant", *both, "-p", "node.real_time_factor:=5.0", "-p", "node.lockstep:=true")
@@ -208,7 +209,8 @@ def test_the_rig_as_built_runs_in_the_graph_from_two_params_files(graph, node):
     late = [m.velocity[1] for m in js["msgs"] if stamp(m) > 15.0]
     assert late and abs(sum(late) / len(late) - 10.472) < 0.01 * 10.472, late[-5:]
     # A torque controller cannot command this drive: the change is refused with the reason and
-    # the loop keeps its mode; pid_pwm, which sends the drive's setpoint, is taken.
+    # the loop keeps its mode; pid_pwm, which sends the drive's setpoint, is taken, and so is our
+    # gain schedule, which sends it a speed reference and holds 100 rpm live.
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import GetParameters, SetParameters
     setp = node.create_client(SetParameters, "/drill_controller/set_parameters")
@@ -218,12 +220,18 @@ def test_the_rig_as_built_runs_in_the_graph_from_two_params_files(graph, node):
         return SetParameters.Request(parameters=[Parameter(name="controller.mode", value=ParameterValue(
             type=ParameterType.PARAMETER_STRING, string_value=name))])
 
-    r = call(node, setp, mode("gain_scheduled")).results[0]
+    r = call(node, setp, mode("stiff_pi")).results[0]
     assert not r.successful and "cannot command drive.kind 'speed_loop'" in r.reason, r
     assert call(node, get, GetParameters.Request(names=["controller.mode"])).values[0].string_value == "open_loop"
     assert call(node, setp, mode("pid_pwm")).results[0].successful
+    assert call(node, setp, mode("gain_scheduled")).results[0].successful
+    switched = stamp(js["msgs"][-1])
+    assert spin_until(node, lambda: stamp(js["msgs"][-1]) > switched + 15.0, 30), graph.log(1)
+    late = [m.velocity[1] for m in js["msgs"] if stamp(m) > switched + 10.0]
+    assert late and abs(sum(late) / len(late) - 10.472) < 0.02 * 10.472, late[-5:]
     # Started with a mode that cannot command the drive, the controller exits 2 with the reason.
-    bad = graph.start("drill_controller", *both, "-r", "__node:=drill_controller_bad")
+    bad = graph.start("drill_controller", *both, "-p", "controller.mode:=stiff_pi", "-r",
+                      "__node:=drill_controller_bad")
     assert bad.wait(deadline(10)) == 2 and "cannot command drive.kind" in graph.log(2), graph.log(2)
 
 

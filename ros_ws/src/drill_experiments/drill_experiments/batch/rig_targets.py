@@ -1,8 +1,9 @@
 """Section 4.12 of the thesis on the rig as built: the uncontrolled 50, 100 and 150 rpm runs
 under the 1 N brake, predicted by `drill_sim run` with params/lab_rig.yaml and
 params/lab_rig_as_built.yaml, beside what the thesis measured; the 100 and 150 rpm runs with
-the thesis's own controller (`pid_pwm`, Table 4.2); then the uncontrolled 100 rpm run over the
-stated ranges of the chosen pad values (the band).
+the thesis's own controller (`pid_pwm`, Table 4.2) and with ours (`gain_scheduled`, the schedule
+`drill_sim tune` found on the rig with these two cases held out); then the uncontrolled 100 rpm
+run over the stated ranges of the chosen pad values (the band).
 
 Each run is the one the issue fixes: brake at 30 s (`--brake 30:sudden:1`), 100 s, metrics
 from 40 s on the bit speed as the rig's measurement chain reports it (drill_sim's
@@ -73,6 +74,8 @@ def pad_overrides(kinetic: float, static: float, stribeck: float) -> dict[str, f
 MEASURED = re.compile(r"measured bit speed .*?: amplitude ([-\d.]+) rad/s .*?, peak ([-\d.]+) Hz .*?, "
                       r"mean ([-\d.]+) rad/s")
 STICK = re.compile(r"stick time \(\|w_bit\| < [\d.]+ rad/s\) = ([\d.]+) %")
+BRAKE_RESPONSE = re.compile(r"after the brake at [\d.]+ s: the bit fell ([\d.]+) % below the setpoint at most "
+                            r"and (?:was back within 5 % of it for good ([\d.]+) s after the brake|was not back)")
 
 
 @dataclass(frozen=True)
@@ -81,6 +84,11 @@ class Prediction:
     frequency: float  # [Hz]
     mean: float  # [rad/s]
     stuck: float  # share of the window with the true bit speed under 0.1 rad/s [%]
+    dip: float  # deepest fall of the true bit speed after the brake [% of the setpoint]
+    recovery: float | None  # [s] from the brake until back within 5 % for good; None: not by the end
+
+    def recovery_text(self) -> str:
+        return "not by the end" if self.recovery is None else f"{self.recovery:.1f} s"
 
 
 def command(case: Case, overrides: dict[str, float] | None = None, controller: str = "open_loop") -> list[str]:
@@ -99,10 +107,11 @@ def predict(case: Case, overrides: dict[str, float] | None = None, controller: s
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600, check=False)
     if r.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)}: exit {r.returncode}: {r.stderr.strip()[-500:]}")
-    m, s = MEASURED.search(r.stderr), STICK.search(r.stderr)
-    if not m or not s:
-        raise RuntimeError(f"{' '.join(cmd)}: no measured-speed summary in its output:\n{r.stderr[-800:]}")
-    return Prediction(float(m[1]), float(m[2]), float(m[3]), float(s[1]))
+    m, s, b = MEASURED.search(r.stderr), STICK.search(r.stderr), BRAKE_RESPONSE.search(r.stderr)
+    if not m or not s or not b:
+        raise RuntimeError(f"{' '.join(cmd)}: no measured-speed or brake summary in its output:\n{r.stderr[-800:]}")
+    return Prediction(float(m[1]), float(m[2]), float(m[3]), float(s[1]), float(b[1]),
+                      None if b[2] is None else float(b[2]))
 
 
 def row(case: Case, p: Prediction) -> str:
@@ -122,18 +131,36 @@ def centre_table() -> str:
 THESIS_CHANGE = {100: "-58 %", 150: "-71 %"}
 
 
+# The controllers of section 4.12's controlled runs: the thesis's own and ours.
+CONTROLLERS = {
+    "pid_pwm": "thesis (Table 4.2 PWM gains)",
+    "gain_scheduled": "ours (tuned on the rig, 4.12 held out)",
+}
+
+
+def amplitude_change(free: Prediction, ctl: Prediction) -> float:
+    """Change of the chain-measured amplitude from the uncontrolled run [%]."""
+    return 100 * (ctl.amplitude - free.amplitude) / free.amplitude
+
+
 def controlled_table() -> str:
-    """Section 4.12's controlled runs with the thesis's own controller (`pid_pwm`, Table 4.2's
-    PWM gains at 30 Hz), and the change of the amplitude from the uncontrolled run."""
-    lines = ["| rpm | thesis: change of amplitude | amplitude [rad/s] | peak [Hz] | mean [rad/s] | "
-             "change from uncontrolled |", "|---|---|---|---|---|---|"]
+    """Section 4.12's controlled runs with the thesis's controller (`pid_pwm`) and ours
+    (`gain_scheduled`), beside the uncontrolled run: amplitude and its change, how far the bit
+    fell at the brake and when it was back within 5 %."""
+    lines = ["| rpm | controller | thesis: change of amplitude | amplitude [rad/s] | peak [Hz] | mean [rad/s] | "
+             "change from uncontrolled | fall at the brake [%] | back within 5 % after |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for c in CASES:
         if c.rpm not in THESIS_CHANGE:
             continue
-        free, ctl = predict(c), predict(c, controller="pid_pwm")
-        change = 100 * (ctl.amplitude - free.amplitude) / free.amplitude
-        lines.append(f"| {c.rpm} | {THESIS_CHANGE[c.rpm]} | {ctl.amplitude:.3f} | {ctl.frequency:.3f} | "
-                     f"{ctl.mean:.3f} | {change:+.0f} % |")
+        free = predict(c)
+        lines.append(f"| {c.rpm} | uncontrolled (`open_loop`) | - | {free.amplitude:.3f} | {free.frequency:.3f} | "
+                     f"{free.mean:.3f} | - | {free.dip:.1f} | {free.recovery_text()} |")
+        for mode, label in CONTROLLERS.items():
+            ctl = predict(c, controller=mode)
+            lines.append(f"| {c.rpm} | {label} (`{mode}`) | {THESIS_CHANGE[c.rpm]} | {ctl.amplitude:.3f} | "
+                         f"{ctl.frequency:.3f} | {ctl.mean:.3f} | {amplitude_change(free, ctl):+.0f} % | "
+                         f"{ctl.dip:.1f} | {ctl.recovery_text()} |")
     return "\n".join(lines)
 
 
@@ -172,7 +199,7 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     try:
         text = ("## Uncontrolled, at the params files' values\n\n" + centre_table()
-                + "\n\n## With the thesis's controller (`--controller pid_pwm`)\n\n" + controlled_table())
+                + "\n\n## Controlled: the thesis's controller and ours\n\n" + controlled_table())
         if not a.no_band:
             text += "\n\n## 100 rpm over the chosen pad values' ranges\n\n" + band_table()
         print(text)
