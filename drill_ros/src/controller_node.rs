@@ -14,15 +14,22 @@
 //! Parameters: every `drill_controller` declaration (`drill_sim params`), live. The plant model
 //! the loop needs (inertias, stiffness, motor constants, for the observer and the baselines) is
 //! read once from the params files' `model.plant_node` section (default `drill_plant`).
+//!
+//! Where that section gives the rig's measurement chain (`sensors.sample_rate` > 0), the loop
+//! sees what LabVIEW saw: the joint angles go through the chain, polled every 1/fs of the
+//! stamps, the loop steps at each poll, and between polls every sample is answered with the
+//! held command (so a lockstep plant still gets one answer a sample).
 
 use super::node::{RosNode, StartError};
 use super::qos;
 use super::topics;
-use drill_core::control::{ControlStack, ControllerParams, Sensors};
+use drill_core::control::{Actuation, ControlStack, ControllerParams, Sensors};
+use drill_core::measure::Sampler;
 use drill_core::model::{DrillString, PlantParams};
 use drill_core::nodes::controller::{param_set, ControllerNodeParams, NODE_NAME, READ_ONLY};
 use drill_core::params::apply_file;
 use drill_core::safety::{check_setpoint, check_wob, Limits};
+use drill_core::sim::Measurement;
 use drill_msgs::sensor_msgs::msg::JointState;
 use drill_msgs::std_msgs::msg::{Float64, String as RosString};
 use ros2_client::log::LogLevel;
@@ -80,6 +87,23 @@ pub fn sensors(js: &JointState, kt: f64) -> Result<Sensors, String> {
     })
 }
 
+/// The joint angles [rad] of a JointState (top drive, bit), for the measurement chain.
+pub fn angles(js: &JointState) -> Result<(f64, f64), String> {
+    let at = |name: &str| {
+        let i = js
+            .name
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| format!("joint_states without '{name}'"))?;
+        js.position
+            .get(i)
+            .copied()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("joint_states position[{i}] missing or not finite"))
+    };
+    Ok((at("top_drive_joint")?, at("bit_joint")?))
+}
+
 pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     let mut n = RosNode::start(NODE_NAME, argv, param_set(), READ_ONLY)?;
     let np = ControllerNodeParams::from_set(&n.params);
@@ -103,6 +127,8 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     n.params.add_check(fits);
     let mut cp = ControllerParams::from_set(&n.params);
     let mut stack = ControlStack::new(&cp, &plant);
+    let mut chain = Measurement::from_params(&plant_params).map(|m| Sampler::new(m.chain));
+    let mut held: Option<Actuation> = None;
 
     let s = qos::stream();
     let joint_states: Subscription<JointState> =
@@ -127,8 +153,15 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     n.log(
         LogLevel::Info,
         &format!(
-            "controller {} ready (setpoint {setpoint} rad/s)",
-            stack.controller_name()
+            "controller {} ready (setpoint {setpoint} rad/s){}",
+            stack.controller_name(),
+            chain.as_ref().map_or(String::new(), |c| {
+                let c = c.config();
+                format!(
+                    "; measurement chain: polls at {} Hz, {} counts/rev, FIR order {}",
+                    c.sample_rate, c.counts_per_rev, c.fir_order
+                )
+            })
         ),
     );
     while n.running() {
@@ -187,18 +220,48 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
                     if t0 - s.t > np.max_period {
                         // The plant restarted: start again from its new time.
                         stack.reset();
+                        chain.iter_mut().for_each(Sampler::reset);
+                        held = None;
                         last_t = Some(s.t);
                     }
                     continue;
                 }
                 _ => {
                     stack.reset();
+                    chain.iter_mut().for_each(Sampler::reset);
+                    held = None;
                     last_t = Some(s.t);
                     continue;
                 }
             };
             last_t = Some(s.t);
-            let act = stack.step(&s, setpoint, wob_command, dt);
+            let act = match chain.as_mut() {
+                None => stack.step(&s, setpoint, wob_command, dt),
+                Some(c) => {
+                    let (top, bit) = match angles(&js) {
+                        Ok(a) => a,
+                        Err(e) => {
+                            n.log(LogLevel::Warn, &format!("{e}; message ignored"));
+                            continue;
+                        }
+                    };
+                    match (c.offer(s.t, top, bit), held) {
+                        (Some(m), _) => {
+                            let seen = Sensors {
+                                omega_top: m.omega_top,
+                                omega_bit: m.omega_bit,
+                                ..s
+                            };
+                            let ts = c.config().period();
+                            let a = stack.step(&seen, setpoint, wob_command, ts);
+                            held = Some(a);
+                            a
+                        }
+                        (None, Some(a)) => a,
+                        (None, None) => continue,
+                    }
+                }
+            };
             let _ = voltage_out.publish(Float64 { data: act.voltage });
             let _ = wob_out.publish(Float64 {
                 data: act.weight_on_bit,

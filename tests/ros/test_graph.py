@@ -224,11 +224,19 @@ def test_the_rig_as_built_runs_in_the_graph_from_two_params_files(graph, node):
     assert not r.successful and "cannot command drive.kind 'speed_loop'" in r.reason, r
     assert call(node, get, GetParameters.Request(names=["controller.mode"])).values[0].string_value == "open_loop"
     assert call(node, setp, mode("pid_pwm")).results[0].successful
+    from std_msgs.msg import Float64
+    volts = latest(node, Float64, ARMATURE_VOLTAGE)
     assert call(node, setp, mode("gain_scheduled")).results[0].successful
     switched = stamp(js["msgs"][-1])
     assert spin_until(node, lambda: stamp(js["msgs"][-1]) > switched + 15.0, 30), graph.log(1)
     late = [m.velocity[1] for m in js["msgs"] if stamp(m) > switched + 10.0]
     assert late and abs(sum(late) / len(late) - 10.472) < 0.02 * 10.472, late[-5:]
+    # The loop sees the rig's chain: it steps at the encoders' 30 Hz polls and holds its answer
+    # between them, so the 100 Hz samples get a new V_in at most every third one.
+    assert "measurement chain: polls at 30 Hz" in graph.log(1), graph.log(1)
+    v = [m.data for m in volts["msgs"][-500:]]
+    changes = sum(a != b for a, b in zip(v, v[1:]))
+    assert len(v) > 300 and 0 < changes <= 0.4 * len(v), (len(v), changes)
     # Started with a mode that cannot command the drive, the controller exits 2 with the reason.
     bad = graph.start("drill_controller", *both, "-p", "controller.mode:=stiff_pi", "-r",
                       "__node:=drill_controller_bad")

@@ -8,8 +8,10 @@ mod chain;
 mod encoder;
 mod fir;
 mod moving_average;
+mod sampler;
 
 pub use chain::{Chain, ChainConfig, Measured};
 pub use encoder::Encoder;
 pub use fir::Fir;
 pub use moving_average::MovingAverage;
+pub use sampler::Sampler;

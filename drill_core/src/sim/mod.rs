@@ -19,7 +19,7 @@ pub use map::{
 };
 pub use metrics::{brake_response, measured_oscillation, BrakeResponse, MeasuredOscillation};
 pub use record::{sample_buffer, write_csv, Sample, CSV_HEADER};
-pub use run::{simulate, Run, RunSpec, SimError};
+pub use run::{simulate, Measurement, Run, RunSpec, SimError};
 pub use scenarios::{
     run_scenario, Scenario, ScenarioConfig, ScenarioRun, Settled, Settling, SCENARIOS,
 };
