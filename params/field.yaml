@@ -61,6 +61,9 @@ drill_plant:
     brake.stribeck_velocity: 1.0
     brake.stick_velocity: 0.01
     brake.viscous: 0.0
+    # Table 4.6's once-per-revolution options (docs/thesis.md), off: a true, balanced disc.
+    brake.runout: 0.0
+    bit.imbalance_torque: 0.0        # [N m]
     sim.integrator: rk4
     sim.dt: 0.001                    # [s] 1 kHz; the fastest plant pole is ~1/(7 ms)
     sim.rel_tol: 1.0e-8

@@ -67,6 +67,9 @@ drill_plant:
     brake.stribeck_velocity: 1.0     # [rad/s]
     brake.stick_velocity: 0.01       # [rad/s]
     brake.viscous: 0.0
+    # Table 4.6's once-per-revolution options (docs/thesis.md), off: a true, balanced disc.
+    brake.runout: 0.0
+    bit.imbalance_torque: 0.0        # [N m]
     # rk4 | dopri5 | rodas3 | rodas4. The controllers run every sim.dt, so rk4 must resolve
     # L/R here; `drill_sim sweep` in open loop (constant voltage, no control period) uses
     # rodas4 at its 1 kHz recording period instead (sweep --integrator/--dt).

@@ -78,6 +78,17 @@ def test_our_controller_takes_the_held_out_brakes_better_than_the_open_loop(held
         assert ours.recovery <= free.recovery + 0.5, (rpm, free.recovery, ours.recovery)
 
 
+@pytest.mark.parametrize("rpm", [100, 216])
+def test_an_imbalance_puts_the_peak_at_rpm_over_60_not_where_table_4_6_has_it(rpm):
+    """Once-per-revolution forcing shows at rpm/60, within a bin of the 40 s window (0.025 Hz),
+    so Table 4.6's offsets above rpm/60 are not what it explains."""
+    row = next(r for r in rig_targets.TABLE_4_6 if r[0] == rpm)
+    peak = rig_targets.measured_peak(rig_targets.Case(rpm, "", ""),
+                                     {"bit.imbalance_torque": rig_targets.IMBALANCE["50 g cm"]}, None, 60.0, 20.0)
+    assert abs(peak - rpm / 60) <= 0.025, peak
+    assert row[1] - peak > 0.5, (row, peak)
+
+
 def test_the_published_table_is_what_make_rig_writes(tmp_path):
     make = subprocess.run(["make", "-n", "--no-print-directory", "rig"], cwd=ROOT, capture_output=True,
                           text=True, check=True).stdout

@@ -203,7 +203,8 @@ fn energy_residual(
         .integrate(&sys, 0.0, &SVector::<f64, 7>::zeros(), duration)
         .unwrap();
     let x: State = y.fixed_rows::<5>(0).into();
-    let stored = plant.stored_energy(&x);
+    // Stored energy counted from the start (the imbalance's potential is not zero there).
+    let stored = plant.stored_energy(&x) - plant.stored_energy(&State::zeros());
     (y[5] - y[6] - stored).abs() / y[5]
 }
 
@@ -232,6 +233,64 @@ fn energy_balances_with_the_brake_ramping_on_the_lab_rig() {
     let rel = energy_residual(
         "lab_rig.yaml",
         |p| p.brake_friction_law = FrictionLawKind::ThesisTob,
+        |pl| Inputs {
+            drive_command: pl.steady_voltage_unloaded(10.472),
+            weight_on_bit: 0.0,
+            friction_coefficient: 0.0,
+            brake: ForceProfile {
+                t0: 1.0,
+                t1: 3.0,
+                from: 0.0,
+                to: 1.5,
+            },
+        },
+        6.0,
+    );
+    assert!(rel < 1e-6, "relative energy residual {rel}");
+}
+
+/// Table 4.6's options: the pads' force follows the runout once per revolution, the imbalance
+/// is a conservative torque, and the energy still balances with both on and the brake ramping.
+#[test]
+fn runout_and_imbalance_act_once_per_revolution_and_keep_the_energy_balance() {
+    let mut p = params("lab_rig.yaml");
+    p.brake_friction_law = FrictionLawKind::ThesisTob;
+    p.brake_runout = 0.3;
+    p.bit_imbalance_torque = 0.005;
+    let plant = DrillString::new(&p);
+    let u = Inputs {
+        brake: ForceProfile {
+            from: 1.0,
+            to: 1.0,
+            ..ForceProfile::ZERO
+        },
+        ..unloaded(0.0)
+    };
+    // Bit turning at 10 rad/s with no twist, at bit angle 0 and pi.
+    let at = |theta: f64| {
+        let mut x = State::zeros();
+        x[idx::OMEGA_BIT] = 10.0;
+        x[idx::THETA_TOP] = theta;
+        x
+    };
+    let (b0, bpi) = (
+        plant.outputs(0.0, &at(0.0), &u).brake_torque,
+        plant.outputs(0.0, &at(std::f64::consts::PI), &u).brake_torque,
+    );
+    assert!((b0 / bpi - 1.3 / 0.7).abs() < 1e-9, "{b0} / {bpi}");
+    // At a quarter turn the force is nominal and the imbalance pulls back by its whole T.
+    let q = at(std::f64::consts::FRAC_PI_2);
+    let free = DrillString::new(&params("lab_rig.yaml"));
+    let d = plant.derivatives(0.0, &q, &unloaded(0.0))[idx::OMEGA_BIT];
+    let d_free = free.derivatives(0.0, &q, &unloaded(0.0))[idx::OMEGA_BIT];
+    assert!(((d_free - d) * p.bit_inertia - 0.005).abs() < 1e-12, "{d} vs {d_free}");
+    let rel = energy_residual(
+        "lab_rig.yaml",
+        |p| {
+            p.brake_friction_law = FrictionLawKind::ThesisTob;
+            p.brake_runout = 0.3;
+            p.bit_imbalance_torque = 0.005;
+        },
         |pl| Inputs {
             drive_command: pl.steady_voltage_unloaded(10.472),
             weight_on_bit: 0.0,

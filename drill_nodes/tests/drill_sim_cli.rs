@@ -207,6 +207,10 @@ fn bad_flags_and_values_exit_2_naming_the_flag() {
     fails_with(&["run", "-p", "bit.radius=-1"], "bit.radius");
     fails_with(&["run", "-p", "no.such=1"], "no.such");
     fails_with(&["run", "--integrator", "euler"], "--integrator");
+    fails_with(
+        &["run", "-p", "brake.runout=0.1", "--integrator", "rodas4"],
+        "brake.runout 0.1",
+    );
 }
 
 #[test]

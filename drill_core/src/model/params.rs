@@ -21,6 +21,7 @@ const POSITIVE: Range = Range::Float {
     max: 1e9,
 };
 const NON_NEGATIVE: Range = Range::Float { min: 0.0, max: 1e9 };
+const FRACTION: Range = Range::Float { min: 0.0, max: 1.0 };
 
 declare_params! {
     /// Physical parameters of the two-inertia drill string, its DC top drive and its contacts.
@@ -109,6 +110,10 @@ declare_params! {
         brake_stick_velocity: f64 = "brake.stick_velocity", default 0.01, unit "rad/s", range POSITIVE;
         /// Viscous part of the pad contact.
         brake_viscous: f64 = "brake.viscous", default 0.0, unit "N m s/rad", range NON_NEGATIVE;
+        /// Runout of the braked disc's face: the pads' normal force varies once per revolution as F (1 + runout cos theta_bit), a fraction of F (thesis Table 4.6 option; 0 = a true face).
+        brake_runout: f64 = "brake.runout", default 0.0, unit "-", range FRACTION;
+        /// Amplitude of a once-per-revolution torque on the lower inertia, -T sin theta_bit: an imbalance on an axis off vertical (thesis Table 4.6 option; 0 = balanced).
+        bit_imbalance_torque: f64 = "bit.imbalance_torque", default 0.0, unit "N m", range NON_NEGATIVE;
         /// Integrator: rk4 (fixed step, real time), dopri5 (adaptive, batch accuracy), rodas3 or rodas4 (adaptive Rosenbrock for the stiff stick and armature phases, continued across control periods while the inputs hold).
         sim_integrator: IntegratorKind = "sim.integrator", default IntegratorKind::Rk4, unit "-", range Range::OneOf(IntegratorKind::NAMES);
         /// Control and output period; also the RK4 step.

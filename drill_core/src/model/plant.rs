@@ -92,6 +92,10 @@ pub struct DrillString {
     pub brake: NamedLaw,
     /// Brake torque per newton of normal force [N m/N]: contact points × pad μ × radius.
     pub brake_torque_per_newton: f64,
+    /// Face runout ε of the braked disc: the pads press with F (1 + ε cos θ2).
+    pub brake_runout: f64,
+    /// Amplitude of the once-per-revolution torque −T sin θ2 on the lower inertia [N m].
+    pub imbalance_torque: f64,
     /// 1/J1, 1/J2, 1/L: the right-hand side multiplies rather than divides, which shortens
     /// its chain of dependent operations (a division takes several times a multiply's latency).
     inv: Reciprocals,
@@ -175,6 +179,8 @@ impl DrillString {
             brake_torque_per_newton: p.brake_contact_points as f64
                 * p.brake_pad_friction
                 * p.brake_effective_radius,
+            brake_runout: p.brake_runout,
+            imbalance_torque: p.bit_imbalance_torque,
             inv: Reciprocals {
                 j_top: 1.0 / p.top_drive_inertia,
                 j_bit: 1.0 / p.bit_inertia,
@@ -206,11 +212,46 @@ impl DrillString {
         self.c_bit.torque(omega) + self.bit_rock.torque(omega, scale, 0.0)
     }
 
-    /// Both contact torques at bit speed `omega`, given the string torque on the bit.
+    /// Whether anything in the plant depends on the bit's angle (runout, imbalance): the
+    /// Rosenbrock integrators' Jacobian leaves the angle out, so such a plant needs rk4 or dopri5.
+    pub fn reads_the_bit_angle(&self) -> bool {
+        self.brake_runout != 0.0 || self.imbalance_torque != 0.0
+    }
+
+    /// The once-per-revolution torque on the lower inertia at bit angle `theta_bit` [N m].
     #[inline]
-    fn contact_torques(&self, t: f64, omega: f64, twist: f64, u: &Inputs) -> (f64, f64, f64) {
-        // The torque the string applies to the bit; laws with a stick phase hold against it.
-        let applied = -self.k * twist - self.c_bit.torque(omega);
+    fn imbalance(&self, theta_bit: f64) -> f64 {
+        if self.imbalance_torque == 0.0 {
+            0.0
+        } else {
+            -self.imbalance_torque * theta_bit.sin()
+        }
+    }
+
+    /// The pads' normal force at bit angle `theta_bit` for the brake's force `force` [N].
+    #[inline]
+    fn pad_force(&self, force: f64, theta_bit: f64) -> f64 {
+        if self.brake_runout == 0.0 {
+            force
+        } else {
+            force * (1.0 + self.brake_runout * theta_bit.cos())
+        }
+    }
+
+    /// Both contact torques at bit speed `omega` and angle `theta_bit`, given the string torque
+    /// on the bit.
+    #[inline]
+    fn contact_torques(
+        &self,
+        t: f64,
+        omega: f64,
+        twist: f64,
+        theta_bit: f64,
+        u: &Inputs,
+    ) -> (f64, f64, f64) {
+        // The torque the string (and an imbalance) applies to the bit; laws with a stick phase
+        // hold against it.
+        let applied = -self.k * twist - self.c_bit.torque(omega) + self.imbalance(theta_bit);
         let tob_scale = u.friction_coefficient * u.weight_on_bit * self.bit_radius;
         // An unloaded contact whose law has no drag exerts nothing (the field set's brake at
         // every evaluation, the rig's bit-rock law at every one): no call to the law.
@@ -219,7 +260,7 @@ impl DrillString {
         } else {
             self.bit_rock.torque(omega, tob_scale, applied)
         };
-        let force = u.brake.force_at(t);
+        let force = self.pad_force(u.brake.force_at(t), theta_bit);
         let tb = if force == 0.0 && self.brake.is_free_unloaded() {
             0.0
         } else {
@@ -238,12 +279,14 @@ impl DrillString {
             x[idx::OMEGA_BIT],
             x[idx::CURRENT],
         );
-        let (tob, tb, _) = self.contact_torques(t, w2, phi, u);
+        let theta_bit = x[idx::THETA_TOP] + phi;
+        let (tob, tb, _) = self.contact_torques(t, w2, phi, theta_bit, u);
         let (tm, drive_rate) = self.drive_torque_and_rate(w1, i, u.drive_command);
         State::from([
             (tm + self.k * phi - self.c_top.torque(w1)) * self.inv.j_top,
             w2 - w1,
-            (-self.k * phi - self.c_bit.torque(w2) - tob - tb) * self.inv.j_bit,
+            (-self.k * phi - self.c_bit.torque(w2) + self.imbalance(theta_bit) - tob - tb)
+                * self.inv.j_bit,
             drive_rate,
             w1,
         ])
@@ -291,7 +334,9 @@ impl DrillString {
             x[idx::CURRENT],
         );
         let (c1, c2) = (self.c_top.coefficient(w1), self.c_bit.coefficient(w2));
-        let applied = -self.k * phi - c2 * w2;
+        // The angle terms enter the value, not the partials (`reads_the_bit_angle`).
+        let theta_bit = x[idx::THETA_TOP] + phi;
+        let applied = -self.k * phi - c2 * w2 + self.imbalance(theta_bit);
         let tob_scale = u.friction_coefficient * u.weight_on_bit * self.bit_radius;
         // As in `contact_torques`; a brake's d_scale also matters while its force ramps.
         let rock = if tob_scale == 0.0 && self.bit_rock.is_free_unloaded() {
@@ -303,7 +348,7 @@ impl DrillString {
         let pads = if brake_force == 0.0 && brake_rate == 0.0 && self.brake.is_free_unloaded() {
             Partials::default()
         } else {
-            let brake_scale = brake_force * self.brake_torque_per_newton;
+            let brake_scale = self.pad_force(brake_force, theta_bit) * self.brake_torque_per_newton;
             self.brake.partials(w2, brake_scale, applied - rock.torque)
         };
         // Chain rule through the applied torque, -k φ - c2 ω2, which the stick phases hold.
@@ -346,7 +391,9 @@ impl DrillString {
     }
 
     pub fn outputs(&self, t: f64, x: &State, u: &Inputs) -> Outputs {
-        let (tob, tb, force) = self.contact_torques(t, x[idx::OMEGA_BIT], x[idx::TWIST], u);
+        let theta_bit = x[idx::THETA_TOP] + x[idx::TWIST];
+        let (tob, tb, force) =
+            self.contact_torques(t, x[idx::OMEGA_BIT], x[idx::TWIST], theta_bit, u);
         Outputs {
             motor_torque: self.motor_torque(x, u.drive_command),
             torque_on_bit: tob,
@@ -361,7 +408,8 @@ impl DrillString {
     /// difference is the rate of change of [`Self::stored_energy`].
     pub fn power_balance(&self, t: f64, x: &State, u: &Inputs) -> (f64, f64) {
         let (w1, w2, i) = (x[idx::OMEGA_TOP], x[idx::OMEGA_BIT], x[idx::CURRENT]);
-        let (tob, tb, _) = self.contact_torques(t, w2, x[idx::TWIST], u);
+        let theta_bit = x[idx::THETA_TOP] + x[idx::TWIST];
+        let (tob, tb, _) = self.contact_torques(t, w2, x[idx::TWIST], theta_bit, u);
         // The speed-loop drive is a torque source: its input is the shaft power it delivers.
         let (input, copper) = match self.drive {
             DriveModel::DcMotor => (u.drive_command * i, self.r * i * i),
@@ -372,7 +420,8 @@ impl DrillString {
         (input, dissipated)
     }
 
-    /// Stored energy [J]: kinetic, elastic and, for the DC motor, magnetic.
+    /// Stored energy [J]: kinetic, elastic, the imbalance's potential −T cos θ2 and, for the DC
+    /// motor, magnetic.
     pub fn stored_energy(&self, x: &State) -> f64 {
         let magnetic = match self.drive {
             DriveModel::DcMotor => 0.5 * self.l * x[idx::CURRENT].powi(2),
@@ -381,6 +430,7 @@ impl DrillString {
         0.5 * self.j_top * x[idx::OMEGA_TOP].powi(2)
             + 0.5 * self.j_bit * x[idx::OMEGA_BIT].powi(2)
             + 0.5 * self.k * x[idx::TWIST].powi(2)
+            - self.imbalance_torque * (x[idx::THETA_TOP] + x[idx::TWIST]).cos()
             + magnetic
     }
 }

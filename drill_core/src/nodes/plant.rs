@@ -2,7 +2,7 @@
 //! ([`Limits`]) and how the node runs.
 
 use crate::declare_params;
-use crate::model::PlantParams;
+use crate::model::{IntegratorKind, PlantParams};
 use crate::params::{ParamSet, Range};
 use crate::safety::Limits;
 
@@ -29,5 +29,24 @@ pub fn param_set() -> ParamSet {
     let mut set = ParamSet::new(PlantParams::SPECS);
     set.extend(Limits::SPECS);
     set.extend(PlantNodeParams::SPECS);
+    set.add_check(angle_terms_fit_the_integrator);
     set
+}
+
+/// Runout and imbalance make the bit's equation read its angle, which the Rosenbrock
+/// integrators' Jacobian leaves out (its elimination relies on nothing reading the angles).
+pub fn angle_terms_fit_the_integrator(set: &ParamSet) -> Result<(), String> {
+    let p = PlantParams::from_set(set);
+    let rosenbrock = matches!(
+        p.sim_integrator,
+        IntegratorKind::Rodas3 | IntegratorKind::Rodas4
+    );
+    if rosenbrock && (p.brake_runout != 0.0 || p.bit_imbalance_torque != 0.0) {
+        return Err(format!(
+            "brake.runout {} and bit.imbalance_torque {} make the bit's equation read its angle, \
+             which sim.integrator '{}' leaves out of its Jacobian: use rk4 or dopri5",
+            p.brake_runout, p.bit_imbalance_torque, p.sim_integrator
+        ));
+    }
+    Ok(())
 }

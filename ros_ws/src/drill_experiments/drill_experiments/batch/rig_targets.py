@@ -3,7 +3,8 @@ under the 1 N brake, predicted by `drill_sim run` with params/lab_rig.yaml and
 params/lab_rig_as_built.yaml, beside what the thesis measured; the 100 and 150 rpm runs with
 the thesis's own controller (`pid_pwm`, Table 4.2) and with ours (`gain_scheduled`, the schedule
 `drill_sim tune` found on the rig with these two cases held out); then the uncontrolled 100 rpm
-run over the stated ranges of the chosen pad values (the band).
+run over the stated ranges of the chosen pad values (the band); and Table 4.6's peaks beside what
+the once-per-revolution options (disc imbalance, face runout) give.
 
 Each run is the one the issue fixes: brake at 30 s (`--brake 30:sudden:1`), 100 s, metrics
 from 40 s on the bit speed as the rig's measurement chain reports it (drill_sim's
@@ -91,27 +92,47 @@ class Prediction:
         return "not by the end" if self.recovery is None else f"{self.recovery:.1f} s"
 
 
-def command(case: Case, overrides: dict[str, float] | None = None, controller: str = "open_loop") -> list[str]:
+def command(case: Case, overrides: dict[str, float] | None = None, controller: str = "open_loop",
+            brake: str | None = BRAKE, duration: float = DURATION, metrics_from: float = METRICS_FROM) -> list[str]:
     cmd = [drill_sim(), "run"]
     for p in PARAMS:
         cmd += ["--params", p]
-    cmd += ["--controller", controller, "--setpoint", f"{case.setpoint}", "--brake", BRAKE,
-            "--duration", f"{DURATION:g}", "--metrics-from", f"{METRICS_FROM:g}"]
+    cmd += ["--controller", controller, "--setpoint", f"{case.setpoint}"]
+    if brake:
+        cmd += ["--brake", brake]
+    cmd += ["--duration", f"{duration:g}", "--metrics-from", f"{metrics_from:g}"]
     for k, v in (overrides or {}).items():
         cmd += ["-p", f"{k}={v}"]
     return cmd
 
 
-def predict(case: Case, overrides: dict[str, float] | None = None, controller: str = "open_loop") -> Prediction:
-    cmd = command(case, overrides, controller)
+def run(cmd: list[str]) -> str:
+    """drill_sim's summary (its stderr), or an error naming the command."""
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600, check=False)
     if r.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)}: exit {r.returncode}: {r.stderr.strip()[-500:]}")
-    m, s, b = MEASURED.search(r.stderr), STICK.search(r.stderr), BRAKE_RESPONSE.search(r.stderr)
+    return r.stderr
+
+
+def predict(case: Case, overrides: dict[str, float] | None = None, controller: str = "open_loop") -> Prediction:
+    cmd = command(case, overrides, controller)
+    out = run(cmd)
+    m, s, b = MEASURED.search(out), STICK.search(out), BRAKE_RESPONSE.search(out)
     if not m or not s or not b:
-        raise RuntimeError(f"{' '.join(cmd)}: no measured-speed or brake summary in its output:\n{r.stderr[-800:]}")
+        raise RuntimeError(f"{' '.join(cmd)}: no measured-speed or brake summary in its output:\n{out[-800:]}")
     return Prediction(float(m[1]), float(m[2]), float(m[3]), float(s[1]), float(b[1]),
                       None if b[2] is None else float(b[2]))
+
+
+def measured_peak(case: Case, overrides: dict[str, float], brake: str | None, duration: float,
+                  metrics_from: float) -> float:
+    """The peak of the chain-measured bit speed's spectrum [Hz]."""
+    cmd = command(case, overrides, brake=brake, duration=duration, metrics_from=metrics_from)
+    out = run(cmd)
+    m = MEASURED.search(out)
+    if not m:
+        raise RuntimeError(f"{' '.join(cmd)}: no measured-speed summary in its output:\n{out[-800:]}")
+    return float(m[2])
 
 
 def row(case: Case, p: Prediction) -> str:
@@ -182,6 +203,44 @@ def band_table() -> str:
     return "\n".join(lines)
 
 
+# Table 4.6 (L1443-1456): the peak of the bit speed's spectrum at each speed, without a brake,
+# with a sudden brake and with the linear actuator's force brake, beside rpm/60 (eq. 3.22).
+TABLE_4_6 = (  # rpm, without brake, with brake, with force brake [Hz]
+    (47, 1.32, 1.37, 1.72), (100, 2.74, 3.88, 3.97), (170, 3.88, 3.96, 4.21),
+    (216, 4.60, 4.62, 4.38), (260, 5.20, 5.25, 5.46), (340, 5.81, 5.81, 5.96),
+)
+# The options' values, chosen before any run from physical ranges: a disc imbalance m e of 10 and
+# 50 g cm on a horizontal axis (the worst case; a vertical one gives no gravity torque), T = m e g;
+# a face runout that moves the pads' force by 10 and 30 %.
+IMBALANCE = {"10 g cm": 0.00098, "50 g cm": 0.0049}
+RUNOUT = (0.1, 0.3)
+
+
+def table_4_6() -> str:
+    """Table 4.6 beside the peaks the once-per-revolution options give: the imbalance without a
+    brake (60 s, peak from 20 s), the runout under the 1 N sudden brake (section 4.12's run)."""
+    lines = ["| rpm | rpm/60 [Hz] | thesis, without brake | "
+             + " | ".join(f"imbalance {k}" for k in IMBALANCE)
+             + " | thesis, with brake / force brake | "
+             + " | ".join(f"runout {e:g}, 1 N brake" for e in RUNOUT) + " |",
+             "|" + "---|" * (4 + len(IMBALANCE) + len(RUNOUT))]
+    residuals = []
+    for rpm, free, braked, forced in TABLE_4_6:
+        case = Case(rpm, "", "")
+        imb = [measured_peak(case, {"bit.imbalance_torque": t}, None, 60.0, 20.0) for t in IMBALANCE.values()]
+        run_out = [measured_peak(case, {"brake.runout": e}, BRAKE, DURATION, METRICS_FROM) for e in RUNOUT]
+        residuals += [free - rpm / 60, braked - rpm / 60, forced - rpm / 60]
+        lines.append(f"| {rpm} | {rpm / 60:.3f} | {free:.2f} | " + " | ".join(f"{f:.3f}" for f in imb)
+                     + f" | {braked:.2f} / {forced:.2f} | " + " | ".join(f"{f:.3f}" for f in run_out) + " |")
+    lines.append("")
+    lines.append("Where the forcing shows above the encoders' one-count floor it puts our peak at rpm/60, "
+                 "or, where the brake holds the bit below its setpoint, at its new speed/60; where it does "
+                 "not (the weaker imbalance at some speeds, the 47 rpm bit that the brake stops), the peak is "
+                 f"the counts' pattern. The thesis's peaks lie {min(residuals):.2f}-{max(residuals):.2f} Hz "
+                 "above rpm/60, a residual that no option here explains.")
+    return "\n".join(lines)
+
+
 LEGEND = ("The uncontrolled rig of section 4.12 on `params/lab_rig.yaml` + `params/lab_rig_as_built.yaml`: "
           f"open loop, brake `{BRAKE}`, {DURATION:g} s, metrics from {METRICS_FROM:g} s on the "
           "chain-measured bit speed. What the values are and where they come from: "
@@ -195,13 +254,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT,
                     help=f"directory for tables.md (default {DEFAULT_OUT.relative_to(ROOT)}, which also "
                          "publishes docs/results/lab_rig.md)")
-    ap.add_argument("--no-band", action="store_true", help="only the three cases at the files' values")
+    ap.add_argument("--no-band", action="store_true",
+                    help="only the three cases at the files' values (no band, no Table 4.6)")
     a = ap.parse_args(argv)
     try:
         text = ("## Uncontrolled, at the params files' values\n\n" + centre_table()
                 + "\n\n## Controlled: the thesis's controller and ours\n\n" + controlled_table())
         if not a.no_band:
             text += "\n\n## 100 rpm over the chosen pad values' ranges\n\n" + band_table()
+            text += ("\n\n## Table 4.6: once-per-revolution forcing (`bit.imbalance_torque`, `brake.runout`)\n\n"
+                     + table_4_6())
         print(text)
         a.out.mkdir(parents=True, exist_ok=True)
         (a.out / "tables.md").write_text(text + "\n")
