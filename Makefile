@@ -177,7 +177,7 @@ keystore:
 # The graph on the current ROS_DOMAIN_ID (env.sh keeps discovery on this machine) until Ctrl-C.
 PARAMS ?= params/field.yaml
 up: setup
-	scripts/up.sh $(PARAMS) $(if $(filter 1 yes true,$(RESPAWN)),--respawn)
+	scripts/up.sh "$(PARAMS)" $(if $(filter 1 yes true,$(RESPAWN)),--respawn)
 
 # make demo is the thesis's experimental programme end to end: the batch reproductions (Fig.
 # 3.13, the five Table 3.2 scenarios) with drill_sim, then the ROS 2 graph: the rclpy scripts

@@ -210,6 +210,9 @@ def test_overrides_name_a_node_of_the_graph():
             launch.parse_overrides([bad], launch.DEFAULT_NODES)
     assert launch.ros_args("p.yaml", {"a.b": 1.5, "c": False}) == \
         ["--ros-args", "--params-file", "p.yaml", "-p", "a.b:=1.5", "-p", "c:=false"]
+    # Several files, each with its --params-file, in order.
+    assert launch.ros_args(["a.yaml", Path("b.yaml")]) == \
+        ["--ros-args", "--params-file", "a.yaml", "--params-file", "b.yaml"]
 
 
 def drill_launch(*args: str, timeout: float = 30.0) -> subprocess.CompletedProcess:
@@ -227,6 +230,19 @@ def test_drill_launch_runs_a_command_against_the_ready_graph_and_stops_it(tmp_pa
     assert out.count("shutting down") == 3
     assert "stopped; plant status 0, controller status 0, spectrum status 0" in out
     assert sorted(p.name for p in tmp_path.glob("*.log")) == ["controller.log", "plant.log", "spectrum.log"]
+
+
+def test_drill_launch_applies_repeated_params_files_in_order(tmp_path, bin_dir):
+    """The rig as built is two files; every node gets both, the overlay second, as rcl applies
+    repeated --params-file (the graph test checks the real nodes' reading of them)."""
+    r = drill_launch("--bin", str(bin_dir), "--log-dir", str(tmp_path), "--nodes", "plant,controller",
+                     "--params", "params/lab_rig.yaml", "--params", "params/lab_rig_as_built.yaml",
+                     "-p", "controller:controller.mode=open_loop", "--", "true")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "with params/lab_rig.yaml + params/lab_rig_as_built.yaml" in r.stdout, r.stdout
+    both = "--params-file params/lab_rig.yaml --params-file params/lab_rig_as_built.yaml"
+    for node in ("plant", "controller"):
+        assert both in (tmp_path / f"{node}.log").read_text(), node
 
 
 def test_drill_launch_until_sigint(tmp_path, bin_dir):

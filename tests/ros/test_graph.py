@@ -367,12 +367,14 @@ def test_every_drill_msgs_type_round_trips_between_rclpy_and_rust(graph, node):
 
 
 def test_make_up_runs_the_three_nodes_until_ctrl_c(node, tmp_path):
-    """`make up` (scripts/up.sh) starts plant, controller and spectrum; Ctrl-C ends all three."""
+    """`make up` (scripts/up.sh) starts plant, controller and spectrum, here on the rig as built's
+    two params files (each node gets both, in order); Ctrl-C ends all three."""
     import subprocess
     from sensor_msgs.msg import JointState
     from std_msgs.msg import String
     log = (tmp_path / "up.log").open("w")
-    p = subprocess.Popen(["make", "--no-print-directory", "up", "PARAMS=params/lab_rig.yaml"], cwd=ROOT,
+    p = subprocess.Popen(["make", "--no-print-directory", "up",
+                          "PARAMS=params/lab_rig.yaml params/lab_rig_as_built.yaml"], cwd=ROOT,
                          stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
     try:
         js = latest(node, JointState, JOINT_STATES)
@@ -387,6 +389,8 @@ def test_make_up_runs_the_three_nodes_until_ctrl_c(node, tmp_path):
     out = (tmp_path / "up.log").read_text()
     assert rc in (0, 2, 130, -signal.SIGINT), out  # make may die of the SIGINT itself
     assert out.count("shutting down") == 3, out
+    assert "with params/lab_rig.yaml + params/lab_rig_as_built.yaml" in out, out
+    assert "natural frequency 11.0588 Hz" in out, out  # the overlay's GJ/L string
 
 
 def test_node_name_namespace_and_topic_remaps_and_rosout(graph, node):

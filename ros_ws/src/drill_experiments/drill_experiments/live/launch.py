@@ -74,12 +74,25 @@ def _value_text(v) -> str:
     return str(v)
 
 
-def ros_args(params_file: str | Path | None = None, params: Mapping | Iterable = (),
+ParamsFiles = str | Path | Iterable[str | Path] | None
+
+
+def params_files(files: ParamsFiles) -> list[str]:
+    """One params file, several (applied in order, a later one overriding), or none."""
+    if files is None:
+        return []
+    if isinstance(files, (str, Path)):
+        return [str(files)]
+    return [str(f) for f in files]
+
+
+def ros_args(params_file: ParamsFiles = None, params: Mapping | Iterable = (),
              *extra: str) -> list[str]:
-    """`--ros-args [--params-file P] [-p NAME:=VALUE ...] EXTRA...` for one node."""
+    """`--ros-args [--params-file P ...] [-p NAME:=VALUE ...] EXTRA...` for one node; with
+    several files, each gets its `--params-file`, in order, as rcl applies them."""
     argv = ["--ros-args"]
-    if params_file is not None:
-        argv += ["--params-file", str(params_file)]
+    for f in params_files(params_file):
+        argv += ["--params-file", f]
     items = params.items() if isinstance(params, Mapping) else params
     for name, value in items:
         argv += ["-p", f"{name}:={_value_text(value)}"]
@@ -205,12 +218,12 @@ class Graph:
             self._event("start", node, run, f"{name} started (pid {run.pid}): {self._cmdline(node)}")
             return run.popen
 
-    def start_node(self, role: str, params_file: str | Path | None = None,
+    def start_node(self, role: str, params_file: ParamsFiles = None,
                    params: Mapping | Iterable = (), *, name: str | None = None,
                    record_dir: str | Path | None = None, topics: Iterable[str] = (),
                    extra_ros_args: Iterable[str] = (), respawn: bool | None = None) -> subprocess.Popen:
         """Starts a node of the graph by role (plant, controller, spectrum, recorder) with its
-        params file and `-p` overrides; the recorder needs `record_dir` (and takes `topics`,
+        params files and `-p` overrides; the recorder needs `record_dir` (and takes `topics`,
         default every drill stream)."""
         if role not in ROLES:
             raise GraphError(f"unknown node {role!r} (one of {', '.join(ROLES)})")
@@ -466,9 +479,11 @@ def parse_args(argv=None) -> argparse.Namespace:
                     "that exits is logged; with --respawn it is started again, the others keep running. "
                     "With a COMMAND after `--`, runs it once the graph is ready and stops the graph when "
                     "it ends (exit status: the command's).",
-        epilog="example: drill_launch --params params/lab_rig.yaml --respawn -p plant:node.real_time_factor=5")
-    ap.add_argument("--params", type=Path, default=DEFAULT_PARAMS,
-                    help="ROS 2 parameters file for every node (default: %(default)s)")
+        epilog="examples: drill_launch --params params/lab_rig.yaml --respawn -p plant:node.real_time_factor=5; "
+               "the rig as built: drill_launch --params params/lab_rig.yaml --params params/lab_rig_as_built.yaml")
+    ap.add_argument("--params", type=Path, action="append", metavar="FILE",
+                    help="ROS 2 parameters file for every node; repeat it to apply several in order, a "
+                         f"later one overriding (default: {DEFAULT_PARAMS.relative_to(ROOT)})")
     ap.add_argument("--nodes", default=",".join(DEFAULT_NODES),
                     help="comma-separated nodes to start, of plant, controller, spectrum (default: %(default)s)")
     ap.add_argument("--record", type=Path, metavar="DIR",
@@ -496,8 +511,10 @@ def parse_args(argv=None) -> argparse.Namespace:
         ap.error(f"--nodes: {', '.join(bad) or 'none'}: choose from {', '.join(DEFAULT_NODES)}")
     if a.record is not None:
         a.node_list.append("recorder")
-    if not a.params.is_file():
-        ap.error(f"--params: no parameters file {a.params}")
+    a.params = a.params or [DEFAULT_PARAMS]
+    missing = [str(f) for f in a.params if not f.is_file()]
+    if missing:
+        ap.error(f"--params: no parameters file {', '.join(missing)}")
     if a.record is not None and a.record.exists():
         ap.error(f"--record: {a.record} exists (drill_bag writes a new folder)")
     if a.command and a.command[0] == "--":
@@ -526,7 +543,7 @@ def main(argv=None) -> int:
             sys.stdout.flush()
 
     logdir = a.log_dir or default_log_dir()
-    say(f"{', '.join(a.node_list)} with {a.params} on ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}, "
+    say(f"{', '.join(a.node_list)} with {' + '.join(map(str, a.params))} on ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}, "
         f"discovery {os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')}; respawn "
         f"{'on' if a.respawn else 'off'}; logs in {logdir}; Ctrl-C stops them")
     g = Graph(logdir, a.log_prefix, bin_dir=a.bin, respawn=a.respawn, respawn_delay=a.respawn_delay,
