@@ -86,11 +86,12 @@ pub struct RigArgs {
         value_name = "LIST"
     )]
     pub kp: Vec<f64>,
-    /// Speed-loop rig: candidate integral gains [1/s].
+    /// Speed-loop rig: candidate integral gains [1/s]. No 0 by default: where the schedule's
+    /// ki is 0, the integral that other breakpoints built up during a dip stays as an offset.
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "0,0.01,0.03,0.1,0.3",
+        default_value = "0.01,0.03,0.1,0.3",
         value_name = "LIST"
     )]
     pub ki: Vec<f64>,
