@@ -97,6 +97,7 @@ drill_controller:
     controller.mode: gain_scheduled
     # 0 = no extra limit: the gain schedule ramps its start-up at startup.ramp_rate already.
     limits.setpoint_rate: 0.0
+    setpoint.filter_time_constant: 0.0  # no setpoint filter
     drive.current_time_constant: 0.005
     observer.pole_scale: 3.0
     pid_bit.derivative_filter: 20.0

@@ -131,6 +131,38 @@ impl Butterworth2 {
     }
 }
 
+/// The setpoint filter of `setpoint.filter_time_constant`: each period the output moves
+/// dt/τ of the way to the target (all of it where dt ≥ τ), starting from the measured speed
+/// as the rate limit does. τ = 0 passes the target through untouched.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SetpointFilter {
+    pub time_constant: f64,
+    value: Option<f64>,
+}
+
+impl SetpointFilter {
+    pub fn new(time_constant: f64) -> Self {
+        Self {
+            time_constant,
+            value: None,
+        }
+    }
+
+    pub fn reset(&mut self) {
+        self.value = None;
+    }
+
+    pub fn step(&mut self, target: f64, from: f64, dt: f64) -> f64 {
+        if self.time_constant <= 0.0 {
+            return target;
+        }
+        let v = self.value.unwrap_or(from);
+        let next = v + (target - v) * (dt / self.time_constant).min(1.0);
+        self.value = Some(next);
+        next
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -169,5 +201,17 @@ mod tests {
             assert!((l + h - x).abs() < 1e-12);
         }
         assert!((lp.value() - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_setpoint_filter_moves_dt_over_tau_of_the_way_or_passes_through() {
+        let mut off = SetpointFilter::new(0.0);
+        assert_eq!(off.step(4.0, 0.0, 0.01), 4.0);
+        // From the measured speed, dt/τ of the remaining error per period (MAIN.m line 103).
+        let mut f = SetpointFilter::new(1.0);
+        assert_eq!(f.step(4.0, 0.0, 0.01), 0.04);
+        assert_eq!(f.step(4.0, 3.0, 0.01), 0.04 + (4.0 - 0.04) * 0.01);
+        f.reset();
+        assert_eq!(f.step(4.0, 2.0, 2.0), 4.0, "dt beyond tau: at once");
     }
 }

@@ -162,6 +162,7 @@ pub struct ControlStack {
     wob: Option<WobRegulator>,
     kt: f64,
     setpoint: SlewLimiter,
+    setpoint_filter: filters::SetpointFilter,
 }
 
 impl ControlStack {
@@ -179,6 +180,7 @@ impl ControlStack {
             wob: wob_on.then(|| WobRegulator::new(p.wob_regulation.config(plant.max_torque))),
             kt: plant.kt,
             setpoint: SlewLimiter::new(p.setpoint_rate),
+            setpoint_filter: filters::SetpointFilter::new(p.setpoint_time_constant),
         }
     }
 
@@ -214,6 +216,7 @@ impl ControlStack {
         }
         self.use_observer = fresh.use_observer;
         self.setpoint.rate = p.setpoint_rate;
+        self.setpoint_filter.time_constant = p.setpoint_time_constant;
         self.drive = fresh.drive;
         // The WOB regulator keeps its filter state unless it was switched on or off.
         match (&mut self.wob, fresh.wob) {
@@ -226,6 +229,7 @@ impl ControlStack {
     pub fn reset(&mut self) {
         self.controller.reset();
         self.setpoint.reset();
+        self.setpoint_filter.reset();
         self.observer.reset();
         if let Some(w) = self.wob.as_mut() {
             w.reset();
@@ -249,6 +253,7 @@ impl ControlStack {
             torque_on_bit: tob,
         };
         let setpoint = self.setpoint.step(setpoint, s.omega_top, dt);
+        let setpoint = self.setpoint_filter.step(setpoint, s.omega_top, dt);
         let cmd = self.controller.update(&m, setpoint, dt);
         let torque_command = match cmd {
             Command::Torque(t) => Some(self.drive.limit(t)),

@@ -224,6 +224,8 @@ declare_params! {
         bit_speed_source: BitSpeedSource = "controller.bit_speed_source", default BitSpeedSource::Measured, unit "-", range Range::OneOf(BitSpeedSource::NAMES);
         /// Largest rate of change of the setpoint any controller acts on (0 = no limit); the gain schedule's start-up ramp is slower still.
         setpoint_rate: f64 = "limits.setpoint_rate", default 0.0, unit "rad/s^2", range GAIN;
+        /// Time constant tau of a first-order filter on the setpoint every controller acts on, after the rate limit: each period the filtered setpoint moves dt/tau of the way (0 = no filter). Aarsnes & Shor's top drive filters its setpoint so, with 1 s (their MAIN.m line 103).
+        setpoint_time_constant: f64 = "setpoint.filter_time_constant", default 0.0, unit "s", range GAIN;
         /// Setpoint ramp rate for a smooth start-up (0 = step).
         startup_ramp_rate: f64 = "startup.ramp_rate", default 0.5, unit "rad/s^2", range GAIN;
         /// Characteristic torsional impedance Z of the string for the baselines; 0 = sqrt(k J2) from the model.
