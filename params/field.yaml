@@ -65,6 +65,26 @@ drill_plant:
     sim.dt: 0.001                    # [s] 1 kHz; the fastest plant pole is ~1/(7 ms)
     sim.rel_tol: 1.0e-8
     sim.abs_tol: 1.0e-10
+    # The thesis's two-DOF string. The distributed.* values below are the declarations' (the
+    # source's Well B at MAIN.m's settings, see params/aarsnes_shor_well_b.yaml) and take effect
+    # only with string.model distributed (which needs drive.kind torque_source).
+    string.model: two_dof
+    distributed.section_length: [2270.0, 230.0]
+    distributed.section_area: [0.004976159663905091, 0.02286618845760419]
+    distributed.section_polar_moment: [2.2769446378550664e-05, 0.00014981927743832943]
+    distributed.section_shear_modulus: [61.0e9, 67.0e9]
+    distributed.section_density: [7850.0, 7850.0]
+    distributed.section_contact_radius: [0.0732645, 0.09712894106067624]
+    distributed.survey_md: [0.0, 500.0, 1600.0, 4000.0]
+    distributed.survey_inclination: [0.0, 0.0, 1.0471975511965976, 1.0471975511965976]
+    distributed.wall_friction: 0.3
+    distributed.wall_kinetic_ratio: 0.65
+    distributed.wall_speed_threshold: 1.5
+    distributed.fluid_density: 0.0
+    distributed.damping_rate: 0.08333333333333334
+    distributed.cells: 1000
+    distributed.courant: 0.99
+    distributed.bit: off_bottom
     # Machine limits (not in the thesis; set them to your rig's). The string torque limit is
     # chosen at twice the top drive's 12 474 N m, so only the string's own dynamics could reach
     # it; Fig. 3.13's open-loop stick-slip peaks at 6.5 kN m and runs untripped. A real

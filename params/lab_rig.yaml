@@ -74,6 +74,26 @@ drill_plant:
     sim.dt: 0.0001                   # [s] 10 kHz: the 22 Hz torsional mode and L/R = 0.26 ms
     sim.rel_tol: 1.0e-8
     sim.abs_tol: 1.0e-10
+    # The thesis's two-DOF string. The distributed.* values below are the declarations' (the
+    # source's Well B at MAIN.m's settings, see params/aarsnes_shor_well_b.yaml) and take effect
+    # only with string.model distributed (which needs drive.kind torque_source).
+    string.model: two_dof
+    distributed.section_length: [2270.0, 230.0]
+    distributed.section_area: [0.004976159663905091, 0.02286618845760419]
+    distributed.section_polar_moment: [2.2769446378550664e-05, 0.00014981927743832943]
+    distributed.section_shear_modulus: [61.0e9, 67.0e9]
+    distributed.section_density: [7850.0, 7850.0]
+    distributed.section_contact_radius: [0.0732645, 0.09712894106067624]
+    distributed.survey_md: [0.0, 500.0, 1600.0, 4000.0]
+    distributed.survey_inclination: [0.0, 0.0, 1.0471975511965976, 1.0471975511965976]
+    distributed.wall_friction: 0.3
+    distributed.wall_kinetic_ratio: 0.65
+    distributed.wall_speed_threshold: 1.5
+    distributed.fluid_density: 0.0
+    distributed.damping_rate: 0.08333333333333334
+    distributed.cells: 1000
+    distributed.courant: 0.99
+    distributed.bit: off_bottom
     # Machine limits (not in the thesis). The string's shear yield: tau = Rp0.2/sqrt(3) (von
     # Mises) with the 190 MPa minimum proof stress of EN 10088-3 1.4305 (AISI 303) bar, times
     # pi d^3/16 for d = 6 mm: 110 MPa x 4.24e-8 m^3 = 4.6 N m, forty times what the motor can

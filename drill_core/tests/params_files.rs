@@ -19,6 +19,7 @@ fn load(file: &str) -> PlantParams {
     let entries = read_entries(&path).unwrap();
     for spec in PlantParams::SPECS
         .iter()
+        .chain(drill_core::model::StringParams::SPECS)
         .chain(drill_core::safety::Limits::SPECS)
         .chain(ControllerParams::specs())
     {
@@ -28,6 +29,12 @@ fn load(file: &str) -> PlantParams {
             spec.name
         );
     }
+    // Both shipped two-DOF files run the thesis's string.
+    assert_eq!(
+        drill_core::model::StringParams::from_set(&set).model,
+        drill_core::model::StringModel::TwoDof,
+        "{file}"
+    );
     PlantParams::from_set(&set)
 }
 

@@ -24,7 +24,7 @@ use super::node::{RosNode, StartError};
 use super::qos;
 use super::topics;
 use drill_core::model::{BrakeCommand, PlantParams};
-use drill_core::nodes::plant::{param_set, PlantNodeParams, NODE_NAME, READ_ONLY};
+use drill_core::nodes::plant::{node_can_run, param_set, PlantNodeParams, NODE_NAME, READ_ONLY};
 use drill_core::safety::{check_wob, Limits, Protection, Supervisor};
 use drill_core::sim::live::{LivePlant, Snapshot};
 use drill_msgs::builtin_interfaces::msg::Time;
@@ -223,6 +223,7 @@ fn on_voltage(n: &RosNode, io: &Io, sup: &mut Supervisor, commanded: &mut f64, t
 /// Runs the node until SIGINT/SIGTERM. Returns the process exit code.
 pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     let mut n = RosNode::start(NODE_NAME, argv, param_set(), READ_ONLY)?;
+    node_can_run(&n.params).map_err(StartError)?;
     let mut p = PlantParams::from_set(&n.params);
     let mut np = PlantNodeParams::from_set(&n.params);
     let io = open(&mut n, np.publish_clock)?;

@@ -31,14 +31,16 @@ param_enum! {
 
 impl ControllerMode {
     /// Whether this controller can command `drive`: torque commands go through the DC drive's
-    /// current loop, PWM counts are a speed-loop drive's setpoint, and the open loop and the gain
-    /// schedule (torque on one, a speed reference on the other) command either.
+    /// current loop or are a torque source's torque, PWM counts are a speed-loop drive's
+    /// setpoint, the open loop's voltage fits the DC motor and the speed loop, and the gain
+    /// schedule (torque, or a speed reference on a speed loop) commands any.
     pub fn fits(self, drive: crate::model::DriveKind) -> Result<(), String> {
         use crate::model::DriveKind;
         let ok = match self {
-            ControllerMode::OpenLoop | ControllerMode::GainScheduled => true,
+            ControllerMode::GainScheduled => true,
+            ControllerMode::OpenLoop => drive != DriveKind::TorqueSource,
             ControllerMode::PidPwm => drive == DriveKind::SpeedLoop,
-            _ => drive == DriveKind::DcMotor,
+            _ => drive != DriveKind::SpeedLoop,
         };
         if ok {
             Ok(())
@@ -49,6 +51,7 @@ impl ControllerMode {
                 drive.name(),
                 match self {
                     ControllerMode::PidPwm => "pid_pwm sends a speed-loop drive's setpoint (use open_loop or a torque controller on dc_motor)",
+                    ControllerMode::OpenLoop => "open_loop sends an armature voltage, and a torque source takes torque commands (use a torque controller)",
                     _ => "torque controllers need the DC drive's current loop (on speed_loop use open_loop, gain_scheduled or pid_pwm)",
                 }
             ))

@@ -8,12 +8,17 @@
 //!   The command is that setpoint voltage V_in; the drive's PI on motor-shaft speed gives the
 //!   torque, clamped at the smaller of the motor's maximum torque and kt × its current limit.
 //!   The drive state is the PI's integral term [N m].
+//! - `drive.kind: torque_source`: the top drive as Aarsnes & Shor model it, a motor whose torque
+//!   is the controller's torque command, acting on the top drive's inertia. Only the
+//!   distributed string has it (`string.model: distributed`); the two-DOF plant refuses it.
 
 crate::param_enum! {
     /// What `drive.kind` names.
     pub enum DriveKind {
         DcMotor = "dc_motor",
         SpeedLoop = "speed_loop",
+        /// The controller's torque command is the motor torque (distributed string only).
+        TorqueSource = "torque_source",
     }
 }
 

@@ -51,7 +51,7 @@ declare_params! {
         motor_inductance: f64 = "motor.inductance", default 1.089e-7, unit "H", range POSITIVE;
         /// Largest torque the motor may deliver; controllers saturate to it.
         motor_max_torque: f64 = "motor.max_torque", default 12474.0, unit "N m", range POSITIVE;
-        /// The drive: dc_motor (the command is the armature voltage) or speed_loop (the command is the setpoint voltage V_in of a drive with its own PI speed loop, as the rig's BL58 EB).
+        /// The drive: dc_motor (the command is the armature voltage), speed_loop (the command is the setpoint voltage V_in of a drive with its own PI speed loop, as the rig's BL58 EB) or torque_source (the controller's torque command is the motor torque on top_drive.inertia; string.model distributed only).
         drive_kind: DriveKind = "drive.kind", default DriveKind::DcMotor, unit "-", range Range::OneOf(DriveKind::NAMES);
         /// speed_loop: speed reference per volt of V_in.
         drive_speed_per_volt: f64 = "drive.speed_per_volt", default 104.72, unit "rad/s/V", range POSITIVE;

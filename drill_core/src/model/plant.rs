@@ -152,6 +152,11 @@ impl DrillString {
             max_torque: p.motor_max_torque,
             drive: match p.drive_kind {
                 DriveKind::DcMotor => DriveModel::DcMotor,
+                // The two-DOF plant has no torque source (string_model_is_consistent refuses the
+                // pair). A distributed plant builds this string only as its controllers' view
+                // (torque limit, kt, inertias), where the DC drive's current loop turns each
+                // torque command into a voltage that nothing applies.
+                DriveKind::TorqueSource => DriveModel::DcMotor,
                 DriveKind::SpeedLoop => DriveModel::SpeedLoop(SpeedLoopDrive {
                     speed_per_volt: p.drive_speed_per_volt,
                     kp: p.drive_speed_kp,

@@ -2,7 +2,7 @@
 //! ([`Limits`]) and how the node runs.
 
 use crate::declare_params;
-use crate::model::PlantParams;
+use crate::model::{string_model_is_consistent, PlantParams, StringModel, StringParams};
 use crate::params::{ParamSet, Range};
 use crate::safety::Limits;
 
@@ -22,12 +22,62 @@ declare_params! {
     }
 }
 
-/// Parameters that cannot change while the node runs: the step and the integrator.
-pub const READ_ONLY: &[&str] = &["sim.dt", "sim.integrator"];
+/// Parameters that cannot change while the node runs: the step, the integrator and the
+/// string model.
+pub const READ_ONLY: &[&str] = &["sim.dt", "sim.integrator", "string.model", "drive.kind"];
 
 pub fn param_set() -> ParamSet {
     let mut set = ParamSet::new(PlantParams::SPECS);
+    set.extend(StringParams::SPECS);
     set.extend(Limits::SPECS);
     set.extend(PlantNodeParams::SPECS);
+    set.add_check(string_model_is_consistent);
     set
+}
+
+/// What the plant node cannot run, refused at its start: it integrates the two-DOF string
+/// only, so a distributed string (which `drill_sim run` runs) would otherwise be replaced by
+/// the two-DOF one without a word.
+pub fn node_can_run(set: &ParamSet) -> Result<(), String> {
+    match StringParams::from_set(set).model {
+        StringModel::TwoDof => Ok(()),
+        StringModel::Distributed => Err(format!(
+            "string.model 'distributed': {NODE_NAME} runs the two-DOF string only; run the \
+             distributed string with `drill_sim run --params FILE`"
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Value;
+
+    #[test]
+    fn the_node_refuses_a_distributed_string_it_cannot_run() {
+        let mut set = param_set();
+        assert_eq!(node_can_run(&set), Ok(()));
+        set.set_many(&[
+            ("string.model".into(), Value::Str("distributed".into())),
+            ("drive.kind".into(), Value::Str("torque_source".into())),
+        ])
+        .unwrap();
+        let e = node_can_run(&set).unwrap_err();
+        assert!(
+            e.contains("string.model") && e.contains("drill_sim run"),
+            "{e}"
+        );
+        // Each half alone breaks the cross-check, named.
+        let mut set = param_set();
+        let e = set
+            .set("drive.kind", Value::Str("torque_source".into()))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("string.model 'distributed'"), "{e}");
+        let e = set
+            .set("string.model", Value::Str("distributed".into()))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("drive.kind 'torque_source'"), "{e}");
+    }
 }
