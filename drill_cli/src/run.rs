@@ -5,11 +5,14 @@ use crate::error::CliError;
 use crate::model;
 use crate::validators::{finite, non_negative, positive};
 use clap::Args;
+use drill_core::control::ControlStack;
+use drill_core::model::StringModel;
 use drill_core::model::{BrakeCommand, DrillString, PlantParams};
 use drill_core::params::Value;
 use drill_core::sim::map::STICK_THRESHOLD;
 use drill_core::sim::{
-    brake_response, measured_oscillation, simulate, window_metrics, write_csv, RunSpec, Sample,
+    brake_response, measured_oscillation, simulate, simulate_distributed, window_metrics,
+    write_csv, DistributedPlant, Run, RunSpec, Sample, SimError,
 };
 use std::fs::File;
 use std::io::{self, BufWriter};
@@ -110,7 +113,16 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     let integ = a.integrator.map(|i| Value::Str(i.name().into()));
     model.set_opt("--integrator", "sim.integrator", integ)?;
     let p: PlantParams = model.plant_params();
-    let (plant, mut ctrl) = model.build();
+    let (plant, mut ctrl) = match model.string_params().model {
+        StringModel::TwoDof => {
+            let (plant, ctrl) = model.build();
+            (Plant::TwoDof(plant), ctrl)
+        }
+        StringModel::Distributed => {
+            let (plant, ctrl) = model.build_distributed()?;
+            (Plant::Distributed(plant), ctrl)
+        }
+    };
     if a.duration < p.sim_dt {
         return Err(CliError::Usage(format!(
             "--duration {} s is shorter than one period ({} s)",
@@ -126,12 +138,12 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
         .collect::<Result<Vec<_>, _>>()?;
     spec.record_every = a.record_every as usize;
     let started = std::time::Instant::now();
-    let run = simulate(&plant, &mut ctrl, &spec)?;
+    let run = plant.simulate(&mut ctrl, &spec)?;
     let wall = started.elapsed().as_secs_f64();
     let mut fastest = wall;
     for k in 2..=a.repeat {
         let started = std::time::Instant::now();
-        let again = simulate(&plant, &mut ctrl, &spec)?;
+        let again = plant.simulate(&mut ctrl, &spec)?;
         fastest = fastest.min(started.elapsed().as_secs_f64());
         if !same_samples(&again.samples, &run.samples) {
             return Err(CliError::Io(format!(
@@ -156,21 +168,63 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     let from = a
         .metrics_from
         .unwrap_or_else(|| a.load_at.map_or(20.0, |t| t + 10.0));
-    let summary = summarize(&plant, &spec, &samples, from);
-    eprintln!(
-        "drill_sim: {} controller, setpoint {} rad/s, mu {}, load {}, {} s simulated in {:.3} s wall ({:.0}x real time)",
-        ctrl.controller_name(),
-        spec.setpoint,
-        spec.friction_coefficient,
-        a.load_at.map_or("none".to_string(), |t| format!("at {t} s ({} N)", spec.weight_on_bit)),
-        spec.duration,
-        wall,
-        spec.duration / wall.max(1e-9)
-    );
-    eprintln!(
-        "linear natural frequency sqrt(k(J1+J2)/(J1 J2))/2pi = {:.4} Hz",
-        plant.natural_frequency_hz()
-    );
+    let steady = match &plant {
+        Plant::TwoDof(plant) => {
+            let loaded = spec.load_at.is_some_and(|t| t <= from);
+            Some(plant.steady_string_torque(
+                spec.setpoint,
+                if loaded { spec.weight_on_bit } else { 0.0 },
+                spec.friction_coefficient,
+            ))
+        }
+        Plant::Distributed(_) => None,
+    };
+    let summary = summarize(steady, &spec, &samples, from);
+    let real_time = spec.duration / wall.max(1e-9);
+    match &plant {
+        Plant::TwoDof(plant) => {
+            eprintln!(
+                "drill_sim: {} controller, setpoint {} rad/s, mu {}, load {}, {} s simulated in {:.3} s wall ({:.0}x real time)",
+                ctrl.controller_name(),
+                spec.setpoint,
+                spec.friction_coefficient,
+                a.load_at.map_or("none".to_string(), |t| format!("at {t} s ({} N)", spec.weight_on_bit)),
+                spec.duration,
+                wall,
+                real_time
+            );
+            eprintln!(
+                "linear natural frequency sqrt(k(J1+J2)/(J1 J2))/2pi = {:.4} Hz",
+                plant.natural_frequency_hz()
+            );
+        }
+        Plant::Distributed(d) => {
+            let (n, sub) = d.substeps(spec.dt)?;
+            let cfg = d.string.config();
+            eprintln!(
+                "drill_sim: {} controller on the distributed string, setpoint {} rad/s, wall mu {}, {}, \
+                 {} s simulated in {:.3} s wall ({:.0}x real time)",
+                ctrl.controller_name(),
+                spec.setpoint,
+                cfg.wall_friction.static_coefficient,
+                d.bit,
+                spec.duration,
+                wall,
+                real_time
+            );
+            eprintln!(
+                "distributed string: {} m, {} cells (per section {:?}), sub-step {:.6} s = {n} per {} s period \
+                 (CFL limit {:.6} s at Courant {})",
+                cfg.length(),
+                d.string.cell_count(),
+                d.string.section_cells(),
+                sub,
+                spec.dt,
+                d.string.max_substep(),
+                cfg.courant
+            );
+        }
+    }
     if let Some(st) = run.integrator_stats {
         eprintln!(
             "{} (rtol {}, atol {}): {} steps accepted, {} rejected, {} evaluations, {} Jacobians",
@@ -198,6 +252,27 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// The plant a run drives: the two-DOF string or the distributed one.
+enum Plant {
+    TwoDof(DrillString),
+    Distributed(DistributedPlant),
+}
+
+impl Plant {
+    fn simulate(&self, ctrl: &mut ControlStack, spec: &RunSpec) -> Result<Run, CliError> {
+        match self {
+            Plant::TwoDof(plant) => Ok(simulate(plant, ctrl, spec)?),
+            // What the distributed string cannot take from the flags is a usage error.
+            Plant::Distributed(plant) => {
+                simulate_distributed(plant, ctrl, spec).map_err(|e| match e {
+                    SimError::Unsupported(m) => CliError::Usage(m),
+                    e => e.into(),
+                })
+            }
+        }
+    }
+}
+
 /// Bit for bit: a voltage-commanding controller records its torque command as NaN, which `==`
 /// would never call equal.
 fn same_samples(a: &[Sample], b: &[Sample]) -> bool {
@@ -206,21 +281,19 @@ fn same_samples(a: &[Sample], b: &[Sample]) -> bool {
 
 /// The metrics of peers.md over the samples at and after `from`: the window metrics of the
 /// maps and scenarios, with their stick threshold.
-fn summarize(plant: &DrillString, spec: &RunSpec, samples: &[Sample], from: f64) -> String {
+/// `steady` is the two-DOF string's steady drilling torque; the distributed string has none
+/// in closed form here.
+fn summarize(steady: Option<f64>, spec: &RunSpec, samples: &[Sample], from: f64) -> String {
     let Some(m) = window_metrics(samples, from, f64::INFINITY, STICK_THRESHOLD) else {
         return format!(
             "metrics: window from {from} s is empty (run longer or pass --metrics-from)"
         );
     };
     let peak_torque = m.max_string_torque;
-    let loaded = spec.load_at.is_some_and(|t| t <= from);
-    let steady = plant.steady_string_torque(
-        spec.setpoint,
-        if loaded { spec.weight_on_bit } else { 0.0 },
-        spec.friction_coefficient,
-    );
     // The steady drilling torque is defined for bit-rock load alone; a brake changes it.
-    let torque_line = if steady > 1e-9 && spec.brake_events.is_empty() {
+    let torque_line = if let Some(steady) =
+        steady.filter(|&s| s > 1e-9 && spec.brake_events.is_empty())
+    {
         format!(
             "peak |string torque| {peak_torque:.4} N m = {:.2}x the steady drilling torque {steady:.4} N m",
             peak_torque / steady

@@ -3,8 +3,9 @@
 
 use super::{controller, plant};
 use crate::control::{ControlStack, ControllerParams};
-use crate::model::{DrillString, PlantParams};
+use crate::model::{DrillString, PlantParams, StringParams};
 use crate::params::{apply_file, parse_value, ParamError, ParamSet, ParamsFileError, Value};
+use crate::sim::DistributedPlant;
 use std::path::Path;
 use thiserror::Error;
 
@@ -117,6 +118,19 @@ impl Model {
 
     pub fn controller_params(&self) -> ControllerParams {
         ControllerParams::from_set(&self.controller)
+    }
+
+    pub fn string_params(&self) -> StringParams {
+        StringParams::from_set(&self.plant)
+    }
+
+    /// The distributed string (`string.model: distributed`) and a fresh control loop for it,
+    /// built against the string's two-DOF view as [`Model::build`] builds it.
+    pub fn build_distributed(&self) -> Result<(DistributedPlant, ControlStack), ModelError> {
+        let plant = DistributedPlant::new(&self.plant_params(), &self.string_params())
+            .map_err(ModelError::Param)?;
+        let stack = ControlStack::new(&self.controller_params(), &plant.controller_view);
+        Ok((plant, stack))
     }
 
     /// The plant model and a fresh control loop for it.

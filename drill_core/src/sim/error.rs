@@ -1,6 +1,7 @@
 //! Why a simulation stopped.
 
 use crate::integrate::{Dopri5Error, RosenbrockError};
+use crate::model::distributed::DistributedError;
 use thiserror::Error;
 
 #[derive(Debug, Error)]
@@ -13,4 +14,9 @@ pub enum SimError {
     Diverged(f64),
     #[error("brake command at t = {t} s refused: {reason}")]
     Brake { t: f64, reason: String },
+    #[error("distributed string: {0}")]
+    Distributed(#[from] DistributedError),
+    /// A run the plant cannot make as asked; the message says what to change.
+    #[error("{0}")]
+    Unsupported(String),
 }

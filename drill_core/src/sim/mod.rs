@@ -1,6 +1,7 @@
 //! Batch simulation: a digital controller in closed loop with the plant, recorded at every
 //! control period. No DDS here.
 
+mod distributed_run;
 mod error;
 pub mod live;
 pub mod map;
@@ -14,6 +15,7 @@ mod stepper;
 pub mod sweep;
 pub mod tune;
 
+pub use distributed_run::{simulate_distributed, DistributedPlant};
 pub use map::{
     compute_map, window_metrics, Cell, MapConfig, MapGrid, Metrics, Start, StickSlipRule,
 };

@@ -1,0 +1,179 @@
+//! `params/aarsnes_shor_well_b.yaml` through the path `drill_sim run` takes (Model, RunSpec,
+//! simulate_distributed): the file is the source's Well B, and the wired run is the stick-slip
+//! the core gives for it directly (drill_core/tests/distributed.rs), period and stick phases.
+
+use drill_core::model::distributed::{
+    aarsnes_shor_well_b, BitBoundary, DistributedString, TopBoundary, TopDrivePi, WellBCase,
+};
+use drill_core::model::{DriveKind, StringModel};
+use drill_core::nodes::Model;
+use drill_core::sim::{simulate_distributed, RunSpec};
+use std::path::PathBuf;
+
+fn well_b_file() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../params/aarsnes_shor_well_b.yaml")
+}
+
+/// Times at which `trace` (t, v) crosses `level` upwards after `after`, interpolated.
+fn up_crossings(trace: &[(f64, f64)], level: f64, after: f64) -> Vec<f64> {
+    trace
+        .windows(2)
+        .filter(|w| w[0].1 < level && w[1].1 >= level)
+        .map(|w| w[0].0 + (level - w[0].1) / (w[1].1 - w[0].1) * (w[1].0 - w[0].0))
+        .filter(|&t| t > after)
+        .collect()
+}
+
+fn mean_period(onsets: &[f64]) -> f64 {
+    (onsets[onsets.len() - 1] - onsets[0]) / (onsets.len() - 1) as f64
+}
+
+/// The core's own Well B run (the loop of drill_core/tests/distributed.rs): its slip onsets.
+fn core_onsets() -> Vec<f64> {
+    let case = WellBCase::MAIN;
+    let mut s =
+        DistributedString::new(aarsnes_shor_well_b(2500.0, 0.3, 0.65, 1.5).unwrap()).unwrap();
+    let mut pi = TopDrivePi::aarsnes_shor();
+    let mut trace = Vec::new();
+    while s.time() < case.duration - 1e-9 {
+        let tm = pi.torque(case.setpoint, s.top_drive_speed(), case.dt);
+        s.step(
+            TopBoundary::MotorTorque(tm),
+            BitBoundary::OffBottom,
+            case.dt,
+        )
+        .unwrap();
+        trace.push((s.time(), s.bit_speed()));
+    }
+    up_crossings(&trace, case.setpoint, 10.0)
+}
+
+#[test]
+fn the_file_is_the_source_well_b() {
+    let model = Model::load_files(&[well_b_file()], &[], "--param").unwrap();
+    let s = model.string_params();
+    let p = model.plant_params();
+    assert_eq!(s.model, StringModel::Distributed);
+    assert_eq!(p.drive_kind, DriveKind::TorqueSource);
+    assert_eq!((p.sim_dt, p.top_drive_inertia), (0.01, 2900.0));
+    let built = s.distributed_config(p.top_drive_inertia).unwrap();
+    let well = aarsnes_shor_well_b(2500.0, 0.3, 0.65, 1.5).unwrap();
+    assert_eq!(built.sections.len(), well.sections.len());
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs();
+    for (a, b) in built.sections.iter().zip(&well.sections) {
+        for (x, y) in [
+            (a.length, b.length),
+            (a.area, b.area),
+            (a.polar_moment, b.polar_moment),
+            (a.shear_modulus, b.shear_modulus),
+            (a.density, b.density),
+            (a.contact_radius, b.contact_radius),
+        ] {
+            assert!(close(x, y), "{a:?} vs {b:?}");
+        }
+    }
+    assert_eq!(built.survey, well.survey);
+    assert_eq!(built.wall_friction, well.wall_friction);
+    assert!(close(built.damping_rate, well.damping_rate));
+    assert_eq!(
+        (built.cells, built.courant, built.fluid_density),
+        (well.cells, well.courant, well.fluid_density)
+    );
+    let c = model.controller_params();
+    assert_eq!(
+        (c.pid_motor.kp, c.pid_motor.ki, c.pid_motor.kd),
+        (38e3, 100e3, 0.0)
+    );
+    assert_eq!(c.setpoint_time_constant, 1.0);
+}
+
+#[test]
+fn the_wired_run_sticks_and_slips_at_the_core_period() {
+    let model = Model::load_files(&[well_b_file()], &[], "--param").unwrap();
+    let (plant, mut ctrl) = model.build_distributed().unwrap();
+    assert_eq!(ctrl.controller_name(), "pid_motor");
+    let spec = RunSpec::new(&model.plant_params(), 4.18879, 60.0);
+    let run = simulate_distributed(&plant, &mut ctrl, &spec).unwrap();
+    let s = &run.samples;
+    assert_eq!(s.len(), 6001, "0..60 s at 10 ms inclusive");
+    let trace: Vec<(f64, f64)> = s.iter().map(|x| (x.t, x.omega_bit)).collect();
+    let onsets = up_crossings(&trace, spec.setpoint, 10.0);
+    assert!(onsets.len() >= 4, "slip onsets after 10 s: {onsets:?}");
+    // Each cycle has a stick phase: the bit at exactly 0.0 rad/s for a second or more.
+    for w in onsets.windows(2) {
+        let (mut run_start, mut longest) = (None, 0.0f64);
+        for x in s.iter().filter(|x| x.t > w[0] && x.t < w[1]) {
+            match (run_start, x.omega_bit == 0.0) {
+                (None, true) => run_start = Some(x.t),
+                (Some(t0), false) => {
+                    longest = longest.max(x.t - t0);
+                    run_start = None;
+                }
+                _ => {}
+            }
+        }
+        assert!(
+            longest >= 1.0,
+            "between {} and {} s the bit stuck {longest} s",
+            w[0],
+            w[1]
+        );
+    }
+    let period = mean_period(&onsets);
+    let core = mean_period(&core_onsets());
+    let peak_bit = s.iter().map(|x| x.omega_bit).fold(0.0, f64::max);
+    let peak_torque = s.iter().map(|x| x.string_torque).fold(0.0, f64::max);
+    println!(
+        "Well B via the params file: {} slip onsets after 10 s, period {period:.4} s (core, \
+         TopDrivePi: {core:.4} s, {:+.3} %); bit peaks at {peak_bit:.2} rad/s; surface torque \
+         peaks at {:.2} kN m",
+        onsets.len(),
+        100.0 * (period - core) / core,
+        peak_torque / 1e3
+    );
+    // The wiring (pid_motor with the setpoint filter for the source's PI) changes the period
+    // by less than 0.5 % of what the core gives directly, and that is distributed.rs's 7.23 s.
+    assert!((period - core).abs() < 0.005 * core, "{period} vs {core}");
+    assert!((period - 7.23).abs() < 0.05, "{period}");
+    assert!(peak_bit > 1.5 * spec.setpoint);
+    // The columns mean what docs/distributed.md says.
+    for x in s {
+        assert_eq!(x.twist, x.theta_bit - x.theta_top);
+        assert_eq!(x.tob, 0.0, "off bottom");
+        assert_eq!(x.motor_torque, x.torque_command);
+        assert!(x.current.is_nan() && x.voltage.is_nan());
+    }
+}
+
+#[test]
+fn what_the_distributed_string_cannot_take_is_refused() {
+    let mut model = Model::load_files(&[well_b_file()], &[], "--param").unwrap();
+    let (plant, mut ctrl) = model.build_distributed().unwrap();
+    let mut spec = RunSpec::new(&model.plant_params(), 4.18879, 1.0);
+    spec.load_at = Some(0.5);
+    let e = simulate_distributed(&plant, &mut ctrl, &spec)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("off_bottom"), "{e}");
+    // Bad distributed input is refused at load, naming the parameter.
+    for (kv, name) in [
+        (
+            "distributed.section_area=[0.005]",
+            "distributed.section_area",
+        ),
+        ("distributed.cells=0", "distributed.cells"),
+        (
+            "distributed.survey_md=[0.0, 500.0, 400.0, 4000.0]",
+            "distributed.survey_md",
+        ),
+        ("drive.kind=dc_motor", "drive.kind"),
+    ] {
+        let e = model
+            .set_overrides(&[kv.to_string()], "--param")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(name), "{kv}: {e}");
+    }
+    // And the refused change left the model as it was.
+    assert!(model.build_distributed().is_ok());
+}
