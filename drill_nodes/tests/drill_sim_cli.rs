@@ -358,3 +358,100 @@ fn tune_on_the_rig_searches_speeds_and_brakes_and_marks_what_it_held_out() {
     fails(&["--hold-out", "10"], "--hold-out 10");
     fails(&["--kp=-1"], "--kp");
 }
+
+/// `drill_sim run` on params/aarsnes_shor_well_b.yaml: the distributed string writes the
+/// documented columns (the two-DOF run's header, in the same order), off bottom with no
+/// current or voltage, and says how it ran: cells, sub-step, × real time.
+#[test]
+fn the_well_b_file_runs_the_distributed_string_with_the_documented_columns() {
+    let out = drill_sim()
+        .args(["run", "--params"])
+        .arg(repo("params/aarsnes_shor_well_b.yaml"))
+        .args(["--setpoint", "4.18879", "--duration", "3", "--csv", "-"])
+        .assert()
+        .success();
+    let o = out.get_output();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let mut lines = stdout.lines();
+    let header = lines.next().unwrap();
+    assert_eq!(header, drill_core::sim::CSV_HEADER.join(","));
+    assert!(header.starts_with("t,omega_top,omega_bit,twist,tob,motor_torque,wob,string_torque"));
+    let col = |name: &str| header.split(',').position(|c| c == name).unwrap();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 301, "0..3 s at sim.dt = 10 ms inclusive");
+    let last = rows.last().unwrap();
+    assert!(
+        last[col("omega_top")] > 1.0,
+        "the top drive is turning: {last:?}"
+    );
+    assert!(
+        last[col("string_torque")] > 1e3,
+        "and winding torque into the string"
+    );
+    assert!((last[col("twist")] - (last[col("theta_bit")] - last[col("theta_top")])).abs() < 1e-12);
+    assert_eq!(last[col("tob")], 0.0);
+    assert!(last[col("current")].is_nan() && last[col("voltage")].is_nan());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("pid_motor controller on the distributed string")
+            && stderr.contains("1000 cells")
+            && stderr.contains("12 per 0.01 s period")
+            && stderr.contains("x real time"),
+        "{stderr}"
+    );
+}
+
+/// Bad distributed input exits 2 naming the parameter, from `-p` and from a params file, and
+/// so do flags the distributed string cannot take.
+#[test]
+fn bad_distributed_params_exit_2_naming_the_parameter() {
+    let well_b = repo("params/aarsnes_shor_well_b.yaml");
+    let well_b = well_b.to_str().unwrap();
+    let run = [
+        "run",
+        "--params",
+        well_b,
+        "--setpoint",
+        "4.18879",
+        "--duration",
+        "1",
+    ];
+    fn with<'a>(run: &[&'a str], extra: &[&'a str]) -> Vec<&'a str> {
+        [run, extra].concat()
+    }
+    fails_with(
+        &with(&run, &["-p", "distributed.section_area=[0.005]"]),
+        "distributed.section_area has 1 values",
+    );
+    fails_with(
+        &with(&run, &["-p", "distributed.cells=0"]),
+        "distributed.cells",
+    );
+    fails_with(
+        &with(
+            &run,
+            &["-p", "distributed.survey_md=[0.0, 500.0, 500.0, 4000.0]"],
+        ),
+        "distributed.survey_md",
+    );
+    fails_with(
+        &with(&run, &["-p", "drive.kind=dc_motor"]),
+        "drive.kind 'torque_source'",
+    );
+    fails_with(&with(&run, &["--controller", "open_loop"]), "torque_source");
+    fails_with(&with(&run, &["--load-at", "0.5"]), "off_bottom");
+    fails_with(&["run", "-p", "string.model=distributed"], "drive.kind");
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("zero_area.yaml");
+    std::fs::write(
+        &f,
+        "drill_plant:\n  ros__parameters:\n    distributed.section_area: [0.005, 0.0]\n",
+    )
+    .unwrap();
+    fails_with(
+        &with(&run, &["--params", f.to_str().unwrap()]),
+        "distributed.section_area: section 1",
+    );
+}
