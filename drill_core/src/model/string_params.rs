@@ -71,7 +71,7 @@ declare_params! {
         /// distributed: viscous damping rate k_t along the string (torque per metre k_t rho J omega).
         damping_rate: f64 = "distributed.damping_rate", default 0.08333333333333334, unit "1/s", range Range::Float { min: 0.0, max: 1e6 };
         /// distributed: total number of cells, shared among the sections by wave travel time (1 to 10 000 000, at least one per section).
-        cells: i64 = "distributed.cells", default 1000, unit "-", range Range::Integer { min: 0, max: 1 << 40 };
+        cells: i64 = "distributed.cells", default 1000, unit "-", range Range::Integer { min: 0, max: 1_000_000_000 };
         /// distributed: Courant number of the scheme's sub-steps, in (0, 1]; each sim.dt is split into the fewest sub-steps within it.
         courant: f64 = "distributed.courant", default 0.99, unit "-", range Range::Float { min: 0.0, max: 1.0 };
         /// distributed: where the bit is: off_bottom (a free end).
