@@ -15,8 +15,9 @@
 //! invariants ω ± τ/ζ, ζ = J·√(G·ρ), travel down and up at c = √(G/ρ). See
 //! `docs/distributed.md` for the scheme, its boundaries and what the tests measured.
 //!
-//! Not yet wired into the plant interface, the CLI or the nodes: [`DistributedString`] is the
-//! pure core that those will drive.
+//! [`DistributedString`] is the pure core: `crate::model::StringParams` builds its
+//! configuration from the plant's parameters and `crate::sim::simulate_distributed` drives it
+//! under the suite's control stack (`drill_sim run` with `string.model: distributed`).
 
 mod boundary;
 mod scheme;
