@@ -119,6 +119,31 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
             (Plant::TwoDof(plant), ctrl)
         }
         StringModel::Distributed => {
+            // Flags for what the off-bottom distributed string does not have: refused, since
+            // ignoring them would let a user think they took effect.
+            for (flag, given, why) in [
+                (
+                    "--mu",
+                    a.mu.is_some(),
+                    "it sets the bit-rock friction; the wall's is -p distributed.wall_friction=MU",
+                ),
+                (
+                    "--wob",
+                    a.wob.is_some(),
+                    "the bit is off bottom (distributed.bit)",
+                ),
+                (
+                    "--integrator",
+                    a.integrator.is_some(),
+                    "the scheme is its own integrator",
+                ),
+            ] {
+                if given {
+                    return Err(CliError::Usage(format!(
+                        "{flag} does not apply to string.model 'distributed': {why}"
+                    )));
+                }
+            }
             let (plant, ctrl) = model.build_distributed()?;
             (Plant::Distributed(plant), ctrl)
         }
@@ -240,12 +265,22 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     eprintln!("{summary}");
     if a.timing {
         let periods = (spec.duration / spec.dt).round() as u64;
-        let evaluations = run
-            .integrator_stats
-            .map_or(4 * periods, |st| st.evaluations);
+        // The distributed string evaluates no right-hand side: its work is cell-steps.
+        let (evaluations, cell_steps) = match &plant {
+            Plant::TwoDof(_) => (
+                run.integrator_stats
+                    .map_or(4 * periods, |st| st.evaluations),
+                String::new(),
+            ),
+            Plant::Distributed(d) => {
+                let (n, _) = d.substeps(spec.dt)?;
+                let cells = d.string.cell_count() as u64;
+                (0, format!(" cell_steps={}", periods * n as u64 * cells))
+            }
+        };
         eprintln!(
             "timing: simulate_wall_s={fastest:.9} first_wall_s={wall:.9} repeats={} simulated_s={} \
-             periods={periods} rhs_evaluations={evaluations}",
+             periods={periods} rhs_evaluations={evaluations}{cell_steps}",
             a.repeat, spec.duration
         );
     }
