@@ -287,7 +287,9 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The plant a run drives: the two-DOF string or the distributed one.
+/// The plant a run drives: the two-DOF string or the distributed one. One value per run, so
+/// the variants' difference in size costs nothing worth a box.
+#[allow(clippy::large_enum_variant)]
 enum Plant {
     TwoDof(DrillString),
     Distributed(DistributedPlant),

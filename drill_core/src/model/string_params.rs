@@ -246,8 +246,10 @@ mod tests {
 
     #[test]
     fn bad_input_names_the_parameter() {
-        let mut s = StringParams::default();
-        s.section_area = vec![0.005];
+        let s = StringParams {
+            section_area: vec![0.005],
+            ..StringParams::default()
+        };
         let e = s.distributed_config(1.0).unwrap_err();
         assert!(e.contains("distributed.section_area") && e.contains("one value per section"));
         let mut s = StringParams::default();
@@ -265,13 +267,17 @@ mod tests {
             "{e}"
         );
         for cells in [0, 20_000_000] {
-            let mut s = StringParams::default();
-            s.cells = cells;
+            let s = StringParams {
+                cells,
+                ..StringParams::default()
+            };
             let e = s.distributed_config(1.0).unwrap_err();
             assert!(e.starts_with("distributed.cells:"), "{e}");
         }
-        let mut s = StringParams::default();
-        s.courant = 0.0;
+        let s = StringParams {
+            courant: 0.0,
+            ..StringParams::default()
+        };
         assert!(s
             .distributed_config(1.0)
             .unwrap_err()
