@@ -6,7 +6,7 @@ use crate::model;
 use crate::validators::{finite, non_negative, positive};
 use clap::Args;
 use drill_core::control::ControlStack;
-use drill_core::model::StringModel;
+use drill_core::model::{BitPlacement, StringModel};
 use drill_core::model::{BrakeCommand, DrillString, PlantParams};
 use drill_core::params::Value;
 use drill_core::sim::map::STICK_THRESHOLD;
@@ -121,15 +121,17 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
         StringModel::Distributed => {
             // Flags for what the off-bottom distributed string does not have: refused, since
             // ignoring them would let a user think they took effect.
+            let off_bottom = model.string_params().bit == BitPlacement::OffBottom;
             for (flag, given, why) in [
                 (
                     "--mu",
-                    a.mu.is_some(),
-                    "it sets the bit-rock friction; the wall's is -p distributed.wall_friction=MU",
+                    a.mu.is_some() && off_bottom,
+                    "it sets the bit-rock friction and the bit is off bottom (distributed.bit); \
+                     the wall's is -p distributed.wall_friction=MU",
                 ),
                 (
                     "--wob",
-                    a.wob.is_some(),
+                    a.wob.is_some() && off_bottom,
                     "the bit is off bottom (distributed.bit)",
                 ),
                 (

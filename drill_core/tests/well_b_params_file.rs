@@ -177,3 +177,45 @@ fn what_the_distributed_string_cannot_take_is_refused() {
     // And the refused change left the model as it was.
     assert!(model.build_distributed().is_ok());
 }
+
+/// On bottom (`distributed.bit: on_bottom`), the bit torque the run records is the thesis's law
+/// at the applied weight on bit and the recorded bit speed, wherever the bit turns; before the
+/// load it is exactly 0.
+#[test]
+fn on_bottom_the_recorded_bit_torque_is_the_thesis_law_at_the_weight_on_bit() {
+    let model = Model::load_files(
+        &[well_b_file()],
+        &["distributed.bit=on_bottom".to_string()],
+        "--param",
+    )
+    .unwrap();
+    let p = model.plant_params();
+    let (plant, mut ctrl) = model.build_distributed().unwrap();
+    let mut spec = RunSpec::new(&p, 4.18879, 40.0);
+    spec.load_at = Some(20.0);
+    spec.weight_on_bit = 50e3;
+    let run = simulate_distributed(&plant, &mut ctrl, &spec).unwrap();
+    let scale = p.bit_rock_friction_coefficient * 50e3 * p.bit_radius;
+    let k = p.bit_rock_velocity_threshold;
+    let law = |w: f64| scale * 2.0 * k * w / (w * w + k * k);
+    let (mut turning, mut worst) = (0, 0.0f64);
+    for x in &run.samples {
+        if x.t < 20.0 - 1e-9 {
+            assert_eq!((x.wob, x.tob), (0.0, 0.0), "t = {}", x.t);
+            continue;
+        }
+        assert_eq!((x.wob, x.wob_command), (50e3, 50e3));
+        if x.omega_bit != 0.0 {
+            turning += 1;
+            worst = worst.max((x.tob - law(x.omega_bit)).abs());
+        }
+    }
+    let peak_tob = run.samples.iter().map(|x| x.tob).fold(0.0, f64::max);
+    println!(
+        "on bottom at 50 kN from 20 s: the bit turned in {turning} of 2001 loaded samples, \
+         recorded bit torque within {worst:.2e} N m of the law (peak {scale:.0} N m), \
+         highest recorded {peak_tob:.0} N m"
+    );
+    assert!(turning > 100);
+    assert!(worst < 1e-6 * scale, "{worst}");
+}

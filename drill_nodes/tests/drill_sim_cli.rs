@@ -444,6 +444,18 @@ fn bad_distributed_params_exit_2_naming_the_parameter() {
     fails_with(&with(&run, &["--load-at", "0.5"]), "off_bottom");
     fails_with(&with(&run, &["--mu", "0.2"]), "distributed.wall_friction");
     fails_with(&with(&run, &["--integrator", "dopri5"]), "--integrator");
+    fails_with(
+        &with(
+            &run,
+            &[
+                "-p",
+                "distributed.bit=on_bottom",
+                "-p",
+                "bit_rock.friction_law=karnopp",
+            ],
+        ),
+        "bit_rock.friction_law 'thesis_tob'",
+    );
     fails_with(&["run", "-p", "string.model=distributed"], "drive.kind");
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("zero_area.yaml");

@@ -12,6 +12,7 @@ use super::distributed::{
     DistributedConfig, DistributedError, Section, SideForce, SlipLaw, Station, Survey, WallFriction,
 };
 use super::drive::DriveKind;
+use super::friction::FrictionLawKind;
 use super::params::PlantParams;
 use crate::declare_params;
 use crate::params::{DoubleArray, ParamSet, Range};
@@ -31,6 +32,9 @@ crate::param_enum! {
     pub enum BitPlacement {
         /// A free end: no torque on the bit.
         OffBottom = "off_bottom",
+        /// On the rock: the thesis's torque on bit (bit_rock.friction_law thesis_tob) at the
+        /// run's weight on bit.
+        OnBottom = "on_bottom",
     }
 }
 
@@ -74,7 +78,7 @@ declare_params! {
         cells: i64 = "distributed.cells", default 1000, unit "-", range Range::Integer { min: 0, max: 1_000_000_000 };
         /// distributed: Courant number of the scheme's sub-steps, in (0, 1]; each sim.dt is split into the fewest sub-steps within it.
         courant: f64 = "distributed.courant", default 0.99, unit "-", range Range::Float { min: 0.0, max: 1.0 };
-        /// distributed: where the bit is: off_bottom (a free end).
+        /// distributed: where the bit is: off_bottom (a free end) or on_bottom (the thesis's torque on bit, bit_rock.friction_law thesis_tob scaled by bit_rock.friction_coefficient x the weight on bit x bit.radius, from the run's load; the axial load does not change the wall's normal force).
         bit: BitPlacement = "distributed.bit", default BitPlacement::OffBottom, unit "-", range Range::OneOf(BitPlacement::NAMES);
     }
 }
@@ -208,9 +212,20 @@ pub fn string_model_is_consistent(set: &ParamSet) -> Result<(), String> {
              drives are dc_motor and speed_loop"
                 .into(),
         ),
-        (StringModel::Distributed, DriveKind::TorqueSource) => s
-            .distributed_config(set.get_as::<f64>("top_drive.inertia"))
-            .map(|_| ()),
+        (StringModel::Distributed, DriveKind::TorqueSource) => {
+            let p = PlantParams::from_set(set);
+            if s.bit == BitPlacement::OnBottom
+                && p.bit_rock_friction_law != FrictionLawKind::ThesisTob
+            {
+                return Err(format!(
+                    "distributed.bit 'on_bottom' needs bit_rock.friction_law 'thesis_tob' (got \
+                     '{}'): the bit boundary solves a torque that is a function of bit speed \
+                     alone, and the stick phase of the other laws needs the applied torque",
+                    p.bit_rock_friction_law
+                ));
+            }
+            s.distributed_config(p.top_drive_inertia).map(|_| ())
+        }
         (StringModel::Distributed, other) => Err(format!(
             "string.model 'distributed' needs drive.kind 'torque_source' (got '{other}'): the \
              distributed top drive is a torque source acting on top_drive.inertia"

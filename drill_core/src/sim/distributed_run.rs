@@ -4,14 +4,16 @@
 //! The top drive is a torque source: the controller's torque command (after the motor limit)
 //! is the motor torque on the top drive's inertia for the whole control period, and the
 //! scheme sub-steps inside [`DistributedString::step`]. Columns the distributed string has no
-//! counterpart for are recorded as NaN (`current`, `voltage`) or 0 (`wob`, `brake_force`,
-//! `brake_torque`, `wob_command`: off bottom, no brake).
+//! counterpart for are recorded as NaN (`current`, `voltage`) or 0 (`brake_force`,
+//! `brake_torque`: no brake; `wob`, `wob_command` off bottom). On bottom the bit torque is the
+//! thesis's law at the applied weight on bit, solved with the bit face's wave relation.
 
 use super::error::SimError;
 use super::record::{sample_buffer, Sample};
 use super::run::{Run, RunSpec};
 use crate::control::{ControlStack, Sensors};
-use crate::model::distributed::{BitBoundary, DistributedString, TopBoundary};
+use crate::model::distributed::{BitBoundary, DistributedString, SpeedLaw, TopBoundary};
+use crate::model::friction::{FrictionLaw, ThesisTob};
 use crate::model::{BitPlacement, DrillString, PlantParams, StringParams};
 
 /// A distributed string ready to run, and what its controllers are built against.
@@ -20,6 +22,9 @@ pub struct DistributedPlant {
     /// The string at rest; every run starts from a copy of it.
     pub string: DistributedString,
     pub bit: BitPlacement,
+    /// On bottom: the torque-on-bit law and the bit radius [m] (scale μ·WOB·R_b).
+    tob: ThesisTob,
+    bit_radius: f64,
     /// [N m/A] the motor's torque constant, only to report the torque to the control stack as
     /// the current its observer and WOB regulation read (i = T/kt).
     pub kt: f64,
@@ -36,6 +41,10 @@ impl DistributedPlant {
         Ok(Self {
             string,
             bit: s.bit,
+            tob: ThesisTob {
+                velocity_threshold: p.bit_rock_velocity_threshold,
+            },
+            bit_radius: p.bit_radius,
             kt: p.motor_torque_constant,
             controller_view: DrillString::new(p),
         })
@@ -48,10 +57,11 @@ impl DistributedPlant {
 }
 
 /// What a distributed run cannot take from a [`RunSpec`], refused rather than ignored.
-fn refuse_unsupported(spec: &RunSpec) -> Result<(), SimError> {
+fn refuse_unsupported(spec: &RunSpec, bit: BitPlacement) -> Result<(), SimError> {
+    let loaded = spec.load_at.is_some() || !spec.wob_steps.is_empty();
     let why = if !spec.brake_events.is_empty() {
         "the distributed string has no brake: drop --brake"
-    } else if spec.load_at.is_some() || !spec.wob_steps.is_empty() {
+    } else if loaded && bit == BitPlacement::OffBottom {
         "distributed.bit is off_bottom: there is no weight on bit to apply (drop --load-at)"
     } else if spec.measurement.is_some() {
         "the measurement chain (sensors.sample_rate > 0) is not wired to the distributed \
@@ -70,7 +80,7 @@ pub fn simulate_distributed(
     ctrl: &mut ControlStack,
     spec: &RunSpec,
 ) -> Result<Run, SimError> {
-    refuse_unsupported(spec)?;
+    refuse_unsupported(spec, plant.bit)?;
     let steps = (spec.duration / spec.dt).round() as usize;
     let every = spec.record_every.max(1);
     let mut out = sample_buffer(steps / every + 1);
@@ -79,6 +89,20 @@ pub fn simulate_distributed(
     let mut motor_torque = 0.0;
     for n in 0..=steps {
         let t = n as f64 * spec.dt;
+        // The commanded weight on bit, as `simulate` has it: the last step reached, else the
+        // load from `load_at` on.
+        let stepped = spec
+            .wob_steps
+            .iter()
+            .filter(|(ts, _)| t >= ts - 0.5 * spec.dt)
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|&(_, w)| w);
+        let loaded = spec.load_at.is_some_and(|tl| t >= tl - 0.5 * spec.dt);
+        let wob_command = match stepped {
+            Some(w) => w,
+            None if loaded => spec.weight_on_bit,
+            None => 0.0,
+        };
         let (omega_top, omega_bit) = (s.top_drive_speed(), s.bit_speed());
         let sensors = Sensors {
             t,
@@ -87,7 +111,8 @@ pub fn simulate_distributed(
             motor_current: motor_torque / plant.kt,
             torque_on_bit: s.bit_torque(),
         };
-        let act = ctrl.step(&sensors, spec.setpoint, 0.0, spec.dt);
+        let act = ctrl.step(&sensors, spec.setpoint, wob_command, spec.dt);
+        let wob = act.weight_on_bit;
         motor_torque = act.torque_command.ok_or_else(|| {
             SimError::Unsupported(format!(
                 "controller '{}' commands a voltage, and the distributed top drive is a torque \
@@ -107,12 +132,12 @@ pub fn simulate_distributed(
                 tob: s.bit_torque(),
                 motor_torque,
                 string_torque: s.top_torque(),
-                wob: 0.0,
+                wob,
                 current: f64::NAN,
                 voltage: f64::NAN,
                 brake_force: 0.0,
                 brake_torque: 0.0,
-                wob_command: 0.0,
+                wob_command,
                 torque_command: motor_torque,
                 omega_bit_est: act.estimate.omega_bit,
                 tob_est: act.estimate.torque_on_bit,
@@ -124,8 +149,15 @@ pub fn simulate_distributed(
         if n == steps {
             break;
         }
+        let (law, scale) = (
+            plant.tob,
+            spec.friction_coefficient * wob * plant.bit_radius,
+        );
+        let mut rock = SpeedLaw(move |w: f64| law.torque(w, scale, 0.0));
+        // With no weight on it the bit is free, exactly.
         let bit = match plant.bit {
-            BitPlacement::OffBottom => BitBoundary::OffBottom,
+            BitPlacement::OnBottom if scale != 0.0 => BitBoundary::Law(&mut rock),
+            _ => BitBoundary::OffBottom,
         };
         s.step(TopBoundary::MotorTorque(motor_torque), bit, spec.dt)?;
         if !(s.top_drive_speed().is_finite() && s.bit_speed().is_finite()) {
