@@ -31,14 +31,16 @@ param_enum! {
 
 impl ControllerMode {
     /// Whether this controller can command `drive`: torque commands go through the DC drive's
-    /// current loop, PWM counts are a speed-loop drive's setpoint, and the open loop and the gain
-    /// schedule (torque on one, a speed reference on the other) command either.
+    /// current loop or are a torque source's torque, PWM counts are a speed-loop drive's
+    /// setpoint, the open loop's voltage fits the DC motor and the speed loop, and the gain
+    /// schedule (torque, or a speed reference on a speed loop) commands any.
     pub fn fits(self, drive: crate::model::DriveKind) -> Result<(), String> {
         use crate::model::DriveKind;
         let ok = match self {
-            ControllerMode::OpenLoop | ControllerMode::GainScheduled => true,
+            ControllerMode::GainScheduled => true,
+            ControllerMode::OpenLoop => drive != DriveKind::TorqueSource,
             ControllerMode::PidPwm => drive == DriveKind::SpeedLoop,
-            _ => drive == DriveKind::DcMotor,
+            _ => drive != DriveKind::SpeedLoop,
         };
         if ok {
             Ok(())
@@ -49,6 +51,7 @@ impl ControllerMode {
                 drive.name(),
                 match self {
                     ControllerMode::PidPwm => "pid_pwm sends a speed-loop drive's setpoint (use open_loop or a torque controller on dc_motor)",
+                    ControllerMode::OpenLoop => "open_loop sends an armature voltage, and a torque source takes torque commands (use a torque controller)",
                     _ => "torque controllers need the DC drive's current loop (on speed_loop use open_loop, gain_scheduled or pid_pwm)",
                 }
             ))
@@ -224,6 +227,8 @@ declare_params! {
         bit_speed_source: BitSpeedSource = "controller.bit_speed_source", default BitSpeedSource::Measured, unit "-", range Range::OneOf(BitSpeedSource::NAMES);
         /// Largest rate of change of the setpoint any controller acts on (0 = no limit); the gain schedule's start-up ramp is slower still.
         setpoint_rate: f64 = "limits.setpoint_rate", default 0.0, unit "rad/s^2", range GAIN;
+        /// Time constant tau of a first-order filter on the setpoint every controller acts on, after the rate limit: each period the filtered setpoint moves dt/tau of the way (0 = no filter). Aarsnes & Shor's top drive filters its setpoint so, with 1 s (their MAIN.m line 103).
+        setpoint_time_constant: f64 = "setpoint.filter_time_constant", default 0.0, unit "s", range GAIN;
         /// Setpoint ramp rate for a smooth start-up (0 = step).
         startup_ramp_rate: f64 = "startup.ramp_rate", default 0.5, unit "rad/s^2", range GAIN;
         /// Characteristic torsional impedance Z of the string for the baselines; 0 = sqrt(k J2) from the model.
