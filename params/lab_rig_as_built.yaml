@@ -63,6 +63,6 @@ drill_controller:
     schedule.variable: bit_speed
     schedule.interpolation: linear
     schedule.breakpoints: [5.2360, 7.8540, 10.4720, 13.0900, 15.7080, 20.9440, 26.1799]
-    schedule.kp: [3.0, 2.0, 1.5, 2.0, 2.0, 3.0, 5.0]
-    schedule.ki: [0.01, 0.01, 0.0, 0.03, 0.0, 0.01, 0.01]
+    schedule.kp: [3.0, 2.0, 2.0, 2.0, 0.6, 3.0, 5.0]
+    schedule.ki: [0.01, 0.01, 0.03, 0.03, 0.03, 0.01, 0.01]
     schedule.kd: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]

@@ -45,7 +45,7 @@ def held_out():
 @pytest.mark.xfail(strict=True, reason=(
     "the uncontrolled model does not oscillate (the missing mechanism above): its amplitudes, "
     "0.024 rad/s at 100 rpm and 0.011 at 150, are below the encoders' one-count step of 0.092 rad/s, "
-    "so there is nothing for a controller to cut; ours measures 0.038 and 0.011"))
+    "so there is nothing for a controller to cut; ours measures 0.040 and 0.039"))
 def test_our_controller_cuts_the_amplitude_by_40_and_55_percent(held_out):
     for rpm, least in ((100, 0.40), (150, 0.55)):
         free, ours = held_out[rpm]["open_loop"].amplitude, held_out[rpm]["gain_scheduled"].amplitude
@@ -53,7 +53,7 @@ def test_our_controller_cuts_the_amplitude_by_40_and_55_percent(held_out):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "ours is back within 5 % 2.4 s after the brake, faster than the target's 8-25 s: the drive as "
+    "ours is back within 5 % 2.6 s after the brake, faster than the target's 8-25 s: the drive as "
     "modelled brings even the uncontrolled rig back in 3.5 s, so the thesis's ~15 s is its "
     "controller's pace (Table 4.2's gains take 10.7 s here), and a faster loop is not penalised by "
     "anything the model lacks"))
