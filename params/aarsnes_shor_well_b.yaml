@@ -79,3 +79,8 @@ drill_controller:
     setpoint.filter_time_constant: 1.0
     # Off bottom there is no weight on bit to regulate.
     wob_regulation.mode: off
+    # The baselines (stiff_pi, soft_torque, ztorque) are tuned from the pipe's characteristic
+    # impedance zeta = J sqrt(G rho) (Aarsnes, di Meglio & Shor, IFAC-PapersOnLine 51(8), 2018;
+    # NORCE Simulator4nDOF), not from the two-inertia sqrt(k J2) the default would take:
+    # 2.2769446e-5 m^4 x sqrt(61e9 Pa x 7850 kg/m^3), the pipe section above.
+    baseline.impedance: 498.2556

@@ -275,7 +275,9 @@ fn runout_and_imbalance_act_once_per_revolution_and_keep_the_energy_balance() {
     };
     let (b0, bpi) = (
         plant.outputs(0.0, &at(0.0), &u).brake_torque,
-        plant.outputs(0.0, &at(std::f64::consts::PI), &u).brake_torque,
+        plant
+            .outputs(0.0, &at(std::f64::consts::PI), &u)
+            .brake_torque,
     );
     assert!((b0 / bpi - 1.3 / 0.7).abs() < 1e-9, "{b0} / {bpi}");
     // At a quarter turn the force is nominal and the imbalance pulls back by its whole T.
@@ -283,7 +285,10 @@ fn runout_and_imbalance_act_once_per_revolution_and_keep_the_energy_balance() {
     let free = DrillString::new(&params("lab_rig.yaml"));
     let d = plant.derivatives(0.0, &q, &unloaded(0.0))[idx::OMEGA_BIT];
     let d_free = free.derivatives(0.0, &q, &unloaded(0.0))[idx::OMEGA_BIT];
-    assert!(((d_free - d) * p.bit_inertia - 0.005).abs() < 1e-12, "{d} vs {d_free}");
+    assert!(
+        ((d_free - d) * p.bit_inertia - 0.005).abs() < 1e-12,
+        "{d} vs {d_free}"
+    );
     let rel = energy_residual(
         "lab_rig.yaml",
         |p| {

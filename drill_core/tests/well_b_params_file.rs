@@ -145,6 +145,34 @@ fn the_wired_run_sticks_and_slips_at_the_core_period() {
     }
 }
 
+/// The industry's baselines where they belong: tuned from the pipe's impedance (the file's
+/// `baseline.impedance`), ZTorque, which absorbs the torsional wave at the top, ends the stick
+/// phases the stiff PI leaves, off bottom at MAIN.m's 40 rpm.
+#[test]
+fn ztorque_on_the_pipe_impedance_ends_the_stick_phases_the_stiff_pi_leaves() {
+    let stuck_share = |mode: &str| {
+        let model = Model::load_files(
+            &[well_b_file()],
+            &[format!("controller.mode={mode}")],
+            "--param",
+        )
+        .unwrap();
+        let (plant, mut ctrl) = model.build_distributed().unwrap();
+        let spec = RunSpec::new(&model.plant_params(), 4.18879, 120.0);
+        let run = simulate_distributed(&plant, &mut ctrl, &spec).unwrap();
+        let late: Vec<_> = run.samples.iter().filter(|x| x.t >= 60.0).collect();
+        late.iter().filter(|x| x.omega_bit.abs() < 0.1).count() as f64 / late.len() as f64
+    };
+    let (pi, z) = (stuck_share("pid_motor"), stuck_share("ztorque"));
+    println!(
+        "Well B from 60 s: bit stuck {:.1} % under MAIN.m's PI, {:.1} % under ztorque",
+        100.0 * pi,
+        100.0 * z
+    );
+    assert!(pi > 0.3, "MAIN.m's PI sticks and slips: {pi}");
+    assert_eq!(z, 0.0, "ztorque leaves the bit stuck {z} of the time");
+}
+
 #[test]
 fn what_the_distributed_string_cannot_take_is_refused() {
     let mut model = Model::load_files(&[well_b_file()], &[], "--param").unwrap();
