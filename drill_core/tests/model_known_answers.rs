@@ -225,6 +225,21 @@ fn energy_balances_through_stick_slip_on_the_field_string() {
     assert!(rel < 1e-6, "relative energy residual {rel}");
 }
 
+/// The lab rig open loop at 100 rpm with the brake ramping from 0 to 1.5 N over 1-3 s.
+fn brake_ramp_at_100_rpm(pl: &DrillString) -> Inputs {
+    Inputs {
+        drive_command: pl.steady_voltage_unloaded(10.472),
+        weight_on_bit: 0.0,
+        friction_coefficient: 0.0,
+        brake: ForceProfile {
+            t0: 1.0,
+            t1: 3.0,
+            from: 0.0,
+            to: 1.5,
+        },
+    }
+}
+
 #[test]
 fn energy_balances_with_the_brake_ramping_on_the_lab_rig() {
     // The adaptive integrator needs a smooth right-hand side to reach 1e-6; the Karnopp stick
@@ -233,17 +248,7 @@ fn energy_balances_with_the_brake_ramping_on_the_lab_rig() {
     let rel = energy_residual(
         "lab_rig.yaml",
         |p| p.brake_friction_law = FrictionLawKind::ThesisTob,
-        |pl| Inputs {
-            drive_command: pl.steady_voltage_unloaded(10.472),
-            weight_on_bit: 0.0,
-            friction_coefficient: 0.0,
-            brake: ForceProfile {
-                t0: 1.0,
-                t1: 3.0,
-                from: 0.0,
-                to: 1.5,
-            },
-        },
+        brake_ramp_at_100_rpm,
         6.0,
     );
     assert!(rel < 1e-6, "relative energy residual {rel}");
@@ -296,17 +301,7 @@ fn runout_and_imbalance_act_once_per_revolution_and_keep_the_energy_balance() {
             p.brake_runout = 0.3;
             p.bit_imbalance_torque = 0.005;
         },
-        |pl| Inputs {
-            drive_command: pl.steady_voltage_unloaded(10.472),
-            weight_on_bit: 0.0,
-            friction_coefficient: 0.0,
-            brake: ForceProfile {
-                t0: 1.0,
-                t1: 3.0,
-                from: 0.0,
-                to: 1.5,
-            },
-        },
+        brake_ramp_at_100_rpm,
         6.0,
     );
     assert!(rel < 1e-6, "relative energy residual {rel}");
