@@ -18,7 +18,9 @@ docs/results/bench.md when written to the default --out).
 2. The whole programme: `drill_sim sweep` (Table 4.4: 6 speeds x 3 brake modes x 60 s on the
    lab rig) and `drill_sim scenario all` (Table 3.2), process wall time.
 3. Map throughput in cells per second with --jobs 1 and 2, and the peak RSS of the map process.
-4. Criterion estimates of the hot paths (drill_nodes/benches/hot_paths.rs).
+4. The distributed string's whole run (Well B, and a 3,000 m string at 10 m cells) in simulated
+   seconds per wall second, and its cost per cell-step.
+5. Criterion estimates of the hot paths (drill_core/benches/hot_paths.rs).
 
 Every figure is measured in this run; ratios compare figures of this run. Times are the best
 of a few repeats (a busy machine only ever slows a run down).
@@ -351,9 +353,35 @@ def maps() -> tuple[list[list[str]], list[str]]:
     return rows, cmds
 
 
+WELL_B = "params/aarsnes_shor_well_b.yaml"
+WELL_B_ARGS = ["--setpoint", "4.18879", "--duration", "60"]  # MAIN.m's 40 rpm, 60 s
+# A 3,000 m string at 10 m cells: Well B's sections with the pipe lengthened, 300 cells.
+LONG_STRING = ["-p", "distributed.section_length=[2770.0,230.0]", "-p", "distributed.cells=300"]
+
+
+def distributed(repeats: int) -> tuple[list[list[str]], list[str]]:
+    """The distributed string's whole run (control loop, sub-steps, recording at the 10 ms step)
+    in simulated seconds per wall second, and its cost per cell-step."""
+    rows, cmds = [], []
+    for label, extra, goal in (("Well B, 2,500 m at 1,000 cells", [], ">= 100x"),
+                               ("3,000 m at 10 m cells (300)", LONG_STRING, ">= 2,000x")):
+        cmd = [str(DRILL_SIM), "run", "--params", WELL_B, *WELL_B_ARGS, *extra, "--timing",
+               "--repeat", str(repeats)]
+        r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True)
+        line = next(ln for ln in r.stderr.splitlines() if ln.startswith("timing: "))
+        f = dict(kv.split("=") for kv in line.removeprefix("timing: ").split())
+        best, first = float(f["simulate_wall_s"]), float(f["first_wall_s"])
+        sim, steps = float(f["simulated_s"]), int(f["cell_steps"])
+        rows.append([f"Distributed string, {label}: simulated s per wall s", f"{sim / best:,.0f}x", goal,
+                     f"{best * 1e9 / steps:.1f} ns per cell-step ({steps:.3g} cell-steps in {best:.3f} s, best of "
+                     f"{repeats} in one process; the first {first:.3f} s, {sim / first:,.0f}x); one core"])
+        cmds.append(sh(cmd))
+    return rows, cmds
+
+
 def criterion() -> tuple[list[list[str]], list[str]]:
     cargo = shlex.split(os.environ.get("BENCH_CARGO", "cargo"))
-    cmd = [*cargo, "bench", "--quiet", "-p", "drill_nodes", "--bench", "hot_paths"]
+    cmd = [*cargo, "bench", "--quiet", "-p", "drill_core", "--bench", "hot_paths"]
     started = time.time()
     subprocess.run(cmd, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
     target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
@@ -393,11 +421,13 @@ def main() -> int:
     prog_rows, prog_cmds = programme(min(a.repeats, 3))
     print("bench: maps ...", file=sys.stderr)
     map_rows, map_cmds = maps()
+    print("bench: the distributed string ...", file=sys.stderr)
+    dist_rows, dist_cmds = distributed(a.repeats)
     crit_rows, crit_cmds = ([], [])
     if not a.no_criterion:
         print("bench: criterion (cargo bench) ...", file=sys.stderr)
         crit_rows, crit_cmds = criterion()
-    rows += prog_rows + map_rows + crit_rows
+    rows += prog_rows + map_rows + dist_rows + crit_rows
     rel = lambda s: s.replace(str(ROOT) + "/", "")  # noqa: E731
     lines = [
         "# drill_sim benchmarks",
@@ -410,7 +440,8 @@ def main() -> int:
         f"Simulation-speed case: `drill_sim run {' '.join(FIG_ARGS)}` against `drill_experiments.bench.scipy_model`; "
         f"error = max |omega_bit - reference| on a {GRID * 1e3:g} ms grid, reference drill_sim dopri5 "
         f"rel/abs tol {REF_TOL:g}.  ",
-        "Programme, maps: " + "; ".join(f"`{rel(c)}`" for c in prog_cmds + map_cmds) + ".  ",
+        "Programme, maps, distributed string: "
+        + "; ".join(f"`{rel(c)}`" for c in prog_cmds + map_cmds + dist_cmds) + ".  ",
         *(["Criterion: " + "; ".join(f"`{c}`" for c in crit_cmds) + "."] if crit_cmds else []),
         "",
         "| measurement | result | goal | how |",
