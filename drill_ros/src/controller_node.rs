@@ -62,46 +62,44 @@ pub fn describe(cp: &ControllerParams, stack: &ControlStack) -> String {
     )
 }
 
+/// Field `what` (`position`, `velocity` or `effort`) of joint `joint` in a JointState, or why
+/// it cannot be read.
+fn joint_value(js: &JointState, joint: &str, what: &str) -> Result<f64, String> {
+    let i = js
+        .name
+        .iter()
+        .position(|n| n == joint)
+        .ok_or_else(|| format!("joint_states without '{joint}'"))?;
+    let v = match what {
+        "position" => &js.position,
+        "velocity" => &js.velocity,
+        _ => &js.effort,
+    };
+    v.get(i)
+        .copied()
+        .filter(|x| x.is_finite())
+        .ok_or_else(|| format!("joint_states {what}[{i}] missing or not finite"))
+}
+
 /// Sensors from a JointState, or why the message is unusable.
 pub fn sensors(js: &JointState, kt: f64) -> Result<Sensors, String> {
-    let idx = |name: &str| {
-        js.name
-            .iter()
-            .position(|n| n == name)
-            .ok_or_else(|| format!("joint_states without '{name}'"))
-    };
-    let (top, bit) = (idx("top_drive_joint")?, idx("bit_joint")?);
-    let get = |v: &Vec<f64>, i: usize, what: &str| {
-        v.get(i)
-            .copied()
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| format!("joint_states {what}[{i}] missing or not finite"))
-    };
+    let get = |joint, what| joint_value(js, joint, what);
     let t = js.header.stamp.sec as f64 + js.header.stamp.nanosec as f64 * 1e-9;
     Ok(Sensors {
         t,
-        omega_top: get(&js.velocity, top, "velocity")?,
-        omega_bit: get(&js.velocity, bit, "velocity")?,
-        motor_current: get(&js.effort, top, "effort")? / kt,
-        torque_on_bit: get(&js.effort, bit, "effort")?,
+        omega_top: get("top_drive_joint", "velocity")?,
+        omega_bit: get("bit_joint", "velocity")?,
+        motor_current: get("top_drive_joint", "effort")? / kt,
+        torque_on_bit: get("bit_joint", "effort")?,
     })
 }
 
 /// The joint angles [rad] of a JointState (top drive, bit), for the measurement chain.
 pub fn angles(js: &JointState) -> Result<(f64, f64), String> {
-    let at = |name: &str| {
-        let i = js
-            .name
-            .iter()
-            .position(|n| n == name)
-            .ok_or_else(|| format!("joint_states without '{name}'"))?;
-        js.position
-            .get(i)
-            .copied()
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| format!("joint_states position[{i}] missing or not finite"))
-    };
-    Ok((at("top_drive_joint")?, at("bit_joint")?))
+    Ok((
+        joint_value(js, "top_drive_joint", "position")?,
+        joint_value(js, "bit_joint", "position")?,
+    ))
 }
 
 pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {

@@ -89,20 +89,7 @@ pub fn simulate_distributed(
     let mut motor_torque = 0.0;
     for n in 0..=steps {
         let t = n as f64 * spec.dt;
-        // The commanded weight on bit, as `simulate` has it: the last step reached, else the
-        // load from `load_at` on.
-        let stepped = spec
-            .wob_steps
-            .iter()
-            .filter(|(ts, _)| t >= ts - 0.5 * spec.dt)
-            .max_by(|a, b| a.0.total_cmp(&b.0))
-            .map(|&(_, w)| w);
-        let loaded = spec.load_at.is_some_and(|tl| t >= tl - 0.5 * spec.dt);
-        let wob_command = match stepped {
-            Some(w) => w,
-            None if loaded => spec.weight_on_bit,
-            None => 0.0,
-        };
+        let wob_command = spec.wob_command_at(t);
         let (omega_top, omega_bit) = (s.top_drive_speed(), s.bit_speed());
         let sensors = Sensors {
             t,

@@ -64,6 +64,24 @@ impl Measurement {
 }
 
 impl RunSpec {
+    /// The commanded weight on bit at `t` [N]: the last of `wob_steps` reached, else
+    /// `weight_on_bit` from `load_at` on, else 0 (times within half a step count as reached).
+    pub fn wob_command_at(&self, t: f64) -> f64 {
+        let half = 0.5 * self.dt;
+        let stepped = self
+            .wob_steps
+            .iter()
+            .filter(|(ts, _)| t >= ts - half)
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|&(_, w)| w);
+        let loaded = self.load_at.is_some_and(|tl| t >= tl - half);
+        match stepped {
+            Some(w) => w,
+            None if loaded => self.weight_on_bit,
+            None => 0.0,
+        }
+    }
+
     /// A run from rest at `setpoint` for `duration`, with the step, load level, friction,
     /// brake limit and integrator of the parameters; no load, no brake.
     pub fn new(p: &PlantParams, setpoint: f64, duration: f64) -> Self {
@@ -141,18 +159,7 @@ pub fn simulate(
                 .map_err(|e| SimError::Brake { t: te, reason: e.0 })?;
             next_event += 1;
         }
-        let loaded = spec.load_at.is_some_and(|tl| t >= tl - 0.5 * spec.dt);
-        let stepped = spec
-            .wob_steps
-            .iter()
-            .filter(|(ts, _)| t >= ts - 0.5 * spec.dt)
-            .max_by(|a, b| a.0.total_cmp(&b.0))
-            .map(|&(_, w)| w);
-        let wob_command = match stepped {
-            Some(w) => w,
-            None if loaded => spec.weight_on_bit,
-            None => 0.0,
-        };
+        let wob_command = spec.wob_command_at(t);
         // The torque the contact exerts on the bit right now (rock and, on the rig, the brake
         // that emulates it), for controllers that schedule on it; the ROS plant reports the same.
         // Evaluated only in a period that polls or records: between the chain's polls it is not needed.
