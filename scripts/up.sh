@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# `make up`: the graph (plant, controller, spectrum) with its params files until Ctrl-C (or
+# `make up`: the graph (plant, controller, spectrum) and the operator station (drill_bridge: the
+# web panel and the Foxglove bridge, whose URLs it prints) with its params files until Ctrl-C (or
 # SIGTERM), through the one launcher, drill_launch (drill_experiments.live.launch): a node that
 # exits is logged and the others keep running; `--respawn` (and any other drill_launch option
 # after PARAMS) restarts it. On the caller's ROS_DOMAIN_ID, so a script in another shell of this
@@ -20,4 +21,4 @@ set +u  # env.sh (and the ROS setup files it sources) read variables that may be
 . ./env.sh
 set -u
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-exec drill_launch "${params[@]}" "$@"
+exec drill_launch "${params[@]}" --nodes plant,controller,spectrum,bridge "$@"

@@ -36,10 +36,12 @@ pub fn params_cmd(a: ParamsArgs) -> Result<(), CliError> {
         Range::OneOf(v) => v.join(" | "),
     };
     let spectrum = drill_core::nodes::spectrum::param_set();
-    let nodes: [(&str, &ParamSet); 3] = [
+    let bridge = drill_core::nodes::bridge::param_set();
+    let nodes: [(&str, &ParamSet); 4] = [
         (PLANT_NODE, &model.plant),
         (CONTROLLER_NODE, &model.controller),
         (drill_core::nodes::spectrum::NODE_NAME, &spectrum),
+        (drill_core::nodes::bridge::NODE_NAME, &bridge),
     ];
     match a.format {
         ParamsFormat::Table => {

@@ -114,3 +114,101 @@ def spin_for(node, seconds: float) -> None:
 def call(node, client, request, timeout: float = 10.0, **kw):
     """rclpy_tools.call with the deadline scaled."""
     return rclpy_tools.call(node, client, request, deadline(timeout), **kw)
+
+
+def free_port(host: str = "127.0.0.1") -> int:
+    """A TCP port nothing listens on now (the graph tests run in a network namespace of their
+    own, so nothing else takes it before the station binds it)."""
+    import socket
+    with socket.socket() as s:
+        s.bind((host, 0))
+        return s.getsockname()[1]
+
+
+class Station:
+    """The rig as built (plant, controller, spectrum) at real time and the operator station
+    (`drill_bridge`: the web panel and the Foxglove bridge) on ports of its own, started through
+    the launcher and ended by PID."""
+
+    PARAMS = [str(ROOT / "params/lab_rig.yaml"), str(ROOT / "params/lab_rig_as_built.yaml")]
+
+    def __init__(self, graph: Graph, node, *, address: str = "127.0.0.1", env: dict | None = None,
+                 params: list[str] | None = None, bridge_args: tuple[str, ...] = ()):
+        self.graph, self.node = graph, node
+        self.host = address
+        self.panel_port, self.foxglove_port = free_port(address), free_port(address)
+        self.url = f"http://{address}:{self.panel_port}/"
+        self.foxglove_url = f"ws://{address}:{self.foxglove_port}"
+        files = [a for f in (params or self.PARAMS) for a in ("--params-file", f)]
+        graph.start("drill_plant", *files)
+        graph.start("drill_controller", *files)
+        graph.start("drill_spectrum", *files, "-p", "spectrum.window_length:=512", "-p", "spectrum.period:=0.5")
+        if env:
+            graph.launcher.env = {**graph.launcher.env, **env}
+        self.bridge = graph.start("drill_bridge", *files, "-p", f"panel.address:={address}",
+                                  "-p", f"panel.port:={self.panel_port}", "-p", f"foxglove.address:={address}",
+                                  "-p", f"foxglove.port:={self.foxglove_port}",
+                                  "-p", f"record.directory:={graph.tmp / 'station_bags'}", *bridge_args)
+        graph.launcher.wait_ready(timeout=deadline(60))
+        from sensor_msgs.msg import JointState
+        self._js: list = []
+        node.create_subscription(JointState, "/joint_states", self._js.append, 100)
+
+    def command(self, body: dict, token: str | None = None, origin: str | None = None) -> tuple[int, dict]:
+        """POSTs one command to /api/command; returns the HTTP status and the JSON answer."""
+        import json
+        import urllib.error
+        import urllib.request
+        req = urllib.request.Request(self.url + "api/command", data=json.dumps(body).encode(), method="POST",
+                                     headers={"Content-Type": "application/json"})
+        if token is not None:
+            req.add_header("X-Drill-Token", token)
+        if origin is not None:
+            req.add_header("Origin", origin)
+        try:
+            with urllib.request.urlopen(req, timeout=deadline(10)) as r:
+                return r.status, json.loads(r.read())
+        except urllib.error.HTTPError as e:
+            return e.code, json.loads(e.read())
+
+    def read_joint_states(self, timeout: float = 5.0) -> tuple[float, float]:
+        """The latest (omega_top, omega_bit) [rad/s] the plant published, from rclpy."""
+        n = len(self._js)
+        assert spin_until(self.node, lambda: len(self._js) > n, timeout), self.graph.log(0)
+        v = self._js[-1].velocity
+        return v[0], v[1]
+
+    def wait_settled(self, target: float, tol: float, timeout: float, hold: float = 1.0) -> None:
+        """Spins until the top drive has stayed within `tol` of `target` for `hold` seconds of
+        the plant's stamps (the rig rings for a while after a step)."""
+        def settled():
+            if not self._js:
+                return False
+            t_end = self._stamp(self._js[-1])
+            recent = [m for m in self._js[-400:] if self._stamp(m) >= t_end - hold]
+            return (self._stamp(recent[0]) <= t_end - hold + 0.05
+                    and all(abs(m.velocity[0] - target) < tol for m in recent))
+        assert spin_until(self.node, settled, timeout), (self._js[-1].velocity if self._js else None,
+                                                         self.graph.log(3)[-2000:])
+
+    @staticmethod
+    def _stamp(m) -> float:
+        return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+
+    def wait_speed(self, cond: Callable[[float, float], bool], timeout: float) -> tuple[float, float]:
+        """Spins until `cond(omega_top, omega_bit)` holds for the latest joint state; returns it."""
+        got = [None]
+
+        def ok():
+            if not self._js:
+                return False
+            got[0] = tuple(self._js[-1].velocity[:2])
+            return cond(*got[0])
+        assert spin_until(self.node, ok, timeout), (got[0], self.graph.log(3)[-2000:])
+        return got[0]
+
+
+@pytest.fixture
+def station(graph, node):
+    """The operator station on the rig as built, on 127.0.0.1."""
+    return Station(graph, node)

@@ -366,9 +366,10 @@ def test_every_drill_msgs_type_round_trips_between_rclpy_and_rust(graph, node):
         assert got["msgs"][0] == msg, (name, got["msgs"][0], msg)
 
 
-def test_make_up_runs_the_three_nodes_until_ctrl_c(node, tmp_path):
-    """`make up` (scripts/up.sh) starts plant, controller and spectrum, here on the rig as built's
-    two params files (each node gets both, in order); Ctrl-C ends all three."""
+def test_make_up_runs_the_graph_and_the_station_until_ctrl_c(node, tmp_path):
+    """`make up` (scripts/up.sh) starts plant, controller, spectrum and the operator station,
+    here on the rig as built's two params files (each node gets both, in order), and prints the
+    station's URLs; Ctrl-C ends all four."""
     import subprocess
     from sensor_msgs.msg import JointState
     from std_msgs.msg import String
@@ -388,8 +389,10 @@ def test_make_up_runs_the_three_nodes_until_ctrl_c(node, tmp_path):
         rc = p.wait(20)
     out = (tmp_path / "up.log").read_text()
     assert rc in (0, 2, 130, -signal.SIGINT), out  # make may die of the SIGINT itself
-    assert out.count("shutting down") == 3, out
+    assert out.count("shutting down") == 4, out
     assert "with params/lab_rig.yaml + params/lab_rig_as_built.yaml" in out, out
+    assert ("drill_launch: operator station: operator panel http://127.0.0.1:8080/ "
+            "Foxglove ws://127.0.0.1:8765") in out, out
     assert "natural frequency 11.0588 Hz" in out, out  # the overlay's GJ/L string
 
 

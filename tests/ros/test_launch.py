@@ -214,7 +214,8 @@ def test_respawn_brings_back_a_killed_controller_and_a_killed_plant(tmp_path):
 def test_make_up_respawn_restarts_a_killed_spectrum_and_stops_on_ctrl_c(tmp_path):
     """`scripts/up.sh PARAMS --respawn` (what `make up RESPAWN=1` runs): it prints each node's
     start with its PID; kill -9 of the spectrum is reported and the spectrum respawned while
-    plant and controller run on; spectra come again; Ctrl-C stops the three."""
+    plant and controller run on; spectra come again; Ctrl-C stops the four (the operator
+    station too)."""
     from drill_msgs.msg import Spectrum
     out = tmp_path / "up.log"
     with out.open("w") as f:
@@ -235,7 +236,7 @@ def test_make_up_respawn_restarts_a_killed_spectrum_and_stops_on_ctrl_c(tmp_path
             time.sleep(0.05)  # polling the launcher's output for a line
         assert "every node is ready" in text(), text()
         pids = started()
-        assert set(pids) == {"plant", "controller", "spectrum"}, text()
+        assert set(pids) == {"plant", "controller", "spectrum", "bridge"}, text()
         os.kill(pids["spectrum"], signal.SIGKILL)
         end = time.monotonic() + deadline(20)
         while "spectrum respawned" not in text() and time.monotonic() < end:
@@ -257,5 +258,5 @@ def test_make_up_respawn_restarts_a_killed_spectrum_and_stops_on_ctrl_c(tmp_path
         os.killpg(p.pid, signal.SIGINT)  # what Ctrl-C in the terminal sends to the group
         rc = p.wait(30)
     assert rc == 0, text()
-    assert text().count("shutting down") == 3, text()
-    assert "stopped; plant status 0, controller status 0, spectrum status 0" in text(), text()
+    assert text().count("shutting down") == 4, text()
+    assert "stopped; plant status 0, controller status 0, spectrum status 0, bridge status 0" in text(), text()

@@ -41,12 +41,15 @@ from ..repo import ROOT
 # rclpy can miss, for good, an endpoint of a node that starts beside it (docs/graph.md, "Known issue"
 # under "The ROS 2 graph").
 READY_LINES = {"drill_plant": "plant: natural frequency", "drill_controller": "ready (setpoint",
-               "drill_spectrum": "spectrum ready", "drill_bag": "recording "}
+               "drill_spectrum": "spectrum ready", "drill_bag": "recording ",
+               "drill_bridge": "station ready:"}
 
 # The graph's nodes by the short names drill_launch and the tools use.
 ROLES = {"plant": "drill_plant", "controller": "drill_controller", "spectrum": "drill_spectrum",
-         "recorder": "drill_bag"}
+         "recorder": "drill_bag", "bridge": "drill_bridge"}
 DEFAULT_NODES = ("plant", "controller", "spectrum")
+# What --nodes may name: the graph and the operator station (the Foxglove bridge and web panel).
+NODE_CHOICES = (*DEFAULT_NODES, "bridge")
 DEFAULT_PARAMS = ROOT / "params" / "field.yaml"
 
 
@@ -337,6 +340,15 @@ class Graph:
             return node.run.popen.poll() is None
         return node.ready_line in self.run_log(name)
 
+    def ready_text(self, name: str) -> str:
+        """The rest of the line on which the node's current run logged its ready line (the
+        station's URLs, say), or '' before it has."""
+        line = self.nodes[name].ready_line or ""
+        for text in self.run_log(name).splitlines():
+            if line and line in text:
+                return text[text.index(line):].strip()
+        return ""
+
     def running(self) -> list[str]:
         """Nodes whose process runs or whose respawn is pending."""
         with self._lock:
@@ -485,7 +497,8 @@ def parse_args(argv=None) -> argparse.Namespace:
                     help="ROS 2 parameters file for every node; repeat it to apply several in order, a "
                          f"later one overriding (default: {DEFAULT_PARAMS.relative_to(ROOT)})")
     ap.add_argument("--nodes", default=",".join(DEFAULT_NODES),
-                    help="comma-separated nodes to start, of plant, controller, spectrum (default: %(default)s)")
+                    help="comma-separated nodes to start, of plant, controller, spectrum and bridge "
+                         "(the operator station: web panel and Foxglove bridge) (default: %(default)s)")
     ap.add_argument("--record", type=Path, metavar="DIR",
                     help="also run `drill_bag record -o DIR` (every drill stream); DIR must not exist")
     ap.add_argument("--respawn", action="store_true",
@@ -506,9 +519,9 @@ def parse_args(argv=None) -> argparse.Namespace:
                     help="-- COMMAND [ARG...]: run it against the ready graph, then stop the graph")
     a = ap.parse_args(argv)
     a.node_list = [n.strip() for n in a.nodes.split(",") if n.strip()]
-    bad = [n for n in a.node_list if n not in DEFAULT_NODES]
+    bad = [n for n in a.node_list if n not in NODE_CHOICES]
     if bad or not a.node_list:
-        ap.error(f"--nodes: {', '.join(bad) or 'none'}: choose from {', '.join(DEFAULT_NODES)}")
+        ap.error(f"--nodes: {', '.join(bad) or 'none'}: choose from {', '.join(NODE_CHOICES)}")
     if a.record is not None:
         a.node_list.append("recorder")
     a.params = a.params or [DEFAULT_PARAMS]
@@ -579,6 +592,8 @@ def _run(a: argparse.Namespace, g: Graph, stop: threading.Event, got: list[int],
         ready = False
     if ready:
         say("every node is ready")
+        if "bridge" in a.node_list:
+            say(g.ready_text("bridge").replace("station ready:", "operator station:"))
     if a.command:
         if not ready:
             say(f"not running {a.command[0]}: the graph is not ready")
