@@ -133,14 +133,15 @@ class Station:
     PARAMS = [str(ROOT / "params/lab_rig.yaml"), str(ROOT / "params/lab_rig_as_built.yaml")]
 
     def __init__(self, graph: Graph, node, *, address: str = "127.0.0.1", env: dict | None = None,
-                 params: list[str] | None = None, bridge_args: tuple[str, ...] = ()):
+                 params: list[str] | None = None, plant_args: tuple[str, ...] = (),
+                 bridge_args: tuple[str, ...] = ()):
         self.graph, self.node = graph, node
         self.host = address
         self.panel_port, self.foxglove_port = free_port(address), free_port(address)
         self.url = f"http://{address}:{self.panel_port}/"
         self.foxglove_url = f"ws://{address}:{self.foxglove_port}"
         files = [a for f in (params or self.PARAMS) for a in ("--params-file", f)]
-        graph.start("drill_plant", *files)
+        graph.start("drill_plant", *files, *plant_args)
         graph.start("drill_controller", *files)
         graph.start("drill_spectrum", *files, "-p", "spectrum.window_length:=512", "-p", "spectrum.period:=0.5")
         if env:
@@ -194,6 +195,14 @@ class Station:
     @staticmethod
     def _stamp(m) -> float:
         return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+
+    def window(self, seconds: float) -> list:
+        """Joint states over the next `seconds` of the plant's stamps."""
+        n = len(self._js)
+        assert spin_until(self.node, lambda: len(self._js) > n, 10), self.graph.log(0)
+        t0 = self._stamp(self._js[-1])
+        assert spin_until(self.node, lambda: self._stamp(self._js[-1]) >= t0 + seconds, seconds * 2 + 10)
+        return [m for m in self._js[n:] if self._stamp(m) >= t0]
 
     def wait_speed(self, cond: Callable[[float, float], bool], timeout: float) -> tuple[float, float]:
         """Spins until `cond(omega_top, omega_bit)` holds for the latest joint state; returns it."""

@@ -251,3 +251,34 @@ def test_a_foxglove_client_publishes_a_setpoint_and_calls_the_brake(station):
     resp = store.deserialize_cdr(replies[0][12 + n:], state["names"][1])
     assert resp.success, resp.message
     station.wait_speed(lambda top, bit: bit < before - 1.0, 20)
+
+
+def test_the_table_3_2_open_loop_load_case_from_the_panel_and_auto_ending_it(graph, node):
+    """What an operator does at the panel on the field string: Manual (open loop) at 6 rad/s,
+    the Table 3.1 weight on bit, and the bit sticks and slips; Auto (the gain schedule) and the
+    bit turns steadily at the setpoint. Commands go through the panel's API only; the plant
+    runs at 5x real time in lockstep so that the minutes of the case take a test's seconds."""
+    st = Station(graph, node, params=[str(ROOT / "params/field.yaml")],
+                 plant_args=("-p", "node.lockstep:=true", "-p", "node.real_time_factor:=5.0"))
+    for body in ({"op": "mode", "value": "open_loop"}, {"op": "setpoint", "value": "6"}):
+        status, r = st.command(body)
+        assert r["success"], r
+    st.window(20.0)  # the start-up settles
+    status, r = st.command({"op": "wob", "value": "97347"})
+    assert r["success"], r
+    st.window(10.0)
+    w = [m.velocity[1] for m in st.window(30.0)]
+    assert min(w) < 0.1 and max(w) > 2 * 6.0, (min(w), max(w))  # sticks, then slips past 2x
+    status, r = st.command({"op": "mode", "value": "gain_scheduled"})
+    assert r["success"], r
+    # The gain schedule takes over from wherever the slip left the bit; within two minutes of
+    # the switch a whole 20 s window stays within 10 % of the setpoint.
+    seen = []
+    for _ in range(6):
+        w = [m.velocity[1] for m in st.window(20.0)]
+        seen.append((round(min(w), 2), round(max(w), 2)))
+        if min(w) > 0.9 * 6.0 and max(w) < 1.1 * 6.0:
+            break
+    else:
+        pytest.fail(f"no steady 20 s window in 120 s after the switch: {seen}")
+    print("after the switch to Auto, (min, max) bit speed per 20 s window:", seen)
