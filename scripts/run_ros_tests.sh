@@ -7,7 +7,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 domain=${ROS_DOMAIN_ID_FOR_TESTS:-$(( (RANDOM % 100) + 100 ))}
 args=$(printf '%q ' "$@")  # pytest arguments, quoted for the inner shell
-inner="set -e; . ./env.sh; export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_DOMAIN_ID=$domain; \
+# A PYTHONPATH the caller set goes back in front of the colcon overlay's, which env.sh prepends
+# (its drill_experiments is a develop install of the checkout it was built from), so a
+# run from a git worktree can test that tree's Python: PYTHONPATH=$PWD/ros_ws/src/drill_experiments.
+keep_path=${PYTHONPATH:+"export PYTHONPATH=$(printf '%q' "$PYTHONPATH"):\$PYTHONPATH;"}
+inner="set -e; . ./env.sh; $keep_path export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_DOMAIN_ID=$domain; \
   exec .venv/bin/python -m pytest -q tests/ros $args"
 if unshare -n true 2>/dev/null; then
   echo "test-ros: own network namespace (loopback only), ROS_DOMAIN_ID=$domain"
