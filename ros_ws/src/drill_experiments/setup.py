@@ -27,5 +27,8 @@ setup(
         "speed_sweep = drill_experiments.programme.speed_sweep:main",
         "analyze = drill_experiments.analysis.analyze:main",
         "drill_launch = drill_experiments.live.launch:main",
+        "drill_topic = drill_experiments.cli.topic:main",
+        "drill_param = drill_experiments.cli.param:main",
+        "drill_service = drill_experiments.cli.service:main",
     ]},
 )
