@@ -107,41 +107,86 @@ def parse_values(text: str | None) -> dict:
     return values
 
 
+INT_RANGES = {f"{s}int{b}": ((-(1 << (b - 1)), (1 << (b - 1)) - 1) if s == "" else (0, (1 << b) - 1))
+              for b in (8, 16, 32, 64) for s in ("", "u")}
+INT_RANGES.update(octet=(0, 255), byte=(0, 255), char=(0, 255))
+
+
+def _element(ftype: str) -> tuple[str, bool]:
+    """(element type, is an array) of a field type: "sequence<double, 5>" and "double[3]" are
+    arrays of "double"; "string<=8" is a string."""
+    if ftype.startswith("sequence<"):
+        return ftype[len("sequence<"):-1].split(",")[0].strip(), True
+    if ftype.endswith("]"):
+        return ftype[:ftype.rindex("[")], True
+    return ftype, False
+
+
+def _scalar(msg_cls, elem: str, value, name: str):
+    """`value` as the element type `elem` wants it, or a ToolError saying why it cannot be."""
+    def bad(why: str):
+        return ToolError(f"{name} ({elem}) cannot be {value!r}: {why}")
+
+    if elem in ("float", "double", "long double"):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise bad("not a number")
+        return float(value)
+    if elem in INT_RANGES:
+        if isinstance(value, str):
+            if not hasattr(msg_cls, value) or value == "SLOT_TYPES":
+                consts = [c for c in dir(msg_cls) if c.isupper() and c != "SLOT_TYPES"]
+                raise bad(f"not one of {type_name(msg_cls)}'s constants ({', '.join(consts) or 'it has none'})")
+            value = getattr(msg_cls, value)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise bad("not an integer")
+        lo, hi = INT_RANGES[elem]
+        if not lo <= value <= hi:
+            raise bad(f"outside [{lo}, {hi}]")
+        return value
+    if elem == "boolean":
+        if not isinstance(value, bool):
+            raise bad("not true or false")
+        return value
+    if elem.startswith(("string", "wstring")):
+        if not isinstance(value, str):
+            raise bad("not a string (quote it)")
+        return value
+    return value
+
+
 def fill(msg, values: dict, where: str = ""):
     """Sets the fields of `msg` from `values` (nested mappings for nested messages) and returns
     it. An integer goes into a float field as a float, and a constant's name (MODE_RAMP) into an
-    integer field as its value, which is what a user typing YAML means; anything else must fit
-    the field as rclpy checks it."""
+    integer field as its value, which is what a user typing YAML means. The checks are made
+    here: the wheels' rclpy checks no field types on assignment (ROS_PYTHON_CHECK_FIELDS is off),
+    so a wrong value would otherwise fail at publish time or go out as something else."""
     fields = msg.get_fields_and_field_types()
     for key, value in values.items():
         name = f"{where}{key}"
         if key not in fields:
             raise ToolError(f"no field {name!r} in {type_name(type(msg))} (its fields: {', '.join(fields)})")
-        current = getattr(msg, key)
-        if _is_message(current):
+        elem, is_array = _element(fields[key])
+        nested = "/" in elem
+        if is_array:
+            if not isinstance(value, list):
+                raise ToolError(f"{name} is a {fields[key]}: give it a list, like [...]")
+            if nested:
+                t = interface_type(f"{elem.split('/')[0]}/msg/{elem.split('/')[-1]}", "msg")
+                bad = [v for v in value if not isinstance(v, dict)]
+                if bad:
+                    raise ToolError(f"{name} is a {fields[key]}: each item a mapping, like {{...}}")
+                value = [fill(t(), v, f"{name}[{i}].") for i, v in enumerate(value)]
+            else:
+                value = [_scalar(type(msg), elem, v, f"{name}[{i}]") for i, v in enumerate(value)]
+        elif nested:
             if not isinstance(value, dict):
                 raise ToolError(f"{name} is a {fields[key]} message: give it a mapping, like {{...}}")
-            fill(current, value, name + ".")
+            fill(getattr(msg, key), value, name + ".")
             continue
-        ftype = fields[key]
-        if isinstance(value, list) and ("<" in ftype or "[" in ftype):
-            elem = ftype.split("<", 1)[1].rstrip(">").split(",")[0] if "<" in ftype else ftype.split("[")[0]
-            if "/" in elem:  # a sequence of messages
-                mod, cls = elem.split("/")[0], elem.split("/")[-1]
-                t = interface_type(f"{mod}/msg/{cls}", "msg")
-                value = [fill(t(), v, f"{name}[{i}].") if isinstance(v, dict) else v for i, v in enumerate(value)]
-            elif elem in ("float", "double"):
-                value = [float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value]
-        elif isinstance(value, int) and not isinstance(value, bool) and ftype in ("float", "double"):
-            value = float(value)
-        elif isinstance(value, str) and isinstance(current, int) and not isinstance(current, bool):
-            if not hasattr(type(msg), value):
-                consts = [c for c in dir(type(msg)) if c.isupper() and c != "SLOT_TYPES"]
-                raise ToolError(f"{name} is an integer ({ftype}); {value!r} is not one of "
-                                f"{type_name(type(msg))}'s constants ({', '.join(consts) or 'it has none'})")
-            value = getattr(type(msg), value)
+        else:
+            value = _scalar(type(msg), elem, value, name)
         try:
             setattr(msg, key, value)
         except (AssertionError, TypeError, ValueError) as e:
-            raise ToolError(f"{name} ({ftype}) cannot be {value!r}: {e}") from None
+            raise ToolError(f"{name} ({fields[key]}) cannot be {value!r}: {e}") from None
     return msg
