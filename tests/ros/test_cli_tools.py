@@ -83,6 +83,22 @@ def test_each_tool_and_verb_has_help(script):
         assert "--timeout" in r.stdout, verb
 
 
+def test_param_values_are_read_as_yaml():
+    from rcl_interfaces.msg import ParameterType as T
+    from drill_experiments.cli.param import parameter_value, plain_value
+    cases = [("0.5", None, T.PARAMETER_DOUBLE, 0.5), ("true", None, T.PARAMETER_BOOL, True),
+             ("3", None, T.PARAMETER_INTEGER, 3), ("gain_scheduled", None, T.PARAMETER_STRING, "gain_scheduled"),
+             ("[1, 2]", None, T.PARAMETER_INTEGER_ARRAY, [1, 2]), ("[1, 2.5]", None, T.PARAMETER_DOUBLE_ARRAY, [1.0, 2.5]),
+             ("[a, b]", None, T.PARAMETER_STRING_ARRAY, ["a", "b"]), ("'1'", None, T.PARAMETER_STRING, "1"),
+             # What the node declares decides for an integer: rclcpp would refuse 1 for a double.
+             ("1", T.PARAMETER_DOUBLE, T.PARAMETER_DOUBLE, 1.0),
+             ("[1, 2]", T.PARAMETER_DOUBLE_ARRAY, T.PARAMETER_DOUBLE_ARRAY, [1.0, 2.0])]
+    for text, declared, kind, value in cases:
+        v = parameter_value(text, declared)
+        assert (v.type, plain_value(v)) == (kind, value), text
+        assert type(plain_value(v)) is type(value) or isinstance(value, list), text
+
+
 def test_echo_and_call_refuse_what_they_cannot_do_with_a_message():
     r = tool("drill_topic", "echo", "/no_such_topic", "--once", "--timeout", "1")
     assert r.returncode == 1 and "cannot tell the type of /no_such_topic" in r.stderr, r.stderr
@@ -129,8 +145,10 @@ def test_topic_echo_once_prints_a_joint_state_as_yaml(graph):
 
 
 def test_topic_echo_gets_a_latched_topics_current_sample(graph):
-    # /drill/safety is transient local: the table's QoS gets the sample the plant published at
-    # its start, which a volatile subscription would never see.
+    # /drill/safety is transient local and published only on a change: this is the sample the
+    # plant published at its start. The tool asks for the table's QoS (transient local); the
+    # plant's RustDDS writer was seen to hand its history to a volatile reader as well, so this
+    # holds the result, not which durability the tool asked for.
     up(graph, "drill_plant")
     r = tool("drill_topic", "echo", table.SAFETY, "--once", "--timeout", t(10))
     assert r.returncode == 0, r.stderr
@@ -206,7 +224,7 @@ def test_param_set_refused_shows_the_reason_and_get_keeps_the_old_value(graph):
     assert r.returncode == 1 and "schedule.breakpoints" in r.stderr, r.stdout + r.stderr
     r = tool("drill_param", "get", "/drill_controller", "wob_regulation.threshold", "--timeout", t(10))
     assert r.stdout == old, r.stdout
-    # An integer for a double parameter is sent as a double, which the node takes.
+    # An integer for a double parameter (sent as a double: test_param_values_are_read_as_yaml).
     r = tool("drill_param", "set", "/drill_controller", "wob_regulation.threshold", "1", "--timeout", t(10))
     assert r.returncode == 0 and r.stdout == "Set parameter successful\n", r.stdout + r.stderr
     r = tool("drill_param", "get", "/drill_controller", "wob_regulation.threshold", "--timeout", t(10))
