@@ -59,11 +59,24 @@ def test_readme_lists_the_commands_we_test():
     assert "make test" in README and "make demo" in README
 
 
+CLI_TOOLS = "tests/ros/test_cli_tools.py::test_the_documented_commands_run"
 # Every other line a README or docs/ bash block may show, and the test that runs it.
 RUN_ELSEWHERE = {
     "source env.sh": "test_env_sh_puts_the_tools_on_path (below)",
     "make demo": "test_make_demo_writes_what_the_readme_shows (below)",
     "make test": ".ci/run",
+    # docs/graph.md's "Command-line tools" block needs a running graph; this test runs it:
+    'drill_topic list -t': CLI_TOOLS,
+    'drill_topic echo /joint_states --once': CLI_TOOLS,
+    'drill_topic echo /drill/safety --once --field state_name': CLI_TOOLS,
+    'drill_topic hz /joint_states --duration 3': CLI_TOOLS,
+    'drill_topic pub /drill/speed_setpoint std_msgs/msg/Float64 "{data: 8.0}" --once': CLI_TOOLS,
+    'drill_param list /drill_controller': CLI_TOOLS,
+    'drill_param describe /drill_controller wob_regulation.threshold': CLI_TOOLS,
+    'drill_param set /drill_controller wob_regulation.threshold 0.8': CLI_TOOLS,
+    'drill_param get /drill_controller wob_regulation.threshold': CLI_TOOLS,
+    'drill_service list -t': CLI_TOOLS,
+    'drill_service call /drill/trigger_brake drill_msgs/srv/TriggerBrake "{mode: MODE_RAMP, force: 1.0, ramp_time: 0.5}"': CLI_TOOLS,
 }
 
 

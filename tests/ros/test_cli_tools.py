@@ -263,3 +263,28 @@ def test_service_list_and_call_trigger_brake(graph):
     assert r.returncode == 0 and got["success"] is False and "mode 7" in got["message"], r.stdout
     r = tool("drill_service", *brake, "{mode: MODE_RELEASE}", "--timeout", t(10))
     assert response(r.stdout)["success"] is True, r.stdout
+
+
+def documented_commands() -> list[str]:
+    """The lines of docs/graph.md's "Command-line tools" block (test_readme.py lists each in
+    its RUN_ELSEWHERE, pointing here)."""
+    section = (ROOT / "docs/graph.md").read_text().split("## Command-line tools\n", 1)[1]
+    block = section.split("```bash\n", 1)[1].split("```", 1)[0]
+    return [line.strip() for line in block.splitlines() if line.strip()]
+
+
+def test_the_documented_commands_run(graph):
+    import shlex
+    up(graph, "drill_plant", "drill_controller", "drill_spectrum", params=LAB)
+    cmds = documented_commands()
+    assert {c.split()[0] for c in cmds} == set(TOOLS), cmds
+    out = {}
+    for cmd in cmds:
+        script, *args = shlex.split(cmd)
+        r = tool(script, *args)
+        assert r.returncode == 0 and r.stdout, f"{cmd}\n{r.stdout}{r.stderr}"
+        out[cmd] = r.stdout
+    assert out["drill_topic echo /drill/safety --once --field state_name"] == "normal\n---\n"
+    assert out["drill_param get /drill_controller wob_regulation.threshold"] == "Double value is: 0.8\n"
+    call = next(o for c, o in out.items() if c.startswith("drill_service call"))
+    assert response(call)["success"] is True, call
