@@ -26,7 +26,8 @@ else
     . "$_drill_root/ros_ws/install/local_setup.sh"
     unset COLCON_CURRENT_PREFIX
     # drill_experiments' console scripts (run_scenario, speed_sweep, analyze, plot_run,
-    # drill_launch) live where `ros2 run` finds them; on PATH they are also plain commands.
+    # drill_launch, drill_topic, drill_param, drill_service) live where `ros2 run` finds them;
+    # on PATH they are also plain commands.
     export PATH="$_drill_root/ros_ws/install/drill_experiments/lib/drill_experiments:$PATH"
     # colcon trims the separator it leaves when a variable was empty, except where the Python it
     # runs saw the variable set: the wheels' bootstrapper sets LD_LIBRARY_PATH for that Python,
