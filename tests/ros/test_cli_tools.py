@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib
 import re
+import signal
 import subprocess
 import sys
 import time
@@ -142,6 +143,30 @@ def test_topic_echo_once_prints_a_joint_state_as_yaml(graph):
     assert r.returncode == 0, r.stderr
     stamps = [(d["sec"], d["nanosec"]) for d in documents(r.stdout)]
     assert len(stamps) == 3 and stamps == sorted(set(stamps)), stamps
+
+
+def test_topic_echo_runs_until_sigint_and_exits_0(graph):
+    """Without --once, echo runs until Ctrl-C; also when started in the background of a script,
+    which leaves SIGINT ignored in the child (the tool sets its handler itself)."""
+    up(graph, "drill_plant")
+    p = subprocess.Popen([sys.executable, "-m", "drill_experiments.cli.topic", "echo", "/joint_states",
+                          "--field", "header.stamp.sec"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    try:
+        end = time.monotonic() + deadline(10)
+        lines = []
+        while lines.count("---") < 2 and time.monotonic() < end and p.poll() is None:
+            lines.append(p.stdout.readline().rstrip("\n"))  # blocks at most a sample period (10 ms)
+        assert lines.count("---") == 2, (lines, p.poll())
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=deadline(10))
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert p.returncode == 0 and "Traceback" not in err, err
+    secs = [x for x in lines + out.splitlines() if x != "---"]
+    assert secs and all(x.isdigit() for x in secs), secs  # --field header.stamp.sec: one integer each
 
 
 def test_topic_echo_gets_a_latched_topics_current_sample(graph):

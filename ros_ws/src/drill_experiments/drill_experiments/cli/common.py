@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import time
 from contextlib import contextmanager
@@ -48,12 +49,17 @@ def absolute(name: str) -> str:
 @contextmanager
 def session(prog: str, ros_args: list[str]) -> Iterator[object]:
     """An rclpy node for one run of a tool. rclpy's own SIGINT handler is off, so that Ctrl-C
-    is a KeyboardInterrupt the tool handles (echo and hz end on it normally)."""
+    is a KeyboardInterrupt the tool handles (echo, hz and pub without --once end on it)."""
     try:
         import rclpy
         from rclpy.signals import SignalHandlerOptions
     except ImportError as e:
         raise ToolError(f"rclpy is not importable ({e}); `source env.sh` first") from None
+    # SIGINT and SIGTERM both end the tool through KeyboardInterrupt, so its participant leaves
+    # the graph cleanly; set explicitly because a tool started with `&` from a script inherits
+    # SIGINT ignored, and Python then never raises it.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     rclpy.init(args=["drill_cli", *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
