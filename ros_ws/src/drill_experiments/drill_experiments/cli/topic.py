@@ -174,7 +174,9 @@ def cmd_pub(a, node) -> int:
         raise ToolError(f"{pub.get_subscription_count()} subscriber(s) of {topic} within {a.timeout:g} s, "
                         f"waiting for {wait} (-w 0 publishes regardless)")
     from rclpy.duration import Duration
-    print(f"publisher: beginning loop\npublishing #1: {yaml_text(to_plain(msg))}", flush=True)
+    text = yaml_text(to_plain(msg))
+    sep = "\n" if "\n" in text else " "  # a one-field message on the line, a nested one below it
+    print(f"publisher: beginning loop\npublishing #1:{sep}{text}", flush=True)
     sent = 0
     period = 1.0 / a.rate
     try:
