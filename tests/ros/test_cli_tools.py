@@ -12,6 +12,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 import yaml
@@ -69,9 +70,12 @@ def test_setup_py_registers_each_tool_as_a_console_script():
 
 
 def test_the_tools_run_from_this_tree():
+    # colcon's develop install links to the checkout it was built from, which need not be this
+    # one (a git worktree); run_ros_tests.sh keeps a PYTHONPATH given for that in front.
     r = subprocess.run([sys.executable, "-c", "import drill_experiments.cli.topic as m; print(m.__file__)"],
                        capture_output=True, text=True, check=True)
-    assert r.stdout.strip().startswith(str(ROOT)), (r.stdout, ROOT)
+    src = (ROOT / "ros_ws/src/drill_experiments").resolve()
+    assert src in Path(r.stdout.strip()).resolve().parents, (r.stdout, src)
 
 
 @pytest.mark.parametrize("script", TOOLS)
