@@ -149,6 +149,16 @@ def test_topic_echo_once_prints_a_joint_state_as_yaml(graph):
     assert len(stamps) == 3 and stamps == sorted(set(stamps)), stamps
 
 
+def test_topic_echo_takes_an_unlisted_topics_type_and_qos_from_its_publishers(graph):
+    # Under a namespace the plant's topics are not the table's names: the type and QoS come
+    # from what its publishers announce (/rig/drill/safety is transient local).
+    up(graph, "drill_plant", extra=("-r", "__ns:=/rig"))
+    r = tool("drill_topic", "echo", "/rig/joint_states", "--once", "--field", "name", "--timeout", t(10))
+    assert r.returncode == 0 and documents(r.stdout) == [["top_drive_joint", "bit_joint"]], r.stdout + r.stderr
+    r = tool("drill_topic", "echo", "/rig/drill/safety", "--once", "--field", "state_name", "--timeout", t(10))
+    assert r.returncode == 0 and documents(r.stdout) == ["normal"], r.stdout + r.stderr
+
+
 def test_topic_echo_runs_until_sigint_and_exits_0(graph):
     """Without --once, echo runs until Ctrl-C; also when started in the background of a script,
     which leaves SIGINT ignored in the child (the tool sets its handler itself)."""
