@@ -22,7 +22,7 @@ from drill_experiments.live import topics as table
 
 FIELD = str(ROOT / "params/field.yaml")
 LAB = str(ROOT / "params/lab_rig.yaml")
-TOOLS = {"drill_topic": ("topic", ["list", "echo", "hz", "pub"]),
+TOOLS = {"drill_topic": ("topic", ["list", "info", "echo", "hz", "pub"]),
          "drill_param": ("param", ["list", "get", "set", "describe"]),
          "drill_service": ("service", ["list", "call"])}
 
@@ -134,6 +134,19 @@ def test_topic_list_shows_the_graphs_topics_with_their_types(graph):
             assert name in shown and topic.type in shown[name].split(", "), (name, r.stdout)
     plain = tool("drill_topic", "list", "--timeout", t(10)).stdout.split()
     assert set(table.TOPICS) - {table.CLOCK} <= set(plain) and not any("[" in n for n in plain), plain
+
+
+def test_topic_info_names_the_publisher_and_the_subscribers(graph):
+    up(graph, "drill_plant", "drill_controller", "drill_spectrum")
+    r = tool("drill_topic", "info", table.JOINT_STATES, "-v", "--timeout", t(10))
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("Type: sensor_msgs/msg/JointState\nPublisher count: 1\n"), r.stdout
+    assert "\nSubscription count: 2\n" in r.stdout, r.stdout
+    pubs, subs = r.stdout.split("Subscription count")
+    assert "  /drill_plant [sensor_msgs/msg/JointState] reliable, volatile" in pubs, r.stdout
+    assert "/drill_controller " in subs and "/drill_spectrum " in subs, r.stdout
+    r = tool("drill_topic", "info", "/no_such_topic", "--timeout", "1")
+    assert r.returncode == 1 and "no topic /no_such_topic" in r.stderr, r.stderr
 
 
 def test_topic_echo_once_prints_a_joint_state_as_yaml(graph):

@@ -1,4 +1,4 @@
-"""drill_topic: `ros2 topic` list, echo, hz and pub for the drill graph, from the venv.
+"""drill_topic: `ros2 topic` list, info, echo, hz and pub for the drill graph, from the venv.
 
 The type of a topic is the one its publishers announce, else the topic table's
 (drill_experiments.live.topics), else the one the graph reports; the QoS a subscription asks
@@ -78,6 +78,28 @@ def cmd_list(a, node) -> int:
     common.settle(node, a.timeout, quiet=a.spin_time)
     for name, types in sorted(node.get_topic_names_and_types()):
         print(f"{name} [{', '.join(types)}]" if a.show_types else name)
+    return 0
+
+
+# -- info ------------------------------------------------------------------------------------
+
+def cmd_info(a, node) -> int:
+    topic = absolute(a.topic)
+    common.spin_until(node, lambda: topic in dict(node.get_topic_names_and_types()), a.timeout)
+    types = dict(node.get_topic_names_and_types()).get(topic)
+    if types is None:
+        raise ToolError(f"no topic {topic} in the graph within {a.timeout:g} s (`{PROG} list` shows them)")
+    common.settle(node, 5.0)  # every endpoint of it, not the first one seen
+    pubs = node.get_publishers_info_by_topic(topic)
+    subs = node.get_subscriptions_info_by_topic(topic)
+    print(f"Type: {', '.join(dict(node.get_topic_names_and_types()).get(topic, types))}")
+    for what, endpoints in (("Publisher", pubs), ("Subscription", subs)):
+        print(f"{what} count: {len(endpoints)}")
+        if a.verbose:
+            for e in endpoints:
+                q = e.qos_profile
+                print(f"  {e.node_namespace.rstrip('/')}/{e.node_name} [{e.topic_type}] "
+                      f"{q.reliability.name.lower()}, {q.durability.name.lower()}")
     return 0
 
 
@@ -203,8 +225,8 @@ def cmd_pub(a, node) -> int:
 
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog=PROG, description="The drill graph's topics from the venv: "
-                                 "ros2 topic's list, echo, hz and pub (ros2cli is not on PyPI).")
-    sub = ap.add_subparsers(dest="verb", required=True, metavar="{list,echo,hz,pub}")
+                                 "ros2 topic's list, info, echo, hz and pub (ros2cli is not on PyPI).")
+    sub = ap.add_subparsers(dest="verb", required=True, metavar="{list,info,echo,hz,pub}")
 
     p = sub.add_parser("list", help="the graph's topics", description="Prints the topics the graph shows.")
     p.add_argument("-t", "--show-types", action="store_true", help="each topic's type(s) as well")
@@ -212,6 +234,13 @@ def parser() -> argparse.ArgumentParser:
                    help="the listing is printed once the graph has not changed for S s (default: %(default)s)")
     common.add_timeout(p, 5.0, "the graph's nodes to be discovered")
     p.set_defaults(body=cmd_list)
+
+    p = sub.add_parser("info", help="a topic's type and its publishers and subscriptions",
+                       description="Prints TOPIC's type and how many publishers and subscriptions it has.")
+    p.add_argument("topic", metavar="TOPIC")
+    p.add_argument("-v", "--verbose", action="store_true", help="each endpoint's node, type and QoS as well")
+    common.add_timeout(p, 5.0, "the topic to be discovered")
+    p.set_defaults(body=cmd_info)
 
     p = sub.add_parser("echo", help="print a topic's messages as YAML",
                        description="Prints each message of TOPIC as YAML, followed by ---.",
