@@ -67,6 +67,7 @@ RUN_ELSEWHERE = {
     "make test": ".ci/run",
     # docs/graph.md's "Command-line tools" block needs a running graph; this test runs it:
     'drill_topic list -t': CLI_TOOLS,
+    'drill_topic info /joint_states -v': CLI_TOOLS,
     'drill_topic echo /joint_states --once': CLI_TOOLS,
     'drill_topic echo /drill/safety --once --field state_name': CLI_TOOLS,
     'drill_topic hz /joint_states --duration 3': CLI_TOOLS,
