@@ -172,6 +172,16 @@ def test_topic_echo_takes_an_unlisted_topics_type_and_qos_from_its_publishers(gr
     assert r.returncode == 0 and documents(r.stdout) == ["normal"], r.stdout + r.stderr
 
 
+def test_topic_echo_of_clock_takes_the_publishers_type(graph):
+    # The graph lists /clock with a second type, each Rust node's own builtin_interfaces/msg/Time
+    # subscription; decoded as that, a Clock would print sec and nanosec at the top level.
+    up(graph, "drill_plant", extra=("-p", "node.publish_clock:=true"))
+    r = tool("drill_topic", "echo", table.CLOCK, "--once", "--timeout", t(10))
+    assert r.returncode == 0, r.stderr
+    (msg,) = documents(r.stdout)
+    assert set(msg) == {"clock"} and set(msg["clock"]) == {"sec", "nanosec"}, msg
+
+
 def test_topic_echo_runs_until_sigint_and_exits_0(graph):
     """Without --once, echo runs until Ctrl-C; also when started in the background of a script,
     which leaves SIGINT ignored in the child (the tool sets its handler itself)."""
