@@ -65,8 +65,8 @@ def resolve(node, topic: str, given_type: str | None, timeout: float | None):
         if topic not in graph:
             known = ", ".join(sorted(graph)) or "none"
             raise ToolError(f"cannot tell the type of {topic}: it is not in the topic table and the graph "
-                            f"does not show it (topics seen: {known}); give the type, "
-                            f"`{PROG} echo {topic} pkg/msg/Type`")
+                            f"does not show it (topics seen: {known}); give the type after the topic, "
+                            f"as in `{PROG} echo {topic} pkg/msg/Type`")
         name = graph[topic][0]
     qos = table_qos(entry.qos) if entry is not None else offered_qos(node, topic)
     return interface_type(name, "msg"), qos
