@@ -213,7 +213,10 @@ impl ParamServer {
                 let value = from_raw_value(&p.value).map_err(|e| format!("'{}': {e}", p.name))?;
                 match set.validated(&p.name, value) {
                     Ok((n, v)) => Ok((n.to_string(), v)),
-                    Err(ParamError::Unknown(n)) => Err(format!("parameter '{n}' is not declared")),
+                    Err(ParamError::Unknown(n)) => Err(format!(
+                        "parameter {} is not declared",
+                        drill_core::params::quote(&n)
+                    )),
                     Err(ParamError::Invalid(m)) => Err(m),
                 }
             })

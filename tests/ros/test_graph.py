@@ -420,3 +420,24 @@ def test_node_name_namespace_and_topic_remaps_and_rosout(graph, node):
     assert r.results[0].successful, r.results[0].reason
     assert spin_until(node, lambda: any("node.publish_rate" in m.msg and m.name.endswith("plant_b")
                                         for m in logs["msgs"]), 10), [m.msg for m in logs["msgs"]]
+
+
+def test_a_huge_parameter_value_is_refused_with_a_short_reason(graph, node):
+    """A set_parameters request with a 60 kB, 100 kB or 1 MB string for controller.mode is
+    answered (it was not, when the reason quoted the value whole), and the reason names the
+    parameter and the value's length with a short escaped prefix; the mode is unchanged."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import GetParameters, SetParameters
+    graph.start("drill_controller", "--params-file", FIELD)
+    graph.launcher.wait_ready(timeout=deadline(30))
+    set_client = node.create_client(SetParameters, "/drill_controller/set_parameters")
+    for size in (60_000, 100_000, 1_000_000):
+        value = "x" * (size - 1) + "\x1b"
+        r = call(node, set_client, SetParameters.Request(parameters=[Parameter(
+            name="controller.mode", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))]))
+        reason = r.results[0].reason
+        assert not r.results[0].successful and len(reason) < 300, (size, len(reason))
+        assert f"({size} characters)" in reason and "controller.mode" in reason and "\x1b" not in reason, reason
+    got = call(node, node.create_client(GetParameters, "/drill_controller/get_parameters"),
+               GetParameters.Request(names=["controller.mode"]))
+    assert got.values[0].string_value == "gain_scheduled", got.values[0]

@@ -9,4 +9,6 @@ pub use file::{
     section_matches, Entry, ParamsFileError,
 };
 pub use set::{CrossCheck, ParamError, ParamSet};
-pub use spec::{fmt_bound, DoubleArray, FromValue, IntoValue, Kind, ParamSpec, Range, Value};
+pub use spec::{
+    fmt_bound, quote, DoubleArray, FromValue, IntoValue, Kind, ParamSpec, Range, Value,
+};

@@ -6,7 +6,7 @@ use thiserror::Error;
 
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ParamError {
-    #[error("unknown parameter '{0}'")]
+    #[error("unknown parameter {}", super::spec::quote(.0))]
     Unknown(String),
     #[error("{0}")]
     Invalid(String),

@@ -33,16 +33,41 @@ impl Value {
     }
 }
 
+/// Longest string, and most array elements, a value shows of itself in a message: a refusal
+/// names what it refuses without echoing a megabyte back.
+const SHOWN_CHARS: usize = 64;
+const SHOWN_ELEMENTS: usize = 16;
+
+/// A string as messages quote it: escaped (no control characters reach a log or a terminal)
+/// and, when long, its first characters and its length.
+pub fn quote(s: &str) -> String {
+    let n = s.chars().count();
+    if n <= SHOWN_CHARS {
+        format!("'{}'", s.escape_debug())
+    } else {
+        let head: String = s.chars().take(SHOWN_CHARS).collect();
+        format!("'{}...' ({n} characters)", head.escape_debug())
+    }
+}
+
 impl fmt::Display for Value {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Value::Double(v) => write!(f, "{v}"),
             Value::Integer(v) => write!(f, "{v}"),
             Value::Bool(v) => write!(f, "{v}"),
-            Value::Str(v) => write!(f, "'{v}'"),
+            Value::Str(v) => f.write_str(&quote(v)),
             Value::DoubleArray(v) => {
-                let items: Vec<String> = v.iter().map(|x| x.to_string()).collect();
-                write!(f, "[{}]", items.join(", "))
+                let items: Vec<String> = v
+                    .iter()
+                    .take(SHOWN_ELEMENTS)
+                    .map(|x| x.to_string())
+                    .collect();
+                if v.len() > SHOWN_ELEMENTS {
+                    write!(f, "[{}, ...] ({} elements)", items.join(", "), v.len())
+                } else {
+                    write!(f, "[{}]", items.join(", "))
+                }
             }
         }
     }
@@ -167,8 +192,9 @@ impl ParamSpec {
                     Ok(())
                 } else {
                     Err(format!(
-                        "'{}' = '{s}' is not one of: {}",
+                        "'{}' = {} is not one of: {}",
                         self.name,
+                        quote(s),
                         names.join(", ")
                     ))
                 }
@@ -319,7 +345,7 @@ macro_rules! param_enum {
             type Err = String;
             fn from_str(s: &str) -> Result<Self, String> {
                 Self::from_name(s)
-                    .ok_or_else(|| format!("'{s}' is not one of: {}", Self::NAMES.join(", ")))
+                    .ok_or_else(|| format!("{} is not one of: {}", $crate::params::quote(s), Self::NAMES.join(", ")))
             }
         }
 
@@ -460,4 +486,38 @@ macro_rules! declare_params {
     (@value DoubleArray $e:expr) => { $crate::params::Value::DoubleArray(std::borrow::Cow::Borrowed(&$e)) };
     // A `param_enum!` type: the default is one of its variants.
     (@value $enum:ident $e:expr) => { $crate::params::Value::Str(std::borrow::Cow::Borrowed($enum::name($e))) };
+}
+
+#[cfg(test)]
+mod quote_tests {
+    use super::*;
+
+    #[test]
+    fn a_refusal_quotes_a_short_escaped_prefix_of_a_long_value() {
+        let spec = ParamSpec {
+            name: "controller.mode",
+            default: Value::Str("a".into()),
+            unit: "-",
+            range: Range::OneOf(&["a", "b"]),
+            description: "",
+        };
+        let huge = "x".repeat(60_000) + "\n";
+        let e = spec.check(&Value::Str(huge.into())).unwrap_err();
+        assert!(e.len() < 200, "{} bytes", e.len());
+        assert!(
+            e.contains("(60001 characters)") && e.contains("is not one of: a, b"),
+            "{e}"
+        );
+        let e = spec
+            .check(&Value::Str("bad\u{1b}[2Jvalue".into()))
+            .unwrap_err();
+        assert!(!e.contains('\u{1b}') && e.contains("\\u{1b}"), "{e}");
+        let long: Vec<f64> = (0..1000).map(f64::from).collect();
+        let shown = Value::DoubleArray(long.into()).to_string();
+        assert!(
+            shown.ends_with("...] (1000 elements)") && shown.len() < 120,
+            "{shown}"
+        );
+        assert_eq!(Value::Str("fast".into()).to_string(), "'fast'");
+    }
 }
