@@ -50,6 +50,17 @@ impl Spectrum {
     }
 }
 
+thread_local! {
+    /// Plans by length, kept for the thread: planning an FFT of a length with large prime
+    /// factors (a run's window of 60 001 samples is 29 x 2069) costs several times the
+    /// transform, and a run's summary transforms the same length more than once.
+    static PLANNER: std::cell::RefCell<FftPlanner<f64>> = std::cell::RefCell::new(FftPlanner::new());
+}
+
+fn plan_forward(n: usize) -> std::sync::Arc<dyn rustfft::Fft<f64>> {
+    PLANNER.with(|p| p.borrow_mut().plan_fft_forward(n))
+}
+
 /// Single-sided amplitude spectrum of `signal` (mean removed) sampled at `sample_rate` [Hz].
 /// Amplitudes are corrected for the window's coherent gain.
 pub fn amplitude_spectrum(signal: &[f64], sample_rate: f64, window: Window) -> Spectrum {
@@ -70,7 +81,7 @@ pub fn amplitude_spectrum(signal: &[f64], sample_rate: f64, window: Window) -> S
         .zip(&w)
         .map(|(x, w)| Complex::new((x - mean) * w, 0.0))
         .collect();
-    FftPlanner::new().plan_fft_forward(n).process(&mut buf);
+    plan_forward(n).process(&mut buf);
     let bins = n / 2 + 1;
     let scale = 2.0 / (n as f64 * gain);
     let frequencies = (0..bins)
