@@ -22,6 +22,7 @@ const state = {
   config: null,
   status: null, // the node's last status frame
   scheduleDirty: false,
+  scheduleRefresh: false,
   modePending: false,
   messageSeq: 0,
 };
@@ -161,7 +162,10 @@ function setupSchedule() {
     // Refused: the node kept its schedule, so the table shows it again. Accepted: the next
     // status carries the node's new values.
     if (!reply.success) renderSchedule(state.status && state.status.schedule);
-    else setScheduleDirty(false);
+    else {
+      setScheduleDirty(false);
+      state.scheduleRefresh = true; // the node's next status fills the table, as it has the values
+    }
   });
   byId("schedule-revert").addEventListener("click", () => renderSchedule(state.status && state.status.schedule));
   byId("schedule-add").addEventListener("click", () => {
@@ -223,7 +227,9 @@ function showStatus(s) {
   const sp = Number(s.setpoint);
   byId("setpoint-now").textContent = Number.isFinite(sp) ? `node: ${fmt(sp, 2)} rad/s = ${fmt(radsToRpm(sp), 1)} rpm` : "node: —";
   byId("wob-now").textContent = Number.isFinite(Number(s.wob_command)) ? `node: ${fmt(Number(s.wob_command), 0)} N` : "node: —";
-  if (!state.scheduleDirty && (!prev || !sameSchedule(prev.schedule, s.schedule) || !$("schedule-table").tBodies[0].rows.length)) {
+  const changed = !prev || !sameSchedule(prev.schedule, s.schedule) || state.scheduleRefresh;
+  if (!state.scheduleDirty && (changed || !$("schedule-table").tBodies[0].rows.length)) {
+    state.scheduleRefresh = false;
     renderSchedule(s.schedule);
   }
   showRecording(s.recording);
@@ -270,8 +276,8 @@ function onConnection(st) {
 function showReadouts() {
   const last = history.last;
   if (!last) return;
-  $("omega-top").textContent = fmt(last.omega_top, 2);
-  $("omega-bit").textContent = fmt(last.omega_bit, 2);
+  $("omega-top").textContent = fmt(last.omega_top, 3);
+  $("omega-bit").textContent = fmt(last.omega_bit, 3);
   byId("omega-top-rpm").textContent = `${fmt(radsToRpm(last.omega_top), 1)} rpm`;
   byId("omega-bit-rpm").textContent = `${fmt(radsToRpm(last.omega_bit), 1)} rpm`;
   byId("sim-time").textContent = `t = ${fmt(last.t, 1)} s`;

@@ -1,0 +1,310 @@
+"""The web operator panel (drill_panel/) in a real browser: Debian's Chromium, driven by Selenium
+through Debian's chromedriver, against drill_bridge serving the panel over the live graph (the
+`station` fixture). Each test acts as an operator does, by typing and clicking, and judges by
+what the page shows, polled against deadlines; the top-drive and bit speeds are the page's own
+readouts (`omega-top`, `omega-bit`), cross-checked with /joint_states through rclpy where the
+claim is about the plant.
+
+Skipped until target/release/drill_bridge is built. Chromium and chromedriver come from
+scripts/test_packages.sh; without them these tests skip, except under CI=true, where they fail.
+DRILL_PANEL_SCREENSHOT=path.png saves a screenshot of the panel at 1400x900."""
+
+from __future__ import annotations
+
+import os
+import statistics
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import ROOT, deadline
+
+BRIDGE = ROOT / "target" / "release" / "drill_bridge"
+if not BRIDGE.exists():
+    pytest.skip(f"{BRIDGE.relative_to(ROOT)} is not built: the panel tests need the bridge",
+                allow_module_level=True)
+
+CHROMIUM = Path("/usr/bin/chromium")
+CHROMEDRIVER = Path("/usr/bin/chromedriver")
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+VIEWPORT = (1400, 900)
+
+POLL = 0.05         # s between two looks at the page
+SETPOINT = 8.0      # rad/s: the setpoint test's target, well inside the rig's limits
+BASELINE = 6.0      # rad/s: the refusal test's speed before its bad inputs
+NEAR = 0.3          # rad/s: "at the setpoint"
+HELD = 0.3          # rad/s: the most a refused command may move the top drive
+BAD_SETPOINTS = ["", "NaN", "-1", "1e6"]
+
+
+def missing(what: str):
+    if os.environ.get("CI") == "true":
+        pytest.fail(f"{what} is missing (scripts/test_packages.sh installs it when run as root)")
+    pytest.skip(f"{what} is missing: run scripts/test_packages.sh as root")
+
+
+@pytest.fixture
+def browser(tmp_path: Path):
+    """Headless Chromium with a fresh profile, ended when the test ends."""
+    for exe in (CHROMIUM, CHROMEDRIVER):
+        if not exe.exists():
+            missing(str(exe))
+    try:
+        from selenium import webdriver
+        from selenium.webdriver.chrome.service import Service
+    except ImportError:
+        missing("the selenium package (requirements.txt)")
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = str(CHROMIUM)
+    for flag in [*CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'chromium-profile'}",
+                 f"--window-size={VIEWPORT[0]},{VIEWPORT[1]}"]:
+        opts.add_argument(flag)
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    # An explicit chromedriver: Selenium Manager (which would download one) is never asked.
+    service = Service(str(CHROMEDRIVER), log_output=str(tmp_path / "chromedriver.log"))
+    driver = webdriver.Chrome(service=service, options=opts)
+    driver.execute_cdp_cmd("Emulation.setDeviceMetricsOverride", {
+        "width": VIEWPORT[0], "height": VIEWPORT[1], "deviceScaleFactor": 1, "mobile": False})
+    try:
+        yield driver
+    finally:
+        driver.quit()
+
+
+class Panel:
+    """The page as the tests see it: elements by data-testid, numbers as the page prints them."""
+
+    def __init__(self, driver, url: str):
+        self.driver = driver
+        self.url = url
+
+    def el(self, testid: str):
+        from selenium.webdriver.common.by import By
+        return self.driver.find_element(By.CSS_SELECTOR, f'[data-testid="{testid}"]')
+
+    def text(self, testid: str) -> str:
+        return self.el(testid).text.strip()
+
+    def number(self, testid: str) -> float | None:
+        try:
+            return float(self.text(testid))
+        except ValueError:
+            return None
+
+    def near(self, testid: str, target: float, tol: float) -> bool:
+        v = self.number(testid)
+        return v is not None and abs(v - target) < tol
+
+    def state(self) -> str:
+        """What a failure message shows of the page."""
+        parts = []
+        for t in ("connection", "safety-state", "omega-top", "omega-bit", "message"):
+            try:
+                parts.append(f"{t}={self.text(t)!r}")
+            except Exception as e:  # noqa: BLE001 - a report, not a check
+                parts.append(f"{t}: {type(e).__name__}")
+        return ", ".join(parts)
+
+    def wait(self, cond, timeout: float, what: str):
+        """Polls `cond` until it returns something truthy (returned) or deadline(timeout) passes."""
+        end = time.monotonic() + deadline(timeout)
+        while True:
+            got = cond()
+            if got:
+                return got
+            if time.monotonic() > end:
+                pytest.fail(f"{what}: not within {deadline(timeout):.0f} s; page: {self.state()}")
+            time.sleep(POLL)
+
+    def readings(self, testid: str, seconds: float) -> list[float]:
+        """The readout `testid` looked at every POLL for `seconds` (a measurement window)."""
+        out, end = [], time.monotonic() + seconds
+        while time.monotonic() < end:
+            v = self.number(testid)
+            if v is not None:
+                out.append(v)
+            time.sleep(POLL)
+        assert out, f"{testid} showed no number for {seconds} s; page: {self.state()}"
+        return out
+
+    def type(self, testid: str, text: str):
+        self.type_into(self.el(testid), text)
+
+    @staticmethod
+    def type_into(el, text: str):
+        el.clear()
+        if text:
+            el.send_keys(text)
+        assert el.get_attribute("value") == text
+
+    def command(self, testid: str, timeout: float = 10.0) -> tuple[str, str]:
+        """Clicks `testid` and waits for the bridge's answer in `message`: (outcome, text), the
+        outcome "success" or "refused"."""
+        msg = self.el("message")
+        seq = int(msg.get_attribute("data-seq"))
+        self.el(testid).click()
+        self.wait(lambda: int(msg.get_attribute("data-seq")) > seq, timeout, f"an answer to {testid}")
+        return msg.get_attribute("data-outcome"), msg.text.strip()
+
+    def reason(self) -> str:
+        """The node's own words in `message` (what follows the page's "refused"/"done")."""
+        from selenium.webdriver.common.by import By
+        return self.el("message").find_element(By.TAG_NAME, "span").text.strip(" —")
+
+    def select_mode(self, mode: str) -> tuple[str, str]:
+        from selenium.webdriver.support.ui import Select
+        msg = self.el("message")
+        seq = int(msg.get_attribute("data-seq"))
+        Select(self.el("mode-select")).select_by_value(mode)
+        self.wait(lambda: int(msg.get_attribute("data-seq")) > seq, 10, f"an answer to mode {mode}")
+        return msg.get_attribute("data-outcome"), msg.text.strip()
+
+    def mode(self) -> str:
+        return self.el("mode-select").get_attribute("value")
+
+    def cell(self, col: str, row: int):
+        from selenium.webdriver.common.by import By
+        return self.el("schedule-table").find_element(
+            By.CSS_SELECTOR, f'input[data-col="{col}"][data-row="{row}"]')
+
+    def js_errors(self) -> list[str]:
+        return [e["message"] for e in self.driver.get_log("browser")
+                if e.get("level") == "SEVERE" and e.get("source") == "javascript"]
+
+
+@pytest.fixture
+def panel(station, browser):
+    """The panel loaded from the bridge, connected, with the readouts showing numbers. A test
+    fails if the page threw a JavaScript error."""
+    p = Panel(browser, station.url)
+    browser.get(station.url)
+    p.wait(lambda: p.text("connection") == "connected", 20, "connection shows connected")
+    p.wait(lambda: p.number("omega-top") is not None and p.number("omega-bit") is not None, 20,
+           "the speed readouts show numbers")
+    yield p
+    errors = p.js_errors()
+    assert not errors, f"the page threw: {errors}"
+
+
+def settled(panel: Panel, testid: str, target: float, tol: float):
+    """A condition for Panel.wait: the last second of `testid`'s readings all within tol of target."""
+    recent: list[bool] = []
+
+    def cond():
+        recent.append(panel.near(testid, target, tol))
+        del recent[:-round(1.0 / POLL)]
+        return len(recent) == round(1.0 / POLL) and all(recent)
+    return cond
+
+
+def settle_at(panel: Panel, setpoint: float, timeout: float = 30.0):
+    panel.type("setpoint-input", f"{setpoint:g}")
+    outcome, text = panel.command("setpoint-apply")
+    assert outcome == "success", text
+    panel.wait(settled(panel, "omega-top", setpoint, NEAR), timeout,
+               f"omega-top within {NEAR} of {setpoint} for a second")
+
+
+def test_page_loads_connects_and_the_readouts_update(panel):
+    assert panel.driver.title == "Drill-string operator station"
+    for testid in ("setpoint-input", "setpoint-apply", "wob-input", "wob-apply", "mode-select",
+                   "brake-force-input", "brake-ramp-time-input", "brake-sudden", "brake-ramp",
+                   "brake-release", "safety-state", "message", "record-toggle", "reset-trip",
+                   "schedule-table", "schedule-apply", "record-status", "spectrum-peak"):
+        assert panel.el(testid).is_displayed(), f"{testid} is not on screen"
+    first = panel.text("omega-top")
+    panel.wait(lambda: panel.text("omega-top") != first, 2.0, f"omega-top changes from {first}")
+    assert panel.text("safety-state").split(":")[0] in ("normal", "watchdog", "tripped")
+
+
+def test_a_setpoint_typed_in_the_page_drives_the_top_drive(panel, station):
+    panel.type("setpoint-input", f"{SETPOINT:g}")
+    outcome, text = panel.command("setpoint-apply")
+    assert outcome == "success", text
+    panel.wait(settled(panel, "omega-top", SETPOINT, NEAR), 30,
+               f"omega-top within {NEAR} of {SETPOINT} for a second")
+    # The page shows the plant: /joint_states says the same.
+    omega_top, _ = station.read_joint_states(deadline(5))
+    assert abs(omega_top - SETPOINT) < NEAR, (omega_top, panel.state())
+
+
+@pytest.mark.parametrize("raw", BAD_SETPOINTS, ids=["empty", "NaN", "negative", "1e6"])
+def test_a_bad_setpoint_is_refused_with_the_reason_and_changes_nothing(panel, raw):
+    settle_at(panel, BASELINE)
+    before = statistics.mean(panel.readings("omega-top", 1.0))
+    panel.type("setpoint-input", raw)
+    outcome, text = panel.command("setpoint-apply")
+    assert outcome == "refused", f"{raw!r} was accepted: {text}"
+    assert "refused" in text.lower() and panel.reason(), f"no reason shown for {raw!r}: {text!r}"
+    after = panel.readings("omega-top", 2.0)
+    assert max(abs(v - before) for v in after) < HELD, (raw, before, min(after), max(after))
+
+
+def test_a_sudden_brake_slows_the_bit(panel):
+    """Lab rig in open loop (as the graph test of the brake): a sudden 1 N on the disc slows the
+    bit. The mode the station had and the brake are put back afterwards."""
+    mode = panel.mode()
+    outcome, text = panel.select_mode("open_loop")
+    assert outcome == "success", text
+    try:
+        panel.type("setpoint-input", "10")
+        outcome, text = panel.command("setpoint-apply")
+        assert outcome == "success", text
+        panel.wait(lambda: (panel.number("omega-bit") or 0) > 8.0, 30, "the bit turning at 10 rad/s")
+        before = statistics.mean(panel.readings("omega-bit", 1.0))
+        panel.type("brake-force-input", "1")
+        outcome, text = panel.command("brake-sudden")
+        assert outcome == "success", text
+        recent: list[float] = []
+
+        def slowed():
+            recent.append(panel.number("omega-bit") or 0.0)
+            del recent[:-20]  # the last second of readings
+            return len(recent) == 20 and statistics.mean(recent) < 0.9 * before
+
+        panel.wait(slowed, 10, f"the bit's speed 10 % below {before:.2f} rad/s")
+    finally:
+        outcome, text = panel.command("brake-release")
+        assert outcome == "success", text
+        if mode and mode != panel.mode():
+            assert panel.select_mode(mode)[0] == "success"
+
+
+def test_mode_select_and_the_gain_schedule_table(panel):
+    mode = panel.mode()
+    outcome, text = panel.select_mode("open_loop")
+    assert outcome == "success", text
+    panel.wait(lambda: panel.mode() == "open_loop", 5, "the select shows open_loop")
+    try:
+        cell = panel.wait(lambda: panel.cell("kp", 0).get_attribute("value"), 10, "a kp cell")
+        old = float(cell)
+        new = round(old * 1.1 + 0.001, 6)
+        panel.type_into(panel.cell("kp", 0), f"{new:g}")
+        outcome, text = panel.command("schedule-apply")
+        assert outcome == "success", text
+        panel.wait(lambda: abs(float(panel.cell("kp", 0).get_attribute("value")) - new) < 1e-9, 10,
+                   f"the table shows the node's kp[0] = {new:g}")
+        panel.type_into(panel.cell("kp", 0), "abc")
+        outcome, text = panel.command("schedule-apply")
+        assert outcome == "refused", f"kp 'abc' was accepted: {text}"
+        assert panel.reason(), f"no reason shown: {text!r}"
+        # The table shows the node's schedule again, which still has the value set before.
+        assert abs(float(panel.cell("kp", 0).get_attribute("value")) - new) < 1e-9
+        panel.type_into(panel.cell("kp", 0), f"{old:g}")
+        assert panel.command("schedule-apply")[0] == "success"
+    finally:
+        if mode and mode != panel.mode():
+            assert panel.select_mode(mode)[0] == "success"
+
+
+def test_screenshot(panel):
+    path = os.environ.get("DRILL_PANEL_SCREENSHOT")
+    if not path:
+        pytest.skip("DRILL_PANEL_SCREENSHOT is not set")
+    panel.wait(lambda: "peak —" not in panel.text("spectrum-peak"), 30, "a spectrum with its peak")
+    panel.readings("omega-top", 3.0)  # a few seconds of history on the charts
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    assert panel.driver.save_screenshot(path)
+    assert Path(path).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
