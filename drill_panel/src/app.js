@@ -37,7 +37,9 @@ function showMessage(ok, what, text) {
   const head = document.createElement("strong");
   head.textContent = ok ? `✔ ${what}: done` : `✖ ${what}: refused`;
   const body = document.createElement("span");
-  body.textContent = text ? ` — ${text}` : "";
+  // The header says "refused" already; the node's reason follows as it wrote it.
+  const reason = ok ? text : String(text || "").replace(/^refused\s*[:—-]?\s*/i, "");
+  body.textContent = reason ? `— ${reason}` : "";
   const when = document.createElement("time");
   when.textContent = new Date().toLocaleTimeString();
   el.append(head, body, when);
@@ -81,13 +83,10 @@ function setupSetpoint() {
   $("setpoint-apply").addEventListener("click", apply);
   input.addEventListener("keydown", (e) => e.key === "Enter" && apply());
   input.addEventListener("input", () => input.classList.toggle("invalid", input.value.trim() !== "" && parseNumber(input.value) === null));
-  // Switching the unit converts a number already typed, so that the field keeps its meaning.
+  // The unit says what the typed number means; the text itself is left as typed.
   for (const r of document.querySelectorAll('input[name="sp-unit"]')) {
     r.addEventListener("change", () => {
-      const v = parseNumber(input.value);
-      if (v === null) return;
-      const w = r.value === "rpm" ? radsToRpm(v) : Number(setpointToSend(String(v), "rpm"));
-      input.value = String(Number(w.toPrecision(6)));
+      input.placeholder = r.value === "rpm" ? "e.g. 76" : "e.g. 8";
     });
   }
 }
@@ -206,10 +205,16 @@ function setupToken(required) {
   if (!required) return;
   const input = $("token-input");
   input.value = token.get();
-  input.addEventListener("change", () => {
+  const use = () => {
     token.set(input.value.trim());
     live.reconnect();
+  };
+  input.addEventListener("change", use);
+  byId("token-group").addEventListener("submit", (e) => {
+    e.preventDefault();
+    use();
   });
+  if (!token.get()) showMessage(false, "access", "the bridge asks for the operator token: type it in Access");
 }
 
 // ---------------------------------------------------------------- live data

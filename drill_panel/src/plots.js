@@ -1,6 +1,7 @@
 // The four live charts (uPlot): speeds, torques, WOB over the history window, and the bit-speed
 // spectrum with its peak marked.
 import uPlot from "../vendor/uPlot.esm.js";
+import { tickLabels } from "./units.js";
 
 export const COLORS = {
   top: "#ffd23f", bit: "#39e36b", setpoint: "#e6e6e6",
@@ -10,11 +11,7 @@ export const COLORS = {
 
 const FONT = "12px system-ui, sans-serif";
 // Tick labels with as many decimals as the tick spacing needs (uPlot's default rounds 0.0004 to 0).
-function ticks(u, splits, axisIdx, space, incr) {
-  const d = incr > 0 ? Math.min(8, Math.max(0, -Math.floor(Math.log10(incr) + 1e-9))) : 2;
-  if (incr > 0 && incr < 1e-3) return splits.map((v) => (v === 0 ? "0" : v.toExponential(1)));
-  return splits.map((v) => v.toFixed(d));
-}
+const ticks = (u, splits, axisIdx, space, incr) => tickLabels(splits, incr);
 
 const axis = (extra = {}) => ({
   stroke: "#c9d1d9",

@@ -24,3 +24,16 @@ export const radsToRpm = (w) => w / RAD_S_PER_RPM;
 export function fmt(x, digits = 2) {
   return typeof x === "number" && Number.isFinite(x) ? x.toFixed(digits) : "—";
 }
+
+/** Axis labels for ticks `splits` spaced `incr` apart: the fewest decimals that write the spacing
+ *  exactly (0.025: 3), or exponents below 1e-3. */
+export function tickLabels(splits, incr) {
+  if (incr > 0 && incr < 1e-3) return splits.map((v) => (v === 0 ? "0" : v.toExponential(1)));
+  let d = 0;
+  while (d < 8 && incr > 0) {
+    const x = incr * 10 ** d;
+    if (Math.abs(Math.round(x) - x) <= 1e-6 * Math.max(1, x)) break;
+    d++;
+  }
+  return splits.map((v) => v.toFixed(d));
+}

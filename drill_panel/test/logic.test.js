@@ -1,7 +1,7 @@
 // npm test: the page's pure logic, with Node's own test runner (no browser).
 import { test } from "node:test";
 import assert from "node:assert/strict";
-import { parseNumber, setpointToSend, radsToRpm, fmt, RAD_S_PER_RPM } from "../src/units.js";
+import { parseNumber, setpointToSend, radsToRpm, fmt, tickLabels, RAD_S_PER_RPM } from "../src/units.js";
 import { History } from "../src/history.js";
 import { toRows, toCommand, sameSchedule } from "../src/schedule.js";
 
@@ -43,4 +43,11 @@ test("schedule rows round-trip to the command with raw cells", () => {
   assert.ok(sameSchedule(s, { ...s, kp: [10, 20] }));
   assert.ok(!sameSchedule(s, { ...s, kp: [10, 21] }));
   assert.deepEqual(toRows(null), []);
+});
+
+test("tick labels carry the decimals their spacing needs", () => {
+  assert.deepEqual(tickLabels([0, 0.025, 0.05], 0.025), ["0.000", "0.025", "0.050"]);
+  assert.deepEqual(tickLabels([0, 10, 20], 10), ["0", "10", "20"]);
+  assert.deepEqual(tickLabels([0.1, 0.2, 0.30000000000000004], 0.1), ["0.1", "0.2", "0.3"]);
+  assert.deepEqual(tickLabels([0, 0.0002], 0.0002), ["0", "2.0e-4"]);
 });
