@@ -230,3 +230,12 @@ bench: setup
 SOAK_HOURS ?= 2
 soak: setup
 	scripts/loopback.sh $(PY) -m drill_experiments.soak --sim-hours $(SOAK_HOURS)
+
+# The web operator panel (drill_panel/, docs/operator-station.md): npm ci installs the pinned
+# uPlot, npm run build writes the self-contained drill_panel/dist/ that drill_bridge serves.
+PANEL_SOURCES := drill_panel/package.json drill_panel/package-lock.json drill_panel/index.html \
+  drill_panel/scripts/build.mjs $(wildcard drill_panel/src/*)
+.PHONY: panel
+panel: drill_panel/dist/index.html
+drill_panel/dist/index.html: $(PANEL_SOURCES)
+	cd drill_panel && npm ci --no-audit --no-fund && npm run build
