@@ -114,7 +114,7 @@ function renderSchedule(schedule) {
   body.replaceChildren();
   toRows(schedule).forEach((row, i) => addScheduleRow(row, i));
   byId("schedule-var").textContent = schedule && schedule.variable ? `on ${schedule.variable}` : "";
-  setScheduleDirty(false);
+  setScheduleSource("node");
 }
 
 function addScheduleRow(row, i) {
@@ -136,7 +136,7 @@ function addScheduleRow(row, i) {
     input.setAttribute("aria-label", `${c} ${i + 1}`);
     input.addEventListener("input", () => {
       input.classList.toggle("invalid", parseNumber(input.value) === null);
-      setScheduleDirty(true);
+      setScheduleSource("edited");
     });
     td.append(input);
     tr.append(td);
@@ -149,10 +149,16 @@ function readScheduleRows() {
     Object.fromEntries([...tr.querySelectorAll("input")].map((i) => [i.dataset.col, i.value])));
 }
 
-function setScheduleDirty(dirty) {
-  state.scheduleDirty = dirty;
-  $("schedule-table").dataset.dirty = String(dirty);
-  byId("schedule-state").textContent = dirty ? "edited — not applied yet" : "as the node has it";
+// Where the table's cells come from: "node" (its last status), "edited" (typed, not applied),
+// "sent" (accepted, until the node's status shows the new schedule).
+const SOURCE_TEXT = { node: "as the node has it", edited: "edited — not applied yet", sent: "accepted — waiting for the node's status" };
+function setScheduleSource(source) {
+  state.scheduleDirty = source === "edited";
+  state.scheduleRefresh = source === "sent";
+  const table = $("schedule-table");
+  table.dataset.source = source;
+  table.dataset.dirty = String(source === "edited");
+  byId("schedule-state").textContent = SOURCE_TEXT[source];
 }
 
 function setupSchedule() {
@@ -161,21 +167,18 @@ function setupSchedule() {
     // Refused: the node kept its schedule, so the table shows it again. Accepted: the next
     // status carries the node's new values.
     if (!reply.success) renderSchedule(state.status && state.status.schedule);
-    else {
-      setScheduleDirty(false);
-      state.scheduleRefresh = true; // the node's next status fills the table, as it has the values
-    }
+    else setScheduleSource("sent"); // the node's next status fills the table
   });
   byId("schedule-revert").addEventListener("click", () => renderSchedule(state.status && state.status.schedule));
   byId("schedule-add").addEventListener("click", () => {
     const rows = readScheduleRows();
     addScheduleRow(rows.length ? { ...rows[rows.length - 1] } : { breakpoints: "", kp: "", ki: "", kd: "" }, rows.length);
-    setScheduleDirty(true);
+    setScheduleSource("edited");
   });
   byId("schedule-del").addEventListener("click", () => {
     const body = $("schedule-table").tBodies[0];
     if (body.rows.length) body.deleteRow(-1);
-    setScheduleDirty(true);
+    setScheduleSource("edited");
   });
 }
 
@@ -234,7 +237,6 @@ function showStatus(s) {
   byId("wob-now").textContent = Number.isFinite(Number(s.wob_command)) ? `node: ${fmt(Number(s.wob_command), 0)} N` : "node: —";
   const changed = !prev || !sameSchedule(prev.schedule, s.schedule) || state.scheduleRefresh;
   if (!state.scheduleDirty && (changed || !$("schedule-table").tBodies[0].rows.length)) {
-    state.scheduleRefresh = false;
     renderSchedule(s.schedule);
   }
   showRecording(s.recording);

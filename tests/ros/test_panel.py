@@ -169,6 +169,13 @@ class Panel:
         return self.el("schedule-table").find_element(
             By.CSS_SELECTOR, f'input[data-col="{col}"][data-row="{row}"]')
 
+    def schedule_from_node(self) -> bool:
+        """The table shows the node's last status (not the operator's edits)."""
+        return self.el("schedule-table").get_attribute("data-source") == "node"
+
+    def kp0(self) -> float:
+        return float(self.cell("kp", 0).get_attribute("value"))
+
     def js_errors(self) -> list[str]:
         return [e["message"] for e in self.driver.get_log("browser")
                 if e.get("level") == "SEVERE" and e.get("source") == "javascript"]
@@ -196,6 +203,21 @@ def settled(panel: Panel, testid: str, target: float, tol: float):
         recent.append(panel.near(testid, target, tol))
         del recent[:-round(1.0 / POLL)]
         return len(recent) == round(1.0 / POLL) and all(recent)
+    return cond
+
+
+def steady(panel: Panel, testid: str, rel: float):
+    """A condition for Panel.wait: the last second of `testid`'s readings within rel of their mean."""
+    recent: list[float] = []
+
+    def cond():
+        v = panel.number(testid)
+        recent.append(v if v is not None else float("nan"))
+        del recent[:-round(1.0 / POLL)]
+        if len(recent) < round(1.0 / POLL) or any(x != x for x in recent):
+            return False
+        mean = statistics.mean(recent)
+        return max(abs(x - mean) for x in recent) <= rel * abs(mean)
     return cond
 
 
@@ -253,6 +275,7 @@ def test_a_sudden_brake_slows_the_bit(panel):
         outcome, text = panel.command("setpoint-apply")
         assert outcome == "success", text
         panel.wait(lambda: (panel.number("omega-bit") or 0) > 8.0, 30, "the bit turning at 10 rad/s")
+        panel.wait(steady(panel, "omega-bit", 0.03), 30, "the bit's speed steady within 3 %")
         before = statistics.mean(panel.readings("omega-bit", 1.0))
         panel.type("brake-force-input", "1")
         outcome, text = panel.command("brake-sudden")
@@ -284,14 +307,14 @@ def test_mode_select_and_the_gain_schedule_table(panel):
         panel.type_into(panel.cell("kp", 0), f"{new:g}")
         outcome, text = panel.command("schedule-apply")
         assert outcome == "success", text
-        panel.wait(lambda: abs(float(panel.cell("kp", 0).get_attribute("value")) - new) < 1e-9, 10,
+        panel.wait(lambda: panel.schedule_from_node() and abs(panel.kp0() - new) < 1e-9, 10,
                    f"the table shows the node's kp[0] = {new:g}")
         panel.type_into(panel.cell("kp", 0), "abc")
         outcome, text = panel.command("schedule-apply")
         assert outcome == "refused", f"kp 'abc' was accepted: {text}"
         assert panel.reason(), f"no reason shown: {text!r}"
         # The table shows the node's schedule again, which still has the value set before.
-        assert abs(float(panel.cell("kp", 0).get_attribute("value")) - new) < 1e-9
+        assert panel.schedule_from_node() and abs(panel.kp0() - new) < 1e-9, panel.kp0()
         panel.type_into(panel.cell("kp", 0), f"{old:g}")
         assert panel.command("schedule-apply")[0] == "success"
     finally:
