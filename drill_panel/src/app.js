@@ -254,9 +254,12 @@ function showSafety(s) {
 function onMessage(msg) {
   switch (msg.type) {
     case "samples":
-      if (history.push(msg)) dirty = true;
+      stats.sampleFrames += 1;
+      stats.samples += history.push(msg);
+      if (stats.samples) dirty = true;
       break;
     case "spectrum":
+      stats.spectra += 1;
       spectrum.update(msg);
       $("spectrum-peak").textContent = Number.isFinite(msg.peak_frequency) ? `peak ${msg.peak_frequency.toFixed(2)} Hz` : "peak — Hz";
       byId("severity").textContent = fmt(msg.severity, 2);
@@ -292,12 +295,16 @@ function showReadouts() {
 
 // Redraw at the display's frame rate, at most every 30 ms, only when new samples came.
 let lastDraw = 0;
+// Counters for a look from the browser's console or a test: window.drillPanel.stats.
+const stats = { redraws: 0, sampleFrames: 0, samples: 0, spectra: 0 };
+window.drillPanel = { stats };
 function frame(now) {
   if (dirty && now - lastDraw >= 30) {
     dirty = false;
     lastDraw = now;
     showReadouts();
     for (const c of charts) c.redraw();
+    stats.redraws += 1;
   }
   requestAnimationFrame(frame);
 }

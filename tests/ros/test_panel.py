@@ -241,6 +241,18 @@ def test_page_loads_connects_and_the_readouts_update(panel):
     assert panel.text("safety-state").split(":")[0] in ("normal", "watchdog", "tripped")
 
 
+def test_the_charts_redraw_at_20_hz_or_more(panel):
+    """The bridge sends a sample frame every ~40 ms; the page redraws once for each that brings
+    samples, so at least 20 times a second (window.drillPanel.stats counts both)."""
+    stats = "return {...window.drillPanel.stats}"
+    first, t0 = panel.driver.execute_script(stats), time.monotonic()
+    panel.readings("omega-top", 3.0)
+    last, dt = panel.driver.execute_script(stats), time.monotonic() - t0
+    rate = (last["redraws"] - first["redraws"]) / dt
+    frames = (last["sampleFrames"] - first["sampleFrames"]) / dt
+    assert rate >= 20.0, f"{rate:.1f} redraws/s from {frames:.1f} sample frames/s"
+
+
 def test_a_setpoint_typed_in_the_page_drives_the_top_drive(panel, station):
     panel.type("setpoint-input", f"{SETPOINT:g}")
     outcome, text = panel.command("setpoint-apply")
