@@ -26,11 +26,15 @@ export function fmt(x, digits = 2) {
 }
 
 /** Axis labels for ticks `splits` spaced `incr` apart: the fewest decimals that write the spacing
- *  exactly (0.025: 3), or exponents below 1e-3. */
+ *  exactly (0.025: 3); exponents, with as many digits as the spacing needs, for values below 1e-3. */
 export function tickLabels(splits, incr) {
-  if (incr > 0 && incr < 1e-3) return splits.map((v) => (v === 0 ? "0" : v.toExponential(1)));
+  const big = Math.max(0, ...splits.map((v) => Math.abs(v)));
+  if (incr > 0 && big > 0 && big < 1e-3) {
+    const digits = Math.min(4, Math.max(1, Math.ceil(Math.log10(big / incr) + 1e-9)));
+    return splits.map((v) => (v === 0 ? "0" : v.toExponential(digits)));
+  }
   let d = 0;
-  while (d < 8 && incr > 0) {
+  while (d < 10 && incr > 0) {
     const x = incr * 10 ** d;
     if (Math.abs(Math.round(x) - x) <= 1e-6 * Math.max(1, x)) break;
     d++;

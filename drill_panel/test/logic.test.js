@@ -50,4 +50,6 @@ test("tick labels carry the decimals their spacing needs", () => {
   assert.deepEqual(tickLabels([0, 10, 20], 10), ["0", "10", "20"]);
   assert.deepEqual(tickLabels([0.1, 0.2, 0.30000000000000004], 0.1), ["0.1", "0.2", "0.3"]);
   assert.deepEqual(tickLabels([0, 0.0002], 0.0002), ["0", "2.0e-4"]);
+  assert.deepEqual(tickLabels([0.0295, 0.03, 0.0305], 0.0005), ["0.0295", "0.0300", "0.0305"]);
+  assert.deepEqual(tickLabels([2.5e-11, 3e-11], 5e-12), ["2.5e-11", "3.0e-11"]);
 });
