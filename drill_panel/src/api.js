@@ -34,7 +34,11 @@ export async function command(body, tokenRequired) {
   return { success: false, message: `HTTP ${r.status} ${r.statusText} from the bridge`, status: r.status };
 }
 
-/** The live socket, reconnected after a close with a back-off of 0.5 s doubling to 5 s. */
+/** The live socket, reconnected after a close with a back-off of 0.5 s doubling to 5 s. The
+ *  bridge sends a samples frame every ~40 ms, empty or not, so an open socket silent for
+ *  STALE_MS is closed and reconnected too (a hung bridge or a half-open connection). */
+const STALE_MS = 3000;
+
 export class Live {
   constructor({ onMessage, onState, tokenRequired }) {
     this.onMessage = onMessage;
@@ -43,6 +47,22 @@ export class Live {
     this.delay = 500;
     this.ws = null;
     this.timer = null;
+    this.lastFrame = 0;
+    setInterval(() => {
+      if (this.ws && this.ws.readyState === WebSocket.OPEN && performance.now() - this.lastFrame > STALE_MS) {
+        this.drop();
+      }
+    }, 1000);
+  }
+
+  /** Closes the socket as if the bridge had: shown as disconnected, reconnected after the back-off. */
+  drop() {
+    const ws = this.ws;
+    if (!ws) return;
+    this.ws = null;
+    ws.close();
+    this.onState("disconnected");
+    this.retry();
   }
 
   url() {
@@ -64,9 +84,12 @@ export class Live {
     this.ws = ws;
     ws.onopen = () => {
       this.delay = 500;
+      this.lastFrame = performance.now();
       this.onState("connected");
     };
     ws.onmessage = (ev) => {
+      if (this.ws !== ws) return;
+      this.lastFrame = performance.now();
       let msg;
       try {
         msg = JSON.parse(ev.data);

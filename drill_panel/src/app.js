@@ -69,7 +69,7 @@ function setupModes(modes) {
 function showMode(mode) {
   const sel = $("mode-select");
   if (mode && ![...sel.options].some((o) => o.value === mode)) sel.add(new Option(mode, mode));
-  if (!state.modePending && document.activeElement !== sel) sel.value = mode;
+  if (!state.modePending) sel.value = mode; // the node's mode, also after a refused change
   byId("mode-now").textContent = MODE_LABELS[mode] || mode || "—";
 }
 
