@@ -137,6 +137,7 @@ class Station:
                  bridge_args: tuple[str, ...] = ()):
         self.graph, self.node = graph, node
         self.host = address
+        self.token = (env or {}).get("DRILL_BRIDGE_TOKEN")
         self.panel_port, self.foxglove_port = free_port(address), free_port(address)
         self.url = f"http://{address}:{self.panel_port}/"
         self.foxglove_url = f"ws://{address}:{self.foxglove_port}"
