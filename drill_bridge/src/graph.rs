@@ -289,6 +289,23 @@ impl ParamClients {
     }
 }
 
+/// How long a command waits for a node to subscribe to its topic.
+const MATCH_WITHIN: Duration = Duration::from_secs(3);
+
+#[derive(Debug, Clone, Copy)]
+enum Stream {
+    Setpoint,
+    Wob,
+}
+
+/// A setpoint or WOB command waiting for its topic's subscriber.
+struct Deferred {
+    what: Stream,
+    value: f64,
+    since: Instant,
+    reply: ReplyFn,
+}
+
 /// A request in flight: polled until it is answered or its time is up.
 struct Pending {
     poll: Box<dyn FnMut(bool) -> Option<Outcome>>,
@@ -354,6 +371,7 @@ pub struct Graph {
     param_names: Vec<String>,
     limits: Limits,
     pending: Vec<Pending>,
+    deferred: Vec<Deferred>,
     recorder: Option<Recorder>,
     record_dir: PathBuf,
     controller: String,
@@ -406,6 +424,7 @@ impl Graph {
             param_names,
             limits,
             pending: Vec::new(),
+            deferred: Vec::new(),
             recorder: None,
             record_dir,
             controller: controller.to_string(),
@@ -456,8 +475,49 @@ impl Graph {
         busy | self.poll_pending()
     }
 
-    fn poll_pending(&mut self) -> bool {
+    /// Publishes each waiting command once a node subscribes to its topic: the streams are
+    /// volatile, so a sample written before the match would be lost while the operator is told
+    /// it was sent.
+    fn poll_deferred(&mut self) -> bool {
         let mut busy = false;
+        let mut i = 0;
+        while i < self.deferred.len() {
+            let d = &self.deferred[i];
+            let (publisher, topic) = match d.what {
+                Stream::Setpoint => (&self.setpoint, topics::DRILL_SPEED_SETPOINT.name),
+                Stream::Wob => (&self.wob, topics::DRILL_WOB_COMMAND.name),
+            };
+            let matched = publisher.get_subscription_count(&self.node.node) > 0;
+            if !matched && d.since.elapsed() < MATCH_WITHIN {
+                i += 1;
+                continue;
+            }
+            busy = true;
+            let d = self.deferred.swap_remove(i);
+            let w = d.value;
+            let r = if !matched {
+                Reply::refused(format!(
+                    "no node subscribes to {topic} (is the controller running?); nothing sent"
+                ))
+            } else {
+                match publisher.publish(Float64 { data: w }) {
+                    Ok(()) => Reply::ok(match d.what {
+                        Stream::Setpoint => format!(
+                            "speed setpoint {w} rad/s ({:.1} rpm) sent",
+                            w * 60.0 / std::f64::consts::TAU
+                        ),
+                        Stream::Wob => format!("WOB command {w} N sent"),
+                    }),
+                    Err(e) => Reply::refused(format!("publishing on {topic}: {e:?}")),
+                }
+            };
+            (d.reply)(Outcome::Reply(r));
+        }
+        busy
+    }
+
+    fn poll_pending(&mut self) -> bool {
+        let mut busy = self.poll_deferred();
         let now = Instant::now();
         let mut i = 0;
         while i < self.pending.len() {
@@ -547,23 +607,18 @@ impl Graph {
     fn command(&mut self, c: Command, reply: ReplyFn, live: &Mutex<Live>) {
         let done = |r: Reply| Outcome::Reply(r);
         match c {
-            Command::Setpoint(w) => {
-                let r = match self.setpoint.publish(Float64 { data: w }) {
-                    Ok(()) => Reply::ok(format!(
-                        "speed setpoint {w} rad/s ({:.1} rpm) sent",
-                        w * 60.0 / std::f64::consts::TAU
-                    )),
-                    Err(e) => Reply::refused(format!("publishing the setpoint: {e:?}")),
-                };
-                reply(done(r));
-            }
-            Command::Wob(w) => {
-                let r = match self.wob.publish(Float64 { data: w }) {
-                    Ok(()) => Reply::ok(format!("WOB command {w} N sent")),
-                    Err(e) => Reply::refused(format!("publishing the WOB command: {e:?}")),
-                };
-                reply(done(r));
-            }
+            Command::Setpoint(w) => self.deferred.push(Deferred {
+                what: Stream::Setpoint,
+                value: w,
+                since: Instant::now(),
+                reply,
+            }),
+            Command::Wob(w) => self.deferred.push(Deferred {
+                what: Stream::Wob,
+                value: w,
+                since: Instant::now(),
+                reply,
+            }),
             Command::Brake {
                 mode,
                 force,

@@ -126,7 +126,8 @@ def free_port(host: str = "127.0.0.1") -> int:
 
 
 class Station:
-    """The rig as built (plant, controller, spectrum) at real time and the operator station
+    """The rig as built (plant, controller, spectrum) at real time, turning at 5 rad/s until told
+    otherwise, and the operator station
     (`drill_bridge`: the web panel and the Foxglove bridge) on ports of its own, started through
     the launcher and ended by PID."""
 
@@ -134,6 +135,8 @@ class Station:
 
     def __init__(self, graph: Graph, node, *, address: str = "127.0.0.1", env: dict | None = None,
                  params: list[str] | None = None, plant_args: tuple[str, ...] = (),
+                 controller_args: tuple[str, ...] = ("-p", "node.initial_setpoint:=5.0"),
+                 spectrum_args: tuple[str, ...] = ("-p", "spectrum.window_length:=512", "-p", "spectrum.period:=0.5"),
                  bridge_args: tuple[str, ...] = ()):
         self.graph, self.node = graph, node
         self.host = address
@@ -143,8 +146,8 @@ class Station:
         self.foxglove_url = f"ws://{address}:{self.foxglove_port}"
         files = [a for f in (params or self.PARAMS) for a in ("--params-file", f)]
         graph.start("drill_plant", *files, *plant_args)
-        graph.start("drill_controller", *files)
-        graph.start("drill_spectrum", *files, "-p", "spectrum.window_length:=512", "-p", "spectrum.period:=0.5")
+        graph.start("drill_controller", *files, *controller_args)
+        graph.start("drill_spectrum", *files, *spectrum_args)
         if env:
             graph.launcher.env = {**graph.launcher.env, **env}
         self.bridge = graph.start("drill_bridge", *files, "-p", f"panel.address:={address}",

@@ -349,3 +349,60 @@ def test_screenshot(panel):
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     assert panel.driver.save_screenshot(path)
     assert Path(path).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture
+def field_panel(graph, node, browser):
+    """The panel over the field string (Table 3.1) at 5x real time in lockstep, so that the
+    minutes of a stick-slip case take seconds, with a 41 s spectrum window for its 0.2 Hz."""
+    from conftest import Station
+    st = Station(graph, node, params=[str(ROOT / "params/field.yaml")],
+                 plant_args=("-p", "node.lockstep:=true", "-p", "node.real_time_factor:=5.0"),
+                 spectrum_args=("-p", "spectrum.window_length:=4096", "-p", "spectrum.period:=1.0"))
+    p = Panel(browser, st.url)
+    browser.get(st.url)
+    p.wait(lambda: p.text("connection") == "connected", 20, "connection shows connected")
+    p.wait(lambda: p.number("omega-bit") is not None, 20, "the speed readouts show numbers")
+    yield p
+    assert not p.js_errors(), p.js_errors()
+
+
+def test_the_table_3_2_open_loop_load_case_at_the_panel_sticks_and_slips_until_auto(field_panel):
+    """The issue's acceptance case, by clicking: Manual (open loop), 6 rad/s, the Table 3.1
+    weight on bit, and the bit readout shows it sticking (below 0.1 rad/s) and slipping past
+    twice the setpoint; a screenshot then (DRILL_PANEL_SCREENSHOT_STICK_SLIP); Auto, and the
+    bit readout stays within 10 % of 6 rad/s for two seconds (10 s of sim)."""
+    p = field_panel
+    outcome, text = p.select_mode("open_loop")
+    assert outcome == "success", text
+    p.type("setpoint-input", "6")
+    outcome, text = p.command("setpoint-apply")
+    assert outcome == "success", text
+    p.wait(settled(p, "omega-top", 6.0, 0.3), 60, "the top drive at 6 rad/s")
+    p.type("wob-input", "97347")
+    outcome, text = p.command("wob-apply")
+    assert outcome == "success", text
+    seen = {"stuck": False, "slipped": False}
+
+    def sticks_and_slips():
+        w = p.number("omega-bit")
+        if w is not None:
+            seen["stuck"] |= w < 0.1
+            seen["slipped"] |= w > 12.0
+        return seen["stuck"] and seen["slipped"]
+    p.wait(sticks_and_slips, 60, "the bit readout sticking and slipping")
+    path = os.environ.get("DRILL_PANEL_SCREENSHOT_STICK_SLIP")
+    if path:
+        p.wait(lambda: "peak —" not in p.text("spectrum-peak"), 30, "a spectrum with its peak")
+        p.readings("omega-bit", 8.0)  # 40 s of sim: a few cycles on the charts
+        assert p.driver.save_screenshot(path)
+    outcome, text = p.select_mode("gain_scheduled")
+    assert outcome == "success", text
+    recent: list[float] = []
+
+    def steady_at_6():
+        w = p.number("omega-bit")
+        recent.append(w if w is not None else float("nan"))
+        del recent[:-round(2.0 / POLL)]
+        return len(recent) == round(2.0 / POLL) and all(abs(x - 6.0) < 0.6 for x in recent)
+    p.wait(steady_at_6, 120, "the bit within 10 % of 6 rad/s for 2 s after Auto")
