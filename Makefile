@@ -160,11 +160,13 @@ test-graph:
 # what sits on it) compile a second time; the last step puts the default binaries back in
 # target/release (nothing compiles, cargo re-links its fresh artifacts).
 SEC_TARGET := target/security
-SEC_BINS := $(basename $(notdir $(wildcard drill_nodes/src/bin/*.rs)))
+# The operator station (drill_bridge) is not built secured: it has no enclave in the keystore
+# and its tests run on the default build.
+SEC_BINS := $(filter-out drill_bridge,$(basename $(notdir $(wildcard drill_nodes/src/bin/*.rs))))
 # Phony: `keystore` is also the directory it makes, which must not make it "up to date".
 .PHONY: security-build keystore
 security-build:
-	cargo build --release --features security --bins --example drill_probe --quiet
+	cargo build --release --features security $(addprefix --bin ,$(SEC_BINS)) --example drill_probe --quiet
 	@mkdir -p $(SEC_TARGET)/release/examples
 	cp -f $(addprefix target/release/,$(SEC_BINS)) $(SEC_TARGET)/release/
 	cp -f target/release/examples/drill_probe $(SEC_TARGET)/release/examples/
