@@ -60,7 +60,7 @@ fn from_metadata(dir: &Path, yaml: &Path) -> Result<BagInfo, BagError> {
     let mut files = Vec::new();
     for rel in &m.relative_file_paths {
         let path = dir.join(rel);
-        let bytes = std::fs::read(&path).map_err(|e| BagError::at(&path, e))?;
+        let bytes = map_file(&path)?;
         // metadata.yaml is written after the MCAP file is finished, so a file without its
         // summary here was damaged afterwards, not cut short by a crash.
         Summary::read(&bytes)
@@ -87,6 +87,15 @@ fn from_metadata(dir: &Path, yaml: &Path) -> Result<BagInfo, BagError> {
             .collect(),
         recovered: None,
     })
+}
+
+/// A finished bag file, mapped: reading its summary touches only the pages at its end.
+fn map_file(path: &Path) -> Result<memmap2::Mmap, BagError> {
+    let file = std::fs::File::open(path).map_err(|e| BagError::at(path, e))?;
+    // SAFETY: a file that metadata.yaml lists is finished and nothing writes it any more; a
+    // file truncated while mapped would fault, which no recorder of ours does to a finished
+    // bag (a split starts a new file).
+    unsafe { memmap2::Mmap::map(&file) }.map_err(|e| BagError::at(path, e))
 }
 
 pub(super) fn mcap_files(dir: &Path) -> Result<Vec<PathBuf>, BagError> {

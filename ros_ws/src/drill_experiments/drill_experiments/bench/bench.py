@@ -34,6 +34,7 @@ import json
 import os
 import platform
 import shlex
+import shutil
 import statistics
 import subprocess
 import sys
@@ -379,6 +380,43 @@ def distributed(repeats: int) -> tuple[list[list[str]], list[str]]:
     return rows, cmds
 
 
+BIG_BAG_MB = 2000
+DRILL_BAG = DRILL_SIM.parent / "drill_bag"
+BAG_SYNTH = DRILL_SIM.parent / "examples" / "drill_bag_synth"
+
+
+def drop_page_cache() -> bool:
+    """Empties the kernel's page cache (root only), so a reader is timed on a cold file."""
+    try:
+        os.sync()
+        Path("/proc/sys/vm/drop_caches").write_text("3\n")
+        return True
+    except OSError:
+        return False
+
+
+def big_bag() -> tuple[list[list[str]], list[str]]:
+    """`drill_bag info` on a bag of BIG_BAG_MB megabytes, written by drill_bag's own writer
+    (examples/drill_bag_synth: 1 kHz joint states and torsion, a 4096-bin spectrum a second)."""
+    if not BAG_SYNTH.exists():
+        return [["drill_bag info, 2 GB bag", "n/a", "< 1 s", f"{BAG_SYNTH} is not built"]], []
+    out = ROOT / "bags" / "bench" / "big_bag"
+    shutil.rmtree(out, ignore_errors=True)
+    started = time.perf_counter()
+    subprocess.run([str(BAG_SYNTH), str(out), str(BIG_BAG_MB)], cwd=ROOT, check=True, capture_output=True)
+    written = time.perf_counter() - started
+    size = sum(f.stat().st_size for f in out.glob("*.mcap"))
+    cold = drop_page_cache()
+    cmd = [str(DRILL_BAG), "info", str(out)]
+    _, wall, rss = run_with_rusage(cmd)
+    shutil.rmtree(out, ignore_errors=True)
+    rows = [[f"drill_bag info on a {size / 1e9:.2f} GB bag", f"{wall:.2f} s, peak RSS "
+             + ("n/a" if rss is None else f"{rss / 1024:.1f} MiB"), "< 1 s",
+             f"{'cold page cache' if cold else 'warm page cache (not root: could not drop it)'}; "
+             f"the file is mapped and only its summary section read; written in {written:.0f} s"]]
+    return rows, [sh(cmd)]
+
+
 def criterion() -> tuple[list[list[str]], list[str]]:
     cargo = shlex.split(os.environ.get("BENCH_CARGO", "cargo"))
     cmd = [*cargo, "bench", "--quiet", "-p", "drill_core", "--bench", "hot_paths"]
@@ -423,11 +461,13 @@ def main() -> int:
     map_rows, map_cmds = maps()
     print("bench: the distributed string ...", file=sys.stderr)
     dist_rows, dist_cmds = distributed(a.repeats)
+    print("bench: drill_bag info on a 2 GB bag ...", file=sys.stderr)
+    bag_rows, bag_cmds = big_bag()
     crit_rows, crit_cmds = ([], [])
     if not a.no_criterion:
         print("bench: criterion (cargo bench) ...", file=sys.stderr)
         crit_rows, crit_cmds = criterion()
-    rows += prog_rows + map_rows + dist_rows + crit_rows
+    rows += prog_rows + map_rows + dist_rows + bag_rows + crit_rows
     rel = lambda s: s.replace(str(ROOT) + "/", "")  # noqa: E731
     lines = [
         "# drill_sim benchmarks",
@@ -441,7 +481,7 @@ def main() -> int:
         f"error = max |omega_bit - reference| on a {GRID * 1e3:g} ms grid, reference drill_sim dopri5 "
         f"rel/abs tol {REF_TOL:g}.  ",
         "Programme, maps, distributed string: "
-        + "; ".join(f"`{rel(c)}`" for c in prog_cmds + map_cmds + dist_cmds) + ".  ",
+        + "; ".join(f"`{rel(c)}`" for c in prog_cmds + map_cmds + dist_cmds + bag_cmds) + ".  ",
         *(["Criterion: " + "; ".join(f"`{c}`" for c in crit_cmds) + "."] if crit_cmds else []),
         "",
         "| measurement | result | goal | how |",
