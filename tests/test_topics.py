@@ -34,7 +34,8 @@ GRAPH_NAME = re.compile(r"^/(?:joint_states|clock|drill(?:/[A-Za-z0-9_]+)+)$")
 # The keystore's enclaves: the list its `for e in ...; do enclave "$e"` loop makes.
 ENCLAVES = set(re.search(r"^for e in ((?:/drill/[a-z_]+ ?)+); do", (ROOT / "scripts/security/make_keystore.sh").read_text(),
                          re.M).group(1).split())
-NOT_TOPICS = ENCLAVES | {"/drill/x"}
+# Names the tests use to show what happens to a topic or service that does not exist.
+NOT_TOPICS = ENCLAVES | {"/drill/x", "/drill/no_such"}
 # REP-144: tokens of letters, digits and underscores, not starting with a digit, no "//".
 ROS_NAME = re.compile(r"^(?:/[A-Za-z_][A-Za-z0-9_]*)+$")
 

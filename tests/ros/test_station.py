@@ -282,3 +282,17 @@ def test_the_table_3_2_open_loop_load_case_from_the_panel_and_auto_ending_it(gra
     else:
         pytest.fail(f"no steady 20 s window in 120 s after the switch: {seen}")
     print("after the switch to Auto, (min, max) bit speed per 20 s window:", seen)
+
+
+def test_the_foxglove_bridge_sends_the_sim_clock(graph, node):
+    """With the plant publishing /clock, a Foxglove client gets the protocol's time messages
+    (binary opcode 2, u64 nanoseconds), rising with the plant's sim time."""
+    st = Station(graph, node, plant_args=("-p", "node.publish_clock:=true"))
+    state = asyncio.run(foxglove_session(st.foxglove_url, lambda ws, s: None, 2.0))
+    assert "time" in state["serverInfo"]["capabilities"]
+    times = [struct.unpack_from("<Q", b)[0] for op, b in state["binary"] if op == 2]
+    assert len(times) > 10, len(times)
+    assert times == sorted(times) and times[-1] > times[0], times[:5]
+    top, _ = st.read_joint_states()
+    stamp = st._stamp(st._js[-1])
+    assert abs(times[-1] * 1e-9 - stamp) < 5.0, (times[-1], stamp)  # the same clock, seconds apart at most
