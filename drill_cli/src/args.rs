@@ -65,6 +65,17 @@ pub struct ControllerArgs {
     pub observer: bool,
 }
 
+impl ControllerArgs {
+    /// The core's form of these flags.
+    pub fn choice(&self) -> drill_core::sim::request::ControllerChoice {
+        drill_core::sim::request::ControllerChoice {
+            controller: self.controller.clone(),
+            wob_regulation: self.wob_regulation.map(|m| m.name().to_string()),
+            observer: self.observer,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum WobRegulationArg {
     Auto,

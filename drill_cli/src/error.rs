@@ -2,6 +2,7 @@
 
 use drill_core::nodes::ModelError;
 use drill_core::params::ParamsFileError;
+use drill_core::sim::request::RunError;
 use drill_core::sim::SimError;
 use thiserror::Error;
 
@@ -23,6 +24,16 @@ impl From<ModelError> for CliError {
         match e {
             ModelError::Param(m) => CliError::Usage(m),
             ModelError::ParamsFile(f) => CliError::ParamsFile(f),
+        }
+    }
+}
+
+impl From<RunError> for CliError {
+    fn from(e: RunError) -> Self {
+        match e {
+            RunError::Usage(m) => CliError::Usage(m),
+            RunError::ParamsFile(f) => CliError::ParamsFile(f),
+            RunError::Sim(s) => CliError::Sim(s),
         }
     }
 }

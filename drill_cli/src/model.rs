@@ -3,7 +3,6 @@
 
 use crate::args::{ControllerArgs, ModelArgs};
 use crate::error::CliError;
-use drill_core::params::Value;
 
 pub use drill_core::nodes::controller::NODE_NAME as CONTROLLER_NODE;
 pub use drill_core::nodes::plant::NODE_NAME as PLANT_NODE;
@@ -16,27 +15,5 @@ pub fn load(m: &ModelArgs) -> Result<Model, CliError> {
 
 /// Applies `--controller`, `--wob-regulation` and `--observer`.
 pub fn apply_controller_args(model: &mut Model, c: &ControllerArgs) -> Result<(), CliError> {
-    model.set_opt(
-        "--controller",
-        "controller.mode",
-        c.controller.clone().map(|s| Value::Str(s.into())),
-    )?;
-    model.set_opt(
-        "--wob-regulation",
-        "wob_regulation.mode",
-        c.wob_regulation.map(|m| Value::Str(m.name().into())),
-    )?;
-    if c.observer {
-        model.set(
-            "--observer",
-            "controller.bit_speed_source",
-            Value::Str("observer".into()),
-        )?;
-    }
-    let drive = model.plant_params().drive_kind;
-    model
-        .controller_params()
-        .mode
-        .fits(drive)
-        .map_err(CliError::Usage)
+    Ok(c.choice().apply(model)?)
 }

@@ -2,18 +2,10 @@
 
 use crate::args::{ControllerArgs, IntegratorArg, ModelArgs};
 use crate::error::CliError;
-use crate::model;
 use crate::validators::{finite, non_negative, positive};
 use clap::Args;
-use drill_core::control::ControlStack;
-use drill_core::model::{BitPlacement, StringModel};
-use drill_core::model::{BrakeCommand, DrillString, PlantParams};
-use drill_core::params::Value;
-use drill_core::sim::map::STICK_THRESHOLD;
-use drill_core::sim::{
-    brake_response, measured_oscillation, simulate, simulate_distributed, window_metrics,
-    write_csv, DistributedPlant, Run, RunSpec, Sample, SimError,
-};
+use drill_core::sim::request::{parse_brake, PreparedRun, RunPlant, RunRequest};
+use drill_core::sim::{write_csv, Sample};
 use std::fs::File;
 use std::io::{self, BufWriter};
 use std::path::PathBuf;
@@ -72,105 +64,33 @@ pub struct RunArgs {
     pub repeat: u32,
 }
 
-pub fn parse_brake(spec: &str) -> Result<(f64, BrakeCommand), CliError> {
-    let bad = |why: &str| CliError::Usage(format!("--brake '{spec}': {why}"));
-    let parts: Vec<&str> = spec.split(':').collect();
-    let num = |s: &str, what: &str| {
-        s.parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| bad(&format!("{what} '{s}' is not a number")))
-    };
-    let t = num(parts.first().copied().unwrap_or(""), "time")?;
-    let cmd = match parts.get(1).copied() {
-        Some("sudden") if parts.len() == 3 => BrakeCommand::Sudden {
-            force: num(parts[2], "force")?,
-        },
-        Some("ramp") if parts.len() == 4 => BrakeCommand::Ramp {
-            force: num(parts[2], "force")?,
-            ramp_time: num(parts[3], "ramp time")?,
-        },
-        Some("release") if parts.len() == 2 => BrakeCommand::Release,
-        _ => {
-            return Err(bad(
-                "expected TIME:sudden:FORCE, TIME:ramp:FORCE:RAMP_TIME or TIME:release",
-            ))
-        }
-    };
-    Ok((t, cmd))
-}
-
 pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
-    let mut model = model::load(&a.model)?;
-    model::apply_controller_args(&mut model, &a.controller)?;
-    model.set_opt(
-        "--mu",
-        "bit_rock.friction_coefficient",
-        a.mu.map(Value::Double),
-    )?;
-    model.set_opt("--wob", "bit_rock.weight_on_bit", a.wob.map(Value::Double))?;
-    model.set_opt("--dt", "sim.dt", a.dt.map(Value::Double))?;
-    let integ = a.integrator.map(|i| Value::Str(i.name().into()));
-    model.set_opt("--integrator", "sim.integrator", integ)?;
-    let p: PlantParams = model.plant_params();
-    let (plant, mut ctrl) = match model.string_params().model {
-        StringModel::TwoDof => {
-            let (plant, ctrl) = model.build();
-            (Plant::TwoDof(plant), ctrl)
-        }
-        StringModel::Distributed => {
-            // Flags for what the off-bottom distributed string does not have: refused, since
-            // ignoring them would let a user think they took effect.
-            let off_bottom = model.string_params().bit == BitPlacement::OffBottom;
-            for (flag, given, why) in [
-                (
-                    "--mu",
-                    a.mu.is_some() && off_bottom,
-                    "it sets the bit-rock friction and the bit is off bottom (distributed.bit); \
-                     the wall's is -p distributed.wall_friction=MU",
-                ),
-                (
-                    "--wob",
-                    a.wob.is_some() && off_bottom,
-                    "the bit is off bottom (distributed.bit)",
-                ),
-                (
-                    "--integrator",
-                    a.integrator.is_some(),
-                    "the scheme is its own integrator",
-                ),
-            ] {
-                if given {
-                    return Err(CliError::Usage(format!(
-                        "{flag} does not apply to string.model 'distributed': {why}"
-                    )));
-                }
-            }
-            let (plant, ctrl) = model.build_distributed()?;
-            (Plant::Distributed(plant), ctrl)
-        }
+    let request = RunRequest {
+        params: a.model.params.clone(),
+        overrides: a.model.param.clone(),
+        controller: a.controller.choice(),
+        setpoint: a.setpoint,
+        mu: a.mu,
+        wob: a.wob,
+        load_at: a.load_at,
+        duration: a.duration,
+        dt: a.dt,
+        integrator: a.integrator.map(|i| i.name().to_string()),
+        brake: a
+            .brake
+            .iter()
+            .map(|s| parse_brake(s))
+            .collect::<Result<Vec<_>, _>>()?,
+        record_every: a.record_every as usize,
     };
-    if a.duration < p.sim_dt {
-        return Err(CliError::Usage(format!(
-            "--duration {} s is shorter than one period ({} s)",
-            a.duration, p.sim_dt
-        )));
-    }
-    let mut spec = RunSpec::new(&p, a.setpoint, a.duration);
-    spec.load_at = a.load_at;
-    spec.brake_events = a
-        .brake
-        .iter()
-        .map(|s| parse_brake(s))
-        .collect::<Result<Vec<_>, _>>()?;
-    spec.record_every = a.record_every as usize;
+    let mut prepared = request.prepare()?;
     let started = std::time::Instant::now();
-    let run = plant.simulate(&mut ctrl, &spec)?;
+    let run = prepared.simulate()?;
     let wall = started.elapsed().as_secs_f64();
     let mut fastest = wall;
     for k in 2..=a.repeat {
         let started = std::time::Instant::now();
-        let again = plant.simulate(&mut ctrl, &spec)?;
+        let again = prepared.simulate()?;
         fastest = fastest.min(started.elapsed().as_secs_f64());
         if !same_samples(&again.samples, &run.samples) {
             return Err(CliError::Io(format!(
@@ -180,6 +100,12 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
             )));
         }
     }
+    let PreparedRun {
+        params: ref p,
+        ref plant,
+        ref ctrl,
+        ref spec,
+    } = prepared;
     let samples = run.samples;
 
     if let Some(path) = &a.csv {
@@ -194,22 +120,11 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     }
     let from = a
         .metrics_from
-        .unwrap_or_else(|| a.load_at.map_or(20.0, |t| t + 10.0));
-    let steady = match &plant {
-        Plant::TwoDof(plant) => {
-            let loaded = spec.load_at.is_some_and(|t| t <= from);
-            Some(plant.steady_string_torque(
-                spec.setpoint,
-                if loaded { spec.weight_on_bit } else { 0.0 },
-                spec.friction_coefficient,
-            ))
-        }
-        Plant::Distributed(_) => None,
-    };
-    let summary = summarize(steady, &spec, &samples, from);
+        .unwrap_or_else(|| prepared.default_metrics_from());
+    let summary = prepared.summary(&samples, from);
     let real_time = spec.duration / wall.max(1e-9);
     match &plant {
-        Plant::TwoDof(plant) => {
+        RunPlant::TwoDof(plant) => {
             eprintln!(
                 "drill_sim: {} controller, setpoint {} rad/s, mu {}, load {}, {} s simulated in {:.3} s wall ({:.0}x real time)",
                 ctrl.controller_name(),
@@ -225,7 +140,7 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
                 plant.natural_frequency_hz()
             );
         }
-        Plant::Distributed(d) => {
+        RunPlant::Distributed(d) => {
             let (n, sub) = d.substeps(spec.dt)?;
             let cfg = d.string.config();
             eprintln!(
@@ -269,12 +184,12 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
         let periods = (spec.duration / spec.dt).round() as u64;
         // The distributed string evaluates no right-hand side: its work is cell-steps.
         let (evaluations, cell_steps) = match &plant {
-            Plant::TwoDof(_) => (
+            RunPlant::TwoDof(_) => (
                 run.integrator_stats
                     .map_or(4 * periods, |st| st.evaluations),
                 String::new(),
             ),
-            Plant::Distributed(d) => {
+            RunPlant::Distributed(d) => {
                 let (n, _) = d.substeps(spec.dt)?;
                 let cells = d.string.cell_count() as u64;
                 (0, format!(" cell_steps={}", periods * n as u64 * cells))
@@ -289,96 +204,8 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The plant a run drives: the two-DOF string or the distributed one. One value per run, so
-/// the variants' difference in size costs nothing worth a box.
-#[allow(clippy::large_enum_variant)]
-enum Plant {
-    TwoDof(DrillString),
-    Distributed(DistributedPlant),
-}
-
-impl Plant {
-    fn simulate(&self, ctrl: &mut ControlStack, spec: &RunSpec) -> Result<Run, CliError> {
-        match self {
-            Plant::TwoDof(plant) => Ok(simulate(plant, ctrl, spec)?),
-            // What the distributed string cannot take from the flags is a usage error.
-            Plant::Distributed(plant) => {
-                simulate_distributed(plant, ctrl, spec).map_err(|e| match e {
-                    SimError::Unsupported(m) => CliError::Usage(m),
-                    e => e.into(),
-                })
-            }
-        }
-    }
-}
-
 /// Bit for bit: a voltage-commanding controller records its torque command as NaN, which `==`
 /// would never call equal.
 fn same_samples(a: &[Sample], b: &[Sample]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.bits() == y.bits())
-}
-
-/// The metrics of peers.md over the samples at and after `from`: the window metrics of the
-/// maps and scenarios, with their stick threshold.
-/// `steady` is the two-DOF string's steady drilling torque; the distributed string has none
-/// in closed form here.
-fn summarize(steady: Option<f64>, spec: &RunSpec, samples: &[Sample], from: f64) -> String {
-    let Some(m) = window_metrics(samples, from, f64::INFINITY, STICK_THRESHOLD) else {
-        return format!(
-            "metrics: window from {from} s is empty (run longer or pass --metrics-from)"
-        );
-    };
-    let peak_torque = m.max_string_torque;
-    // The steady drilling torque is defined for bit-rock load alone; a brake changes it.
-    let torque_line = if let Some(steady) =
-        steady.filter(|&s| s > 1e-9 && spec.brake_events.is_empty())
-    {
-        format!(
-            "peak |string torque| {peak_torque:.4} N m = {:.2}x the steady drilling torque {steady:.4} N m",
-            peak_torque / steady
-        )
-    } else {
-        format!("peak |string torque| {peak_torque:.4} N m")
-    };
-    // Present whenever the window is: it has at least the four samples window_metrics needs.
-    let chain = measured_oscillation(samples, from).map_or(String::new(), |o| {
-        format!(
-            "\nmeasured bit speed (through sensors.*; the true one without a chain): amplitude {:.3} rad/s \
-             (half the 5-95 % span), peak {:.3} Hz (Hann, mean removed), mean {:.3} rad/s",
-            o.amplitude, o.frequency, o.mean
-        )
-    });
-    // The first brake that applies force: how the bit took it (the true speed; 5 % band).
-    let first_brake = spec
-        .brake_events
-        .iter()
-        .filter(|(_, c)| !matches!(c, BrakeCommand::Release))
-        .map(|(t, _)| *t)
-        .min_by(f64::total_cmp);
-    let brake = first_brake
-        .and_then(|tb| brake_response(samples, tb, spec.setpoint, 0.05).map(|r| (tb, r)))
-        .map_or(String::new(), |(tb, r)| {
-            format!(
-                "\nafter the brake at {tb} s: the bit fell {:.1} % below the setpoint at most and {}",
-                100.0 * r.dip,
-                r.recovery.map_or("was not back within 5 % of it by the end".to_string(), |d| {
-                    format!("was back within 5 % of it for good {d:.2} s after the brake")
-                })
-            )
-        });
-    format!(
-        "window {from}..{} s: bit speed min {:.3} max {:.3} mean {:.3} rad/s (max {:.2}x setpoint)\n\
-         stick-slip severity (max-min)/(2 mean) = {:.3}; stick time (|w_bit| < {STICK_THRESHOLD} rad/s) = {:.1} %\n\
-         dominant frequency of w_bit (Hann, mean removed) = {:.3} Hz, amplitude {:.3} rad/s\n\
-         {torque_line}{chain}{brake}",
-        spec.duration,
-        m.omega_min,
-        m.omega_max,
-        m.omega_mean,
-        m.omega_max / spec.setpoint,
-        m.severity,
-        100.0 * m.stick_fraction,
-        m.dominant_frequency,
-        m.dominant_amplitude,
-    )
 }

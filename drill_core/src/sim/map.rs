@@ -157,15 +157,7 @@ pub fn compute_map(
     let settles: Vec<Settled> = grid
         .setpoints
         .par_iter()
-        .map(|&sp| {
-            let (plant, mut stack) = build(base, cp);
-            find_settling(
-                &plant,
-                &mut stack,
-                &RunSpec::new(base, sp, 1.0),
-                &cfg.settling,
-            )
-        })
+        .map(|&sp| settle_at(base, cp, sp, cfg))
         .collect::<Result<_, _>>()?;
     let mut jobs = Vec::with_capacity(grid.len());
     for &wob in &grid.wobs {
@@ -180,31 +172,60 @@ pub fn compute_map(
         }
     }
     jobs.par_iter()
-        .map(|&(sp, mu, wob, brake, settle)| {
-            let p = cell_params(base, mu, wob);
-            let spec = cell_spec(&p, sp, mu, wob, brake, settle, cfg);
-            let (plant, mut stack) = build(&p, cp);
-            let run = simulate(&plant, &mut stack, &spec)?;
-            let from = settle.time + LOAD_DELAY + cfg.transient;
-            let metrics =
-                window_metrics(&run.samples, from, f64::INFINITY, cfg.rule.stick_threshold)
-                    .expect("the window is at least one control period long");
-            let load_at = spec.load_at.unwrap_or(0.0);
-            let stall_time = stuck_time(&run.samples, load_at, from, cfg.rule.stick_threshold);
-            Ok(Cell {
-                setpoint: sp,
-                mu,
-                wob,
-                brake_force: brake,
-                settle,
-                load_at,
-                duration: spec.duration,
-                stick_slip: cfg.rule.applies(&metrics),
-                metrics,
-                stall_time,
-            })
-        })
+        .map(|&(sp, mu, wob, brake, settle)| evaluate_cell(base, cp, sp, mu, wob, brake, settle, cfg))
         .collect()
+}
+
+/// The settling of the unloaded start-up at `setpoint`, which every cell at that setpoint
+/// shares (no WOB, no brake before the load).
+pub fn settle_at(
+    base: &PlantParams,
+    cp: &ControllerParams,
+    setpoint: f64,
+    cfg: &MapConfig,
+) -> Result<Settled, SimError> {
+    let (plant, mut stack) = build(base, cp);
+    find_settling(
+        &plant,
+        &mut stack,
+        &RunSpec::new(base, setpoint, 1.0),
+        &cfg.settling,
+    )
+}
+
+/// One cell of a map, as [`compute_map`] computes it: `settle` is [`settle_at`] of its setpoint.
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_cell(
+    base: &PlantParams,
+    cp: &ControllerParams,
+    sp: f64,
+    mu: f64,
+    wob: f64,
+    brake: f64,
+    settle: Settled,
+    cfg: &MapConfig,
+) -> Result<Cell, SimError> {
+    let p = cell_params(base, mu, wob);
+    let spec = cell_spec(&p, sp, mu, wob, brake, settle, cfg);
+    let (plant, mut stack) = build(&p, cp);
+    let run = simulate(&plant, &mut stack, &spec)?;
+    let from = settle.time + LOAD_DELAY + cfg.transient;
+    let metrics = window_metrics(&run.samples, from, f64::INFINITY, cfg.rule.stick_threshold)
+        .expect("the window is at least one control period long");
+    let load_at = spec.load_at.unwrap_or(0.0);
+    let stall_time = stuck_time(&run.samples, load_at, from, cfg.rule.stick_threshold);
+    Ok(Cell {
+        setpoint: sp,
+        mu,
+        wob,
+        brake_force: brake,
+        settle,
+        load_at,
+        duration: spec.duration,
+        stick_slip: cfg.rule.applies(&metrics),
+        metrics,
+        stall_time,
+    })
 }
 
 /// The CSV columns of a map, in order.
@@ -245,34 +266,38 @@ pub fn write_map_csv<W: Write>(
     }
     writeln!(out, "{}", MAP_CSV_HEADER.join(","))?;
     for c in cells {
-        let m = &c.metrics;
-        writeln!(
-            out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            c.setpoint,
-            c.mu,
-            c.wob,
-            c.brake_force,
-            start.name(),
-            c.settle.settled,
-            c.settle.time,
-            c.load_at,
-            m.from,
-            m.to,
-            m.severity,
-            m.stick_fraction,
-            c.stall_time,
-            m.dominant_frequency,
-            m.dominant_amplitude,
-            m.max_motor_torque,
-            m.max_string_torque,
-            m.omega_min,
-            m.omega_max,
-            m.omega_mean,
-            c.stick_slip,
-        )?;
+        writeln!(out, "{}", map_csv_row(c, start))?;
     }
     out.flush()
+}
+
+/// One cell's row of [`write_map_csv`], without the line end.
+pub fn map_csv_row(c: &Cell, start: Start) -> String {
+    let m = &c.metrics;
+    format!(
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        c.setpoint,
+        c.mu,
+        c.wob,
+        c.brake_force,
+        start.name(),
+        c.settle.settled,
+        c.settle.time,
+        c.load_at,
+        m.from,
+        m.to,
+        m.severity,
+        m.stick_fraction,
+        c.stall_time,
+        m.dominant_frequency,
+        m.dominant_amplitude,
+        m.max_motor_torque,
+        m.max_string_torque,
+        m.omega_min,
+        m.omega_max,
+        m.omega_mean,
+        c.stick_slip,
+    )
 }
 
 /// The header comments that state how the cells were computed.

@@ -7,6 +7,7 @@ pub mod live;
 pub mod map;
 pub mod metrics;
 mod record;
+pub mod request;
 pub mod rig_tune;
 mod run;
 pub mod scenarios;
