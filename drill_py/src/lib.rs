@@ -1,3 +1,797 @@
+//! The Python module `drill_core`: a thin shell over the Rust crate of the same name. Every run
+//! is built by `drill_core::sim::request`, as `drill_sim run` builds it, so the same settings
+//! give the same samples, bit for bit, from Python and from the command line.
+
+use drill_core::control::{ControlStack, Sensors};
+use drill_core::model::{idx, BrakeActuator, DrillString, HeldInputs, Inputs, State};
+use drill_core::nodes::{Model, ModelError};
+use drill_core::params::Value;
+use drill_core::sim::map::{
+    evaluate_cell, map_csv_row, settle_at, MAP_CSV_HEADER, DEFAULT_TRANSIENT, STICK_THRESHOLD,
+};
+use drill_core::sim::request::{parse_brake, ControllerChoice, RunError, RunRequest};
+use drill_core::sim::{
+    window_metrics, write_csv, Integrator, MapConfig, Sample, Settling, Start, Stepper,
+    StickSlipRule, CSV_HEADER,
+};
+use drill_core::spectra::{amplitude_spectrum, stick_slip_severity, stick_time_fraction, Window};
+use numpy::{PyArray1, PyReadonlyArray1};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyKeyError, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString};
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::PathBuf;
+
+create_exception!(
+    drill_core,
+    ParamsFileError,
+    PyValueError,
+    "A params file that cannot be read or holds a bad value; the message names the file and line."
+);
+create_exception!(
+    drill_core,
+    SimulationError,
+    PyRuntimeError,
+    "A run that could not finish (it diverged, or an adaptive integrator gave up)."
+);
+
+fn run_err(e: RunError) -> PyErr {
+    match e {
+        RunError::Usage(m) => PyValueError::new_err(m),
+        RunError::ParamsFile(f) => ParamsFileError::new_err(f.to_string()),
+        RunError::Sim(s) => SimulationError::new_err(s.to_string()),
+    }
+}
+
+fn model_err(e: ModelError) -> PyErr {
+    run_err(e.into())
+}
+
+/// One path or a list of paths (a `str` is a sequence too, so it is tried first).
+fn paths(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<PathBuf>> {
+    let Some(obj) = obj else {
+        return Ok(Vec::new());
+    };
+    if obj.is_none() {
+        return Ok(Vec::new());
+    }
+    if let Ok(p) = obj.extract::<PathBuf>() {
+        return Ok(vec![p]);
+    }
+    obj.extract::<Vec<PathBuf>>().map_err(|_| {
+        PyValueError::new_err("params file: expected a path or a list of paths")
+    })
+}
+
+/// `{"bit.radius": 0.2}` as the `NAME=VALUE` text of `-p`, so that the same parser and the
+/// same errors apply. Floats print in Rust's shortest round-trip form: the value is exact.
+fn overrides(obj: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<String>> {
+    let Some(d) = obj else {
+        return Ok(Vec::new());
+    };
+    let mut out = Vec::with_capacity(d.len());
+    for (k, v) in d.iter() {
+        let name: String = k
+            .extract()
+            .map_err(|_| PyValueError::new_err("params: names must be strings"))?;
+        out.push(format!("{name}={}", value_text(&name, &v)?));
+    }
+    Ok(out)
+}
+
+fn value_text(name: &str, v: &Bound<'_, PyAny>) -> PyResult<String> {
+    if v.is_instance_of::<PyBool>() {
+        return Ok(if v.extract::<bool>()? { "true" } else { "false" }.into());
+    }
+    if v.is_instance_of::<PyInt>() {
+        return Ok(v.extract::<i64>()?.to_string());
+    }
+    if v.is_instance_of::<PyFloat>() {
+        let x: f64 = v.extract()?;
+        if !x.is_finite() {
+            return Err(PyValueError::new_err(format!(
+                "params: '{name}' = {x} is not a finite number"
+            )));
+        }
+        return Ok(format!("{x:?}"));
+    }
+    if v.is_instance_of::<PyString>() {
+        return v.extract();
+    }
+    if let Ok(list) = v.cast::<PyList>() {
+        let items: Vec<String> = list
+            .iter()
+            .map(|x| value_text(name, &x))
+            .collect::<PyResult<_>>()?;
+        return Ok(format!("[{}]", items.join(", ")));
+    }
+    if let Ok(x) = v.extract::<f64>() {
+        return value_text(name, &PyFloat::new(v.py(), x).into_any());
+    }
+    Err(PyValueError::new_err(format!(
+        "params: '{name}': expected a number, string, bool or list, got {}",
+        v.get_type().name()?
+    )))
+}
+
+fn finite(flag: &str, v: f64) -> PyResult<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{flag}: '{v}' is not a finite number"
+        )))
+    }
+}
+
+fn positive(flag: &str, v: f64) -> PyResult<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{flag}: '{v}' must be a finite number greater than zero"
+        )))
+    }
+}
+
+fn non_negative(flag: &str, v: f64) -> PyResult<f64> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{flag}: '{v}' must be a finite number, not negative"
+        )))
+    }
+}
+
+/// A brake command as `drill_sim run --brake` takes it: `"10:ramp:1:3"`.
+fn brakes(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<(f64, drill_core::model::BrakeCommand)>> {
+    let Some(obj) = obj else {
+        return Ok(Vec::new());
+    };
+    let specs: Vec<String> = if let Ok(s) = obj.extract::<String>() {
+        vec![s]
+    } else {
+        obj.extract().map_err(|_| {
+            PyValueError::new_err("brake: expected 'TIME:MODE:FORCE[:RAMP]' or a list of them")
+        })?
+    };
+    specs
+        .iter()
+        .map(|s| parse_brake(s).map_err(run_err))
+        .collect()
+}
+
+/// A 1-D float64 array from NumPy or any sequence of numbers; empty or non-finite is refused.
+fn series(what: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    let v: Vec<f64> = if let Ok(a) = obj.extract::<PyReadonlyArray1<f64>>() {
+        a.as_array().to_vec()
+    } else {
+        obj.extract()
+            .map_err(|_| PyValueError::new_err(format!("{what}: expected a 1-D array of numbers")))?
+    };
+    if v.is_empty() {
+        return Err(PyValueError::new_err(format!("{what}: the array is empty")));
+    }
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "{what}: element {i} is {} (not finite)",
+            v[i]
+        )));
+    }
+    Ok(v)
+}
+
+/// The result of [`simulate`]: the recorded samples as `drill_sim run --csv` writes them.
+#[pyclass(frozen, module = "drill_core")]
+struct Run {
+    samples: Vec<Sample>,
+    /// One read-only float64 array per CSV column, in CSV order.
+    arrays: Vec<Py<PyArray1<f64>>>,
+    summary: String,
+    metrics_from: f64,
+}
+
+fn metrics_dict<'py>(py: Python<'py>, m: &drill_core::sim::Metrics) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("window_from", m.from)?;
+    d.set_item("window_to", m.to)?;
+    d.set_item("severity", m.severity)?;
+    d.set_item("stick_fraction", m.stick_fraction)?;
+    d.set_item("dominant_frequency", m.dominant_frequency)?;
+    d.set_item("dominant_amplitude", m.dominant_amplitude)?;
+    d.set_item("omega_min", m.omega_min)?;
+    d.set_item("omega_max", m.omega_max)?;
+    d.set_item("omega_mean", m.omega_mean)?;
+    d.set_item("max_motor_torque", m.max_motor_torque)?;
+    d.set_item("max_string_torque", m.max_string_torque)?;
+    Ok(d)
+}
+
+#[pymethods]
+impl Run {
+    /// The column's samples as a read-only float64 array (a column of the CSV).
+    fn __getitem__(&self, py: Python<'_>, name: &str) -> PyResult<Py<PyArray1<f64>>> {
+        CSV_HEADER
+            .iter()
+            .position(|c| *c == name)
+            .map(|i| self.arrays[i].clone_ref(py))
+            .ok_or_else(|| {
+                PyKeyError::new_err(format!(
+                    "no column '{name}'; the columns are {}",
+                    CSV_HEADER.join(", ")
+                ))
+            })
+    }
+
+    fn __len__(&self) -> usize {
+        self.samples.len()
+    }
+
+    fn __contains__(&self, name: &str) -> bool {
+        CSV_HEADER.contains(&name)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "<drill_core.Run: {} samples, t = 0..{} s>",
+            self.samples.len(),
+            self.samples.last().map_or(0.0, |s| s.t)
+        )
+    }
+
+    /// The CSV's column names, in its order.
+    #[getter]
+    fn columns(&self) -> Vec<&'static str> {
+        CSV_HEADER.to_vec()
+    }
+
+    /// The metrics `drill_sim run` prints, over its default window (or `metrics_from`).
+    #[getter]
+    fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.metrics_window(py, self.metrics_from, f64::INFINITY)
+    }
+
+    /// The summary lines `drill_sim run` prints on standard error, after its first lines.
+    #[getter]
+    fn summary(&self) -> &str {
+        &self.summary
+    }
+
+    /// The metrics over `from_ <= t <= to` (stick threshold 0.1 rad/s, as the maps use).
+    #[pyo3(signature = (from_, to = f64::INFINITY))]
+    fn metrics_window<'py>(&self, py: Python<'py>, from_: f64, to: f64) -> PyResult<Bound<'py, PyDict>> {
+        let from_ = finite("from_", from_)?;
+        if to.is_nan() {
+            return Err(PyValueError::new_err("to: NaN is not a time"));
+        }
+        let m = window_metrics(&self.samples, from_, to, STICK_THRESHOLD).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "metrics: window from {from_} s to {to} s holds fewer than 4 samples"
+            ))
+        })?;
+        metrics_dict(py, &m)
+    }
+
+    /// Writes the samples as `drill_sim run --csv` does, byte for byte.
+    fn to_csv(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let samples = &self.samples;
+        py.detach(|| {
+            let f = File::create(&path)
+                .map_err(|e| format!("--csv {}: {e}", path.display()))?;
+            write_csv(BufWriter::new(f), samples).map_err(|e| format!("writing CSV: {e}"))
+        })
+        .map_err(PyOSError::new_err)
+    }
+}
+
+/// Runs one simulation from rest, as `drill_sim run` with the same options would.
+#[pyfunction]
+#[pyo3(signature = (
+    params_file = None, /, *, controller = None, setpoint = 6.0, mu = None, wob = None,
+    load_at = None, duration = 60.0, dt = None, integrator = None, brake = None,
+    record_every = 1, metrics_from = None, wob_regulation = None, observer = false, params = None
+))]
+#[allow(clippy::too_many_arguments)]
+fn simulate(
+    py: Python<'_>,
+    params_file: Option<&Bound<'_, PyAny>>,
+    controller: Option<String>,
+    setpoint: f64,
+    mu: Option<f64>,
+    wob: Option<f64>,
+    load_at: Option<f64>,
+    duration: f64,
+    dt: Option<f64>,
+    integrator: Option<String>,
+    brake: Option<&Bound<'_, PyAny>>,
+    record_every: i64,
+    metrics_from: Option<f64>,
+    wob_regulation: Option<String>,
+    observer: bool,
+    params: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Run> {
+    if record_every < 1 {
+        return Err(PyValueError::new_err(format!(
+            "--record-every: {record_every} must be at least 1"
+        )));
+    }
+    let request = RunRequest {
+        params: paths(params_file)?,
+        overrides: overrides(params)?,
+        controller: ControllerChoice {
+            controller,
+            wob_regulation,
+            observer,
+        },
+        setpoint: finite("--setpoint", setpoint)?,
+        mu: mu.map(|v| finite("--mu", v)).transpose()?,
+        wob: wob.map(|v| finite("--wob", v)).transpose()?,
+        load_at: load_at.map(|v| non_negative("--load-at", v)).transpose()?,
+        duration: positive("--duration", duration)?,
+        dt: dt.map(|v| positive("--dt", v)).transpose()?,
+        integrator,
+        brake: brakes(brake)?,
+        record_every: record_every as usize,
+    };
+    let metrics_from = metrics_from
+        .map(|v| non_negative("--metrics-from", v))
+        .transpose()?;
+    let mut prepared = request.prepare().map_err(run_err)?;
+    // The run, the summary and the columns need no Python: other threads run meanwhile.
+    let (samples, summary, columns, from) = py
+        .detach(|| -> Result<_, RunError> {
+            let run = prepared.simulate()?;
+            let from = metrics_from.unwrap_or_else(|| prepared.default_metrics_from());
+            let summary = prepared.summary(&run.samples, from);
+            let columns = columns_of(&run.samples);
+            Ok((run.samples, summary, columns, from))
+        })
+        .map_err(run_err)?;
+    Ok(Run {
+        arrays: readonly_arrays(py, columns)?,
+        samples,
+        summary,
+        metrics_from: from,
+    })
+}
+
+/// The samples column by column, in CSV order.
+fn columns_of(samples: &[Sample]) -> Vec<Vec<f64>> {
+    let mut cols: Vec<Vec<f64>> = (0..CSV_HEADER.len())
+        .map(|_| Vec::with_capacity(samples.len()))
+        .collect();
+    for s in samples {
+        for (c, b) in cols.iter_mut().zip(s.bits()) {
+            c.push(f64::from_bits(b));
+        }
+    }
+    cols
+}
+
+/// Hands each Vec to NumPy without copying it, marked read-only so that the arrays keep
+/// agreeing with `Run.to_csv`.
+fn readonly_arrays(py: Python<'_>, cols: Vec<Vec<f64>>) -> PyResult<Vec<Py<PyArray1<f64>>>> {
+    let kw = PyDict::new(py);
+    kw.set_item("write", false)?;
+    cols.into_iter()
+        .map(|c| {
+            let a = PyArray1::from_vec(py, c);
+            a.call_method("setflags", (), Some(&kw))?;
+            Ok(a.unbind())
+        })
+        .collect()
+}
+
+fn load_model(
+    params_file: Option<&Bound<'_, PyAny>>,
+    params: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Model> {
+    Model::load_files(&paths(params_file)?, &overrides(params)?, "--param").map_err(model_err)
+}
+
+/// The two-DOF string stepped by hand, for a controller of your own. It holds the state, the
+/// last drive command and WOB; [`Plant::sensors`] gives what the batch runner hands its
+/// controller each period (the true state: no measurement chain).
+#[pyclass(module = "drill_core")]
+struct Plant {
+    plant: DrillString,
+    integrator: Integrator,
+    stepper: Stepper,
+    brake: BrakeActuator,
+    friction: f64,
+    x: State,
+    /// The last step's drive command and WOB.
+    voltage: f64,
+    wob: f64,
+    /// Time is `t0 + n dt` while dt stays the same, as the batch runner counts it.
+    t0: f64,
+    n: u64,
+    dt: f64,
+}
+
+#[pymethods]
+impl Plant {
+    #[new]
+    #[pyo3(signature = (params_file = None, /, *, mu = None, integrator = None, params = None))]
+    fn new(
+        params_file: Option<&Bound<'_, PyAny>>,
+        mu: Option<f64>,
+        integrator: Option<String>,
+        params: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let mut model = load_model(params_file, params)?;
+        if let Some(mu) = mu {
+            model
+                .set("--mu", "bit_rock.friction_coefficient", Value::Double(finite("--mu", mu)?))
+                .map_err(model_err)?;
+        }
+        if let Some(i) = integrator {
+            model
+                .set("--integrator", "sim.integrator", Value::Str(i.into()))
+                .map_err(model_err)?;
+        }
+        if model.string_params().model != drill_core::model::StringModel::TwoDof {
+            return Err(PyValueError::new_err(
+                "Plant: only the two-DOF string (string.model: two_dof) can be stepped from Python",
+            ));
+        }
+        let p = model.plant_params();
+        let integrator = Integrator::from_params(&p);
+        Ok(Self {
+            plant: DrillString::new(&p),
+            stepper: integrator.stepper(),
+            integrator,
+            brake: BrakeActuator::new(p.brake_max_force),
+            friction: p.bit_rock_friction_coefficient,
+            x: State::zeros(),
+            voltage: 0.0,
+            wob: 0.0,
+            t0: 0.0,
+            n: 0,
+            dt: p.sim_dt,
+        })
+    }
+
+    /// Back to rest at t = 0.
+    fn reset(&mut self) {
+        self.x = State::zeros();
+        self.stepper = self.integrator.stepper();
+        self.voltage = 0.0;
+        self.wob = 0.0;
+        self.t0 = 0.0;
+        self.n = 0;
+    }
+
+    /// Simulated time [s].
+    #[getter]
+    fn t(&self) -> f64 {
+        self.t0 + self.n as f64 * self.dt
+    }
+
+    /// `sim.dt` of the parameters [s]: the period the batch runner uses.
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// The state: t, omega_top, omega_bit, twist, current, theta_top, theta_bit.
+    #[getter]
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("t", self.t())?;
+        d.set_item("omega_top", self.x[idx::OMEGA_TOP])?;
+        d.set_item("omega_bit", self.x[idx::OMEGA_BIT])?;
+        d.set_item("twist", self.x[idx::TWIST])?;
+        d.set_item("current", self.x[idx::CURRENT])?;
+        d.set_item("theta_top", self.x[idx::THETA_TOP])?;
+        d.set_item("theta_bit", self.x[idx::THETA_TOP] + self.x[idx::TWIST])?;
+        Ok(d)
+    }
+
+    /// What a controller reads now: t, omega_top, omega_bit, motor_current (at the last
+    /// command) and torque_on_bit (rock and brake, at the last WOB), as the batch runner
+    /// computes them.
+    fn sensors<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let t = self.t();
+        let held = Inputs {
+            drive_command: 0.0,
+            weight_on_bit: self.wob,
+            friction_coefficient: self.friction,
+            brake: self.brake.profile(),
+        };
+        let o = self.plant.outputs(t, &self.x, &held);
+        let d = PyDict::new(py);
+        d.set_item("t", t)?;
+        d.set_item("omega_top", self.x[idx::OMEGA_TOP])?;
+        d.set_item("omega_bit", self.x[idx::OMEGA_BIT])?;
+        d.set_item("motor_current", self.plant.motor_current(&self.x, self.voltage))?;
+        d.set_item("torque_on_bit", o.torque_on_bit + o.brake_torque)?;
+        Ok(d)
+    }
+
+    /// Holds `command` (the drive's voltage) and `wob` [N] for `dt` seconds and advances.
+    #[pyo3(signature = (command, dt, wob = 0.0))]
+    fn step(&mut self, py: Python<'_>, command: f64, dt: f64, wob: f64) -> PyResult<()> {
+        let command = finite("command", command)?;
+        let dt = positive("dt", dt)?;
+        let wob = non_negative("wob", wob)?;
+        if dt != self.dt {
+            self.t0 = self.t();
+            self.n = 0;
+            self.dt = dt;
+        }
+        let t = self.t();
+        let t_end = self.t0 + (self.n + 1) as f64 * dt;
+        let inputs = Inputs {
+            drive_command: command,
+            weight_on_bit: wob,
+            friction_coefficient: self.friction,
+            brake: self.brake.profile(),
+        };
+        let (plant, stepper, x) = (&self.plant, &mut self.stepper, &self.x);
+        let next = py
+            .detach(|| stepper.advance(&HeldInputs { plant, inputs }, t, x, dt, t_end))
+            .map_err(|e| SimulationError::new_err(e.to_string()))?;
+        if !next.iter().all(|v| v.is_finite()) {
+            return Err(SimulationError::new_err(format!(
+                "the simulation diverged at t = {t} s"
+            )));
+        }
+        self.x = next;
+        self.voltage = command;
+        self.wob = wob;
+        self.n += 1;
+        Ok(())
+    }
+}
+
+/// The control loop of the parameters (observer, speed controller, drive, WOB regulation),
+/// stepped by hand.
+#[pyclass(module = "drill_core")]
+struct Controller {
+    /// A mutex only because a class Python may share between threads must be `Sync`; the
+    /// `&mut self` of each method already excludes a second user.
+    stack: std::sync::Mutex<ControlStack>,
+}
+
+impl Controller {
+    fn stack(&self) -> std::sync::MutexGuard<'_, ControlStack> {
+        // A panic cannot leave the stack half-stepped in a way a later step would notice more
+        // than a fresh call does, so a poisoned lock is taken as it is.
+        self.stack.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+fn sensor(d: &Bound<'_, PyDict>, key: &str) -> PyResult<f64> {
+    let v = d
+        .get_item(key)?
+        .ok_or_else(|| PyKeyError::new_err(format!("sensors: missing '{key}'")))?
+        .extract::<f64>()?;
+    finite(&format!("sensors['{key}']"), v)
+}
+
+#[pymethods]
+impl Controller {
+    #[new]
+    #[pyo3(signature = (params_file = None, /, *, controller = None, wob_regulation = None,
+                        observer = false, params = None))]
+    fn new(
+        params_file: Option<&Bound<'_, PyAny>>,
+        controller: Option<String>,
+        wob_regulation: Option<String>,
+        observer: bool,
+        params: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let mut model = load_model(params_file, params)?;
+        ControllerChoice {
+            controller,
+            wob_regulation,
+            observer,
+        }
+        .apply(&mut model)
+        .map_err(model_err)?;
+        let (_, stack) = model.build();
+        Ok(Self {
+            stack: std::sync::Mutex::new(stack),
+        })
+    }
+
+    /// The speed controller's name, as `drill_sim run` prints it.
+    #[getter]
+    fn name(&self) -> &'static str {
+        self.stack().controller_name()
+    }
+
+    fn reset(&mut self) {
+        self.stack().reset();
+    }
+
+    /// One control period: `sensors` as `Plant.sensors()` gives them. Returns voltage,
+    /// torque_command (NaN for a voltage command), weight_on_bit, omega_bit_est and tob_est.
+    #[pyo3(signature = (sensors, setpoint, wob_command, dt))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        sensors: &Bound<'py, PyDict>,
+        setpoint: f64,
+        wob_command: f64,
+        dt: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let s = Sensors {
+            t: sensor(sensors, "t")?,
+            omega_top: sensor(sensors, "omega_top")?,
+            omega_bit: sensor(sensors, "omega_bit")?,
+            motor_current: sensor(sensors, "motor_current")?,
+            torque_on_bit: sensor(sensors, "torque_on_bit")?,
+        };
+        let a = self.stack().step(
+            &s,
+            finite("setpoint", setpoint)?,
+            non_negative("wob_command", wob_command)?,
+            positive("dt", dt)?,
+        );
+        let d = PyDict::new(py);
+        d.set_item("voltage", a.voltage)?;
+        d.set_item("torque_command", a.torque_command.unwrap_or(f64::NAN))?;
+        d.set_item("weight_on_bit", a.weight_on_bit)?;
+        d.set_item("omega_bit_est", a.estimate.omega_bit)?;
+        d.set_item("tob_est", a.estimate.torque_on_bit)?;
+        Ok(d)
+    }
+}
+
+/// The single-sided amplitude spectrum the core computes (mean removed): (frequencies, amplitudes).
+#[pyfunction]
+#[pyo3(signature = (signal, sample_rate, window = "hann"))]
+fn spectrum<'py>(
+    py: Python<'py>,
+    signal: &Bound<'py, PyAny>,
+    sample_rate: f64,
+    window: &str,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    let x = series("signal", signal)?;
+    let fs = positive("sample_rate", sample_rate)?;
+    let w = match window {
+        "hann" => Window::Hann,
+        "rectangular" => Window::Rectangular,
+        _ => {
+            return Err(PyValueError::new_err(format!(
+                "window '{window}': expected hann or rectangular"
+            )))
+        }
+    };
+    let s = py.detach(|| amplitude_spectrum(&x, fs, w));
+    Ok((
+        PyArray1::from_vec(py, s.frequencies),
+        PyArray1::from_vec(py, s.magnitudes),
+    ))
+}
+
+/// Stick-slip severity (max − min) / (2 |mean|) of a bit-speed series.
+#[pyfunction]
+fn severity(omega: &Bound<'_, PyAny>) -> PyResult<f64> {
+    Ok(stick_slip_severity(&series("omega", omega)?))
+}
+
+/// Share of the samples with |omega| below `threshold` [rad/s].
+#[pyfunction]
+#[pyo3(signature = (omega, threshold = STICK_THRESHOLD))]
+fn stick_fraction(omega: &Bound<'_, PyAny>, threshold: f64) -> PyResult<f64> {
+    Ok(stick_time_fraction(
+        &series("omega", omega)?,
+        non_negative("threshold", threshold)?,
+    ))
+}
+
+/// One cell of `drill_sim map`: its settling, run and metrics, as a dict keyed by the map CSV's
+/// columns, plus `row`, the cell's line of that CSV.
+#[pyfunction]
+#[pyo3(signature = (
+    params_file = None, /, *, setpoint, mu = None, wob = None, brake_force = 0.0,
+    controller = None, start = "loaded", transient = DEFAULT_TRANSIENT, window = 40.0,
+    settle_horizon = 60.0, wob_regulation = None, observer = false, params = None
+))]
+#[allow(clippy::too_many_arguments)]
+fn map_cell<'py>(
+    py: Python<'py>,
+    params_file: Option<&Bound<'py, PyAny>>,
+    setpoint: f64,
+    mu: Option<f64>,
+    wob: Option<f64>,
+    brake_force: f64,
+    controller: Option<String>,
+    start: &str,
+    transient: f64,
+    window: f64,
+    settle_horizon: f64,
+    wob_regulation: Option<String>,
+    observer: bool,
+    params: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut model = load_model(params_file, params)?;
+    ControllerChoice {
+        controller,
+        wob_regulation,
+        observer,
+    }
+    .apply(&mut model)
+    .map_err(model_err)?;
+    let p = model.plant_params();
+    let cp = model.controller_params();
+    let setpoint = positive("--setpoints", setpoint)?;
+    let mu = non_negative("--mu", mu.unwrap_or(p.bit_rock_friction_coefficient))?;
+    let wob = non_negative("--wob", wob.unwrap_or(p.bit_rock_weight_on_bit))?;
+    // Each value must be one the parameters accept, as drill_sim map checks it.
+    model
+        .clone()
+        .set("--mu", "bit_rock.friction_coefficient", Value::Double(mu))
+        .map_err(model_err)?;
+    model
+        .clone()
+        .set("--wob", "bit_rock.weight_on_bit", Value::Double(wob))
+        .map_err(model_err)?;
+    let brake_force = non_negative("--brake-force", brake_force)?;
+    if brake_force > p.brake_max_force {
+        return Err(PyValueError::new_err(format!(
+            "--brake-force {brake_force} N exceeds brake.max_force {} N",
+            p.brake_max_force
+        )));
+    }
+    let start = match start {
+        "loaded" => Start::Loaded,
+        "rest" => Start::Rest,
+        _ => {
+            return Err(PyValueError::new_err(format!(
+                "--start '{start}': expected loaded or rest"
+            )))
+        }
+    };
+    let cfg = MapConfig {
+        start,
+        settling: Settling {
+            horizon: positive("--settle-horizon", settle_horizon)?,
+            ..Settling::default()
+        },
+        transient: non_negative("--transient", transient)?,
+        window: positive("--window", window)?,
+        rule: StickSlipRule::default(),
+    };
+    let cell = py
+        .detach(|| {
+            let settle = settle_at(&p, &cp, setpoint, &cfg)?;
+            evaluate_cell(&p, &cp, setpoint, mu, wob, brake_force, settle, &cfg)
+        })
+        .map_err(|e| SimulationError::new_err(e.to_string()))?;
+    let row = map_csv_row(&cell, start);
+    let d = PyDict::new(py);
+    for (name, text) in MAP_CSV_HEADER.iter().zip(row.split(',')) {
+        match *name {
+            "start" => d.set_item(*name, text)?,
+            "settled" | "stick_slip" => d.set_item(*name, text == "true")?,
+            _ => d.set_item(*name, text.parse::<f64>().unwrap_or(f64::NAN))?,
+        }
+    }
+    d.set_item("row", row)?;
+    Ok(d)
+}
+
 #[pymodule]
-fn drill_core(_m: &Bound<'_, PyModule>) -> PyResult<()> { Ok(()) }
+#[pyo3(name = "drill_core")]
+fn drill_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Run>()?;
+    m.add_class::<Plant>()?;
+    m.add_class::<Controller>()?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(spectrum, m)?)?;
+    m.add_function(wrap_pyfunction!(severity, m)?)?;
+    m.add_function(wrap_pyfunction!(stick_fraction, m)?)?;
+    m.add_function(wrap_pyfunction!(map_cell, m)?)?;
+    m.add("ParamsFileError", m.py().get_type::<ParamsFileError>())?;
+    m.add("SimulationError", m.py().get_type::<SimulationError>())?;
+    m.add("COLUMNS", CSV_HEADER.to_vec())?;
+    m.add("MAP_COLUMNS", MAP_CSV_HEADER.to_vec())?;
+    Ok(())
+}

@@ -1,0 +1,172 @@
+"""drill_core: the drill-string simulator's Rust core from Python.
+
+Runs are built exactly as `drill_sim run` builds them (params files, `-p NAME=VALUE` overrides
+as ``params={...}``, the same options), so the arrays hold the very values `drill_sim run --csv`
+writes. The GIL is released while Rust simulates.
+"""
+
+import os
+from typing import Literal, Mapping, Sequence, TypedDict, Union
+
+import numpy as np
+import numpy.typing as npt
+
+PathLike = Union[str, os.PathLike[str]]
+ParamsFiles = Union[PathLike, Sequence[PathLike], None]
+ParamValue = Union[float, int, bool, str, Sequence[Union[float, int, bool, str]]]
+
+#: The CSV columns of `drill_sim run --csv`, in order.
+COLUMNS: list[str]
+#: The CSV columns of `drill_sim map`, in order.
+MAP_COLUMNS: list[str]
+
+class ParamsFileError(ValueError):
+    """A params file that cannot be read or holds a bad value; the message names file and line."""
+
+class SimulationError(RuntimeError):
+    """A run that could not finish (it diverged, or an adaptive integrator gave up)."""
+
+class Metrics(TypedDict):
+    window_from: float
+    window_to: float
+    severity: float
+    stick_fraction: float
+    dominant_frequency: float
+    dominant_amplitude: float
+    omega_min: float
+    omega_max: float
+    omega_mean: float
+    max_motor_torque: float
+    max_string_torque: float
+
+class Run:
+    """The samples of one run, column by column as `drill_sim run --csv` writes them."""
+
+    @property
+    def columns(self) -> list[str]:
+        """The CSV's column names, in its order."""
+    @property
+    def metrics(self) -> Metrics:
+        """The metrics `drill_sim run` prints, over its window (from ``metrics_from``, default
+        10 s after the load, or 20 s without one)."""
+    @property
+    def summary(self) -> str:
+        """The metric lines `drill_sim run` prints on standard error."""
+    def __getitem__(self, name: str) -> npt.NDArray[np.float64]:
+        """One column as a read-only float64 array (KeyError names the columns)."""
+    def __len__(self) -> int: ...
+    def __contains__(self, name: str) -> bool: ...
+    def metrics_window(self, from_: float, to: float = ...) -> Metrics:
+        """The metrics over ``from_ <= t <= to`` (stick threshold 0.1 rad/s)."""
+    def to_csv(self, path: PathLike) -> None:
+        """Writes the CSV `drill_sim run --csv` writes for the same run, byte for byte."""
+
+def simulate(
+    params_file: ParamsFiles = None,
+    /,
+    *,
+    controller: str | None = None,
+    setpoint: float = 6.0,
+    mu: float | None = None,
+    wob: float | None = None,
+    load_at: float | None = None,
+    duration: float = 60.0,
+    dt: float | None = None,
+    integrator: Literal["rk4", "dopri5", "rodas3", "rodas4"] | None = None,
+    brake: str | Sequence[str] | None = None,
+    record_every: int = 1,
+    metrics_from: float | None = None,
+    wob_regulation: Literal["auto", "on", "off"] | None = None,
+    observer: bool = False,
+    params: Mapping[str, ParamValue] | None = None,
+) -> Run:
+    """One run from rest, as `drill_sim run` with the same flags.
+
+    ``params_file`` is a params file or a list of them (applied in order; none: the built-in
+    field set); ``params`` overrides parameters by name as ``-p NAME=VALUE`` does; ``brake`` is
+    ``"TIME:sudden:FORCE"``, ``"TIME:ramp:FORCE:RAMP_TIME"`` or ``"TIME:release"`` (or a list).
+    Raises ParamsFileError for a bad file, ValueError for a bad option (the CLI's message),
+    SimulationError when the run cannot finish.
+    """
+
+class Plant:
+    """The two-DOF string stepped by hand, for a controller of your own (true-state sensors, no
+    brake schedule, no measurement chain)."""
+
+    def __init__(
+        self,
+        params_file: ParamsFiles = None,
+        /,
+        *,
+        mu: float | None = None,
+        integrator: str | None = None,
+        params: Mapping[str, ParamValue] | None = None,
+    ) -> None: ...
+    @property
+    def t(self) -> float:
+        """Simulated time [s]."""
+    @property
+    def dt(self) -> float:
+        """``sim.dt`` [s], the batch runner's period."""
+    @property
+    def state(self) -> dict[str, float]:
+        """t, omega_top, omega_bit, twist, current, theta_top, theta_bit."""
+    def sensors(self) -> dict[str, float]:
+        """t, omega_top, omega_bit, motor_current, torque_on_bit, as the batch runner reads them."""
+    def step(self, command: float, dt: float, wob: float = 0.0) -> None:
+        """Holds the drive ``command`` [V] and ``wob`` [N] for ``dt`` [s] and advances."""
+    def reset(self) -> None:
+        """Back to rest at t = 0."""
+
+class Controller:
+    """The parameters' control loop (observer, speed controller, drive, WOB regulation)."""
+
+    def __init__(
+        self,
+        params_file: ParamsFiles = None,
+        /,
+        *,
+        controller: str | None = None,
+        wob_regulation: Literal["auto", "on", "off"] | None = None,
+        observer: bool = False,
+        params: Mapping[str, ParamValue] | None = None,
+    ) -> None: ...
+    @property
+    def name(self) -> str: ...
+    def reset(self) -> None: ...
+    def step(
+        self, sensors: Mapping[str, float], setpoint: float, wob_command: float, dt: float
+    ) -> dict[str, float]:
+        """One period; returns voltage, torque_command (NaN for a voltage command),
+        weight_on_bit, omega_bit_est and tob_est."""
+
+def spectrum(
+    signal: npt.ArrayLike, sample_rate: float, window: Literal["hann", "rectangular"] = "hann"
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """The core's single-sided amplitude spectrum (mean removed): (frequencies, amplitudes)."""
+
+def severity(omega: npt.ArrayLike) -> float:
+    """Stick-slip severity (max - min) / (2 |mean|)."""
+
+def stick_fraction(omega: npt.ArrayLike, threshold: float = 0.1) -> float:
+    """Share of samples with |omega| below ``threshold`` [rad/s]."""
+
+def map_cell(
+    params_file: ParamsFiles = None,
+    /,
+    *,
+    setpoint: float,
+    mu: float | None = None,
+    wob: float | None = None,
+    brake_force: float = 0.0,
+    controller: str | None = None,
+    start: Literal["loaded", "rest"] = "loaded",
+    transient: float = 40.0,
+    window: float = 40.0,
+    settle_horizon: float = 60.0,
+    wob_regulation: Literal["auto", "on", "off"] | None = None,
+    observer: bool = False,
+    params: Mapping[str, ParamValue] | None = None,
+) -> dict[str, float | bool | str]:
+    """One cell of `drill_sim map` with the same flags: a dict keyed by MAP_COLUMNS, and
+    ``row``, the cell's line of the map CSV."""
