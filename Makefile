@@ -48,9 +48,20 @@ help:
 	@echo "make security-build - the nodes with DDS Security, into $(SEC_TARGET)/release"
 	@echo "make colcon-build - colcon build of $(COLCON_PKGS) in $(ROS_WS)/ (ros2 run drill_nodes ...)"
 
+# The Python bindings (drill_py/, the module drill_core), built by the venv's maturin into the
+# shared target/ (so the release build's drill_core is reused) and reinstalled whenever the
+# crate or the core it wraps changes. No build isolation: maturin is pinned in requirements.txt.
+PY_BINDINGS := $(VENV)/.drill-py-installed
+DRILL_PY_SOURCES := Cargo.lock drill_core/Cargo.toml drill_py/Cargo.toml drill_py/pyproject.toml \
+  drill_py/drill_core.pyi $(shell find drill_core/src drill_py/src -name '*.rs')
+$(PY_BINDINGS): $(STAMP) $(DRILL_PY_SOURCES)
+	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(VENV)/bin/pip install --quiet --disable-pip-version-check \
+	  --no-build-isolation --no-deps --force-reinstall ./drill_py
+	touch $@
+
 # Idempotent: pip runs only when requirements.txt changed; cargo's own no-op check is ~1 s,
 # colcon-build's ~3 s.
-setup: $(STAMP) setup-ros colcon-build
+setup: $(STAMP) $(PY_BINDINGS) setup-ros colcon-build
 	cargo build --release --workspace --bins --quiet
 
 # drill_experiments goes into the venv editable: its modules are the sources in $(PY_PKG), so
@@ -135,7 +146,7 @@ test-rust:
 
 # env.sh: the venv, drill_sim on PATH, and the colcon-built drill_msgs for rclpy (tests/test_rclpy_cdr.py);
 # tests/test_colcon_install.py checks what colcon-build installed.
-test-python: $(STAMP) setup-ros colcon-build
+test-python: $(STAMP) $(PY_BINDINGS) setup-ros colcon-build
 	. ./env.sh && $(PY) -m pytest -q --durations=15 tests --ignore=tests/ros
 
 # The ROS 2 graph end to end (scripts/run_ros_tests.sh keeps DDS on loopback): test-tools

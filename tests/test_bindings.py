@@ -152,15 +152,20 @@ def test_a_map_cell_is_drill_sims_map_row(tmp_path):
     assert cell["setpoint"] == 8.0 and cell["start"] == "loaded" and isinstance(cell["stick_slip"], bool)
 
 
-def test_arrays_are_handed_over_not_copied_and_read_only():
+def test_columns_are_views_of_the_runs_buffer_not_copies():
     run = drill_core.simulate(FIELD, duration=5.0)
-    a = run["omega_bit"]
-    assert run["omega_bit"] is a  # one array per column, made once
-    assert not a.flags.writeable and a.flags.c_contiguous
+    a, t = run["omega_bit"], run["t"]
+    assert a.base is run and t.base is run  # the array keeps the run (its memory) alive
+    # One sample is a row of the 22 columns: each column steps over whole samples.
+    assert a.strides == t.strides == (8 * len(run.columns),)
+    assert a.__array_interface__["data"][0] - t.__array_interface__["data"][0] in range(8, 8 * 22, 8)
+    assert not a.flags.writeable
     with pytest.raises(ValueError):
         a[0] = 1.0
     with pytest.raises(KeyError, match="no column 'omega'"):
         run["omega"]
+    del run
+    assert np.isfinite(a).all() and a.shape == (5001,)  # still valid without the Run object
 
 
 def test_bad_params_file_names_its_line_as_the_cli_does(tmp_path):
@@ -259,3 +264,20 @@ def test_the_stubs_name_what_the_module_has():
         assert getattr(drill_core, name).__doc__, name
     installed = Path(drill_core.__file__).parent
     assert (installed / "py.typed").exists() and (installed / "__init__.pyi").exists()
+
+
+def test_the_notebook_example_runs_and_its_map_is_drill_sims(tmp_path):
+    import sys
+
+    r = subprocess.run([sys.executable, str(ROOT / "docs" / "examples" / "fig_3_13.py"), str(tmp_path)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "severity 2.608, stick 49.2 %, dominant 0.193 Hz" in r.stdout
+    png = (tmp_path / "fig_3_13.png").read_bytes()
+    assert png.startswith(b"\x89PNG") and len(png) > 20_000
+    cli = tmp_path / "cli"
+    m = drill_sim("map", "--params", FIELD, "--controller", "stiff_pi", "--setpoints", "4,8,12", "--mu", "0.2,0.4",
+                  "--out", str(cli), "--no-png")
+    assert m.returncode == 0, m.stderr
+    rows = [line for line in (cli / "map_field_stiff_pi.csv").read_text().splitlines() if not line.startswith("#")]
+    assert (tmp_path / "map_field_stiff_pi.csv").read_text().splitlines() == rows

@@ -9,20 +9,24 @@ use drill_core::params::Value;
 use drill_core::sim::map::{
     evaluate_cell, map_csv_row, settle_at, MAP_CSV_HEADER, DEFAULT_TRANSIENT, STICK_THRESHOLD,
 };
-use drill_core::sim::request::{parse_brake, ControllerChoice, RunError, RunRequest};
+use drill_core::sim::request::{parse_brake, summarize, ControllerChoice, RunError, RunRequest};
 use drill_core::sim::{
-    window_metrics, write_csv, Integrator, MapConfig, Sample, Settling, Start, Stepper,
+    window_metrics, write_csv, Integrator, MapConfig, RunSpec, Sample, Settling, Start, Stepper,
     StickSlipRule, CSV_HEADER,
 };
 use drill_core::spectra::{amplitude_spectrum, stick_slip_severity, stick_time_fraction, Window};
+use numpy::ndarray::{ArrayView1, ShapeBuilder};
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyKeyError, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString};
+use pyo3::types::{IntoPyDict, PyBool, PyDict, PyFloat, PyInt, PyList, PyString};
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::PathBuf;
+use std::sync::OnceLock;
+
+const CSV_COLUMNS: usize = CSV_HEADER.len();
 
 create_exception!(
     drill_core,
@@ -184,14 +188,46 @@ fn series(what: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     Ok(v)
 }
 
-/// The result of [`simulate`]: the recorded samples as `drill_sim run --csv` writes them.
+/// The result of [`simulate`]: the recorded samples as `drill_sim run --csv` writes them. Frozen:
+/// the samples never change after the run, which is what lets the column arrays be views of them.
 #[pyclass(frozen, module = "drill_core")]
 struct Run {
     samples: Vec<Sample>,
-    /// One read-only float64 array per CSV column, in CSV order.
-    arrays: Vec<Py<PyArray1<f64>>>,
-    summary: String,
+    spec: RunSpec,
+    steady: Option<f64>,
     metrics_from: f64,
+    /// The summary's two spectra cost more than a third of the run: made on first use.
+    summary: OnceLock<String>,
+}
+
+/// Where each CSV column lives in a [`Sample`], in f64s from its start.
+fn column_offsets() -> [usize; CSV_COLUMNS] {
+    use std::mem::offset_of;
+    let f = [
+        offset_of!(Sample, t),
+        offset_of!(Sample, omega_top),
+        offset_of!(Sample, omega_bit),
+        offset_of!(Sample, twist),
+        offset_of!(Sample, tob),
+        offset_of!(Sample, motor_torque),
+        offset_of!(Sample, wob),
+        offset_of!(Sample, string_torque),
+        offset_of!(Sample, theta_top),
+        offset_of!(Sample, theta_bit),
+        offset_of!(Sample, current),
+        offset_of!(Sample, voltage),
+        offset_of!(Sample, brake_force),
+        offset_of!(Sample, brake_torque),
+        offset_of!(Sample, setpoint),
+        offset_of!(Sample, wob_command),
+        offset_of!(Sample, torque_command),
+        offset_of!(Sample, omega_bit_est),
+        offset_of!(Sample, tob_est),
+        offset_of!(Sample, omega_top_measured),
+        offset_of!(Sample, omega_bit_measured),
+        offset_of!(Sample, twist_measured),
+    ];
+    f.map(|b| b / std::mem::size_of::<f64>())
 }
 
 fn metrics_dict<'py>(py: Python<'py>, m: &drill_core::sim::Metrics) -> PyResult<Bound<'py, PyDict>> {
@@ -212,18 +248,29 @@ fn metrics_dict<'py>(py: Python<'py>, m: &drill_core::sim::Metrics) -> PyResult<
 
 #[pymethods]
 impl Run {
-    /// The column's samples as a read-only float64 array (a column of the CSV).
-    fn __getitem__(&self, py: Python<'_>, name: &str) -> PyResult<Py<PyArray1<f64>>> {
-        CSV_HEADER
-            .iter()
-            .position(|c| *c == name)
-            .map(|i| self.arrays[i].clone_ref(py))
-            .ok_or_else(|| {
-                PyKeyError::new_err(format!(
-                    "no column '{name}'; the columns are {}",
-                    CSV_HEADER.join(", ")
-                ))
-            })
+    /// The column's samples as a read-only float64 array: a strided view of the run's own
+    /// buffer, not a copy (the array keeps the run alive).
+    fn __getitem__<'py>(slf: &Bound<'py, Self>, name: &str) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let i = CSV_HEADER.iter().position(|c| *c == name).ok_or_else(|| {
+            PyKeyError::new_err(format!(
+                "no column '{name}'; the columns are {}",
+                CSV_HEADER.join(", ")
+            ))
+        })?;
+        let samples = &slf.get().samples;
+        const STRIDE: usize = std::mem::size_of::<Sample>() / std::mem::size_of::<f64>();
+        const _: () = assert!(STRIDE * std::mem::size_of::<f64>() == std::mem::size_of::<Sample>());
+        // SAFETY: Sample holds only f64 fields, so the buffer is `len * STRIDE` properly
+        // aligned f64s and column `i` is every STRIDE-th from its offset; the view stays within
+        // the Vec. The Vec is never written or moved after the run (Run is frozen and owns it),
+        // and the array holds a reference to the Run, so the memory outlives the array.
+        let array = unsafe {
+            let base = (samples.as_ptr() as *const f64).add(column_offsets()[i]);
+            let view = ArrayView1::from_shape_ptr([samples.len()].strides([STRIDE]), base);
+            PyArray1::borrow_from_array(&view, slf.clone().into_any())
+        };
+        array.call_method("setflags", (), Some(&[("write", false)].into_py_dict(slf.py())?))?;
+        Ok(array)
     }
 
     fn __len__(&self) -> usize {
@@ -257,7 +304,8 @@ impl Run {
     /// The summary lines `drill_sim run` prints on standard error, after its first lines.
     #[getter]
     fn summary(&self) -> &str {
-        &self.summary
+        self.summary
+            .get_or_init(|| summarize(self.steady, &self.spec, &self.samples, self.metrics_from))
     }
 
     /// The metrics over `from_ <= t <= to` (stick threshold 0.1 rad/s, as the maps use).
@@ -340,49 +388,16 @@ fn simulate(
         .map(|v| non_negative("--metrics-from", v))
         .transpose()?;
     let mut prepared = request.prepare().map_err(run_err)?;
-    // The run, the summary and the columns need no Python: other threads run meanwhile.
-    let (samples, summary, columns, from) = py
-        .detach(|| -> Result<_, RunError> {
-            let run = prepared.simulate()?;
-            let from = metrics_from.unwrap_or_else(|| prepared.default_metrics_from());
-            let summary = prepared.summary(&run.samples, from);
-            let columns = columns_of(&run.samples);
-            Ok((run.samples, summary, columns, from))
-        })
-        .map_err(run_err)?;
+    // Only the run itself needs no Python: other threads run meanwhile.
+    let run = py.detach(|| prepared.simulate()).map_err(run_err)?;
+    let from = metrics_from.unwrap_or_else(|| prepared.default_metrics_from());
     Ok(Run {
-        arrays: readonly_arrays(py, columns)?,
-        samples,
-        summary,
+        samples: run.samples,
+        steady: prepared.steady_string_torque(from),
+        spec: prepared.spec,
         metrics_from: from,
+        summary: OnceLock::new(),
     })
-}
-
-/// The samples column by column, in CSV order.
-fn columns_of(samples: &[Sample]) -> Vec<Vec<f64>> {
-    let mut cols: Vec<Vec<f64>> = (0..CSV_HEADER.len())
-        .map(|_| Vec::with_capacity(samples.len()))
-        .collect();
-    for s in samples {
-        for (c, b) in cols.iter_mut().zip(s.bits()) {
-            c.push(f64::from_bits(b));
-        }
-    }
-    cols
-}
-
-/// Hands each Vec to NumPy without copying it, marked read-only so that the arrays keep
-/// agreeing with `Run.to_csv`.
-fn readonly_arrays(py: Python<'_>, cols: Vec<Vec<f64>>) -> PyResult<Vec<Py<PyArray1<f64>>>> {
-    let kw = PyDict::new(py);
-    kw.set_item("write", false)?;
-    cols.into_iter()
-        .map(|c| {
-            let a = PyArray1::from_vec(py, c);
-            a.call_method("setflags", (), Some(&kw))?;
-            Ok(a.unbind())
-        })
-        .collect()
 }
 
 fn load_model(

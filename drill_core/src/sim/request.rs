@@ -254,8 +254,9 @@ impl PreparedRun {
 }
 
 /// The metrics of peers.md over the samples at and after `from`: the window metrics of the
-/// maps and scenarios, with their stick threshold.
-fn summarize(steady: Option<f64>, spec: &RunSpec, samples: &[Sample], from: f64) -> String {
+/// maps and scenarios, with their stick threshold. `steady` is
+/// [`PreparedRun::steady_string_torque`], for a caller that keeps the spec and not the plant.
+pub fn summarize(steady: Option<f64>, spec: &RunSpec, samples: &[Sample], from: f64) -> String {
     let Some(m) = window_metrics(samples, from, f64::INFINITY, STICK_THRESHOLD) else {
         return format!(
             "metrics: window from {from} s is empty (run longer or pass --metrics-from)"

@@ -21,6 +21,8 @@ docs/results/bench.md when written to the default --out).
 4. The distributed string's whole run (Well B, and a 3,000 m string at 10 m cells) in simulated
    seconds per wall second, and its cost per cell-step.
 5. Criterion estimates of the hot paths (drill_core/benches/hot_paths.rs).
+6. The Fig. 3.13 run from Python through the bindings (`drill_core.simulate`) against the
+   in-process time `drill_sim run --timing` gives for the same settings, timed in alternation.
 
 Every figure is measured in this run; ratios compare figures of this run. Times are the best
 of a few repeats (a busy machine only ever slows a run down).
@@ -379,6 +381,29 @@ def distributed(repeats: int) -> tuple[list[list[str]], list[str]]:
     return rows, cmds
 
 
+def python_bindings() -> tuple[list[list[str]], list[str]]:
+    """The Fig. 3.13 run from Python against drill_sim's own timing of it. The two are timed in
+    alternation, DUEL_ROUNDS times, so that both figures come from the same minutes of the
+    machine; each keeps its fastest. The Python figure is the whole call (the params file loaded
+    and checked, the run, the Run object), which drill_sim's `--timing` leaves out."""
+    import drill_core
+
+    cmd = [str(DRILL_SIM), "run", *FIG_ARGS, "--timing"]
+    py_best = cli_best = float("inf")
+    for _ in range(DUEL_ROUNDS):
+        cli_best = min(cli_best, drill_timing(cmd, 1)[0])
+        for _ in range(IN_PROCESS):
+            started = time.perf_counter()
+            drill_core.simulate(str(ROOT / FIELD), controller="open_loop", setpoint=SETPOINT, mu=MU,
+                                load_at=LOAD_AT, duration=DURATION)
+            py_best = min(py_best, time.perf_counter() - started)
+    rows = [["Fig. 3.13 run from Python (drill_core.simulate), rk4 dt 1 ms", f"{py_best / cli_best:.2f}x",
+             "<= 1.2x", f"{py_best * 1e3:.1f} ms per call (params file loaded, run, columns as views of its "
+             f"buffer) against drill_sim run --timing {cli_best * 1e3:.1f} ms (the simulation alone); fastest "
+             f"of {DUEL_ROUNDS} x {IN_PROCESS} each, alternated; the same samples (tests/test_bindings.py)"]]
+    return rows, [sh(cmd)]
+
+
 def criterion() -> tuple[list[list[str]], list[str]]:
     cargo = shlex.split(os.environ.get("BENCH_CARGO", "cargo"))
     cmd = [*cargo, "bench", "--quiet", "-p", "drill_core", "--bench", "hot_paths"]
@@ -423,11 +448,13 @@ def main() -> int:
     map_rows, map_cmds = maps()
     print("bench: the distributed string ...", file=sys.stderr)
     dist_rows, dist_cmds = distributed(a.repeats)
+    print("bench: the Python bindings ...", file=sys.stderr)
+    py_rows, py_cmds = python_bindings()
     crit_rows, crit_cmds = ([], [])
     if not a.no_criterion:
         print("bench: criterion (cargo bench) ...", file=sys.stderr)
         crit_rows, crit_cmds = criterion()
-    rows += prog_rows + map_rows + dist_rows + crit_rows
+    rows += prog_rows + map_rows + dist_rows + py_rows + crit_rows
     rel = lambda s: s.replace(str(ROOT) + "/", "")  # noqa: E731
     lines = [
         "# drill_sim benchmarks",
@@ -442,6 +469,7 @@ def main() -> int:
         f"rel/abs tol {REF_TOL:g}.  ",
         "Programme, maps, distributed string: "
         + "; ".join(f"`{rel(c)}`" for c in prog_cmds + map_cmds + dist_cmds) + ".  ",
+        f"Python bindings: `drill_core.simulate` of the simulation-speed case against `{rel(py_cmds[0])}`.  ",
         *(["Criterion: " + "; ".join(f"`{c}`" for c in crit_cmds) + "."] if crit_cmds else []),
         "",
         "| measurement | result | goal | how |",
