@@ -7,7 +7,7 @@ use drill_core::model::{idx, BrakeActuator, DrillString, HeldInputs, Inputs, Sta
 use drill_core::nodes::{Model, ModelError};
 use drill_core::params::Value;
 use drill_core::sim::map::{
-    evaluate_cell, map_csv_row, settle_at, MAP_CSV_HEADER, DEFAULT_TRANSIENT, STICK_THRESHOLD,
+    evaluate_cell, map_csv_row, settle_at, DEFAULT_TRANSIENT, MAP_CSV_HEADER, STICK_THRESHOLD,
 };
 use drill_core::sim::request::{parse_brake, summarize, ControllerChoice, RunError, RunRequest};
 use drill_core::sim::{
@@ -27,6 +27,8 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 const CSV_COLUMNS: usize = CSV_HEADER.len();
+
+type Column<'py> = Bound<'py, PyArray1<f64>>;
 
 create_exception!(
     drill_core,
@@ -64,9 +66,8 @@ fn paths(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<PathBuf>> {
     if let Ok(p) = obj.extract::<PathBuf>() {
         return Ok(vec![p]);
     }
-    obj.extract::<Vec<PathBuf>>().map_err(|_| {
-        PyValueError::new_err("params file: expected a path or a list of paths")
-    })
+    obj.extract::<Vec<PathBuf>>()
+        .map_err(|_| PyValueError::new_err("params file: expected a path or a list of paths"))
 }
 
 /// `{"bit.radius": 0.2}` as the `NAME=VALUE` text of `-p`, so that the same parser and the
@@ -87,7 +88,12 @@ fn overrides(obj: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<String>> {
 
 fn value_text(name: &str, v: &Bound<'_, PyAny>) -> PyResult<String> {
     if v.is_instance_of::<PyBool>() {
-        return Ok(if v.extract::<bool>()? { "true" } else { "false" }.into());
+        return Ok(if v.extract::<bool>()? {
+            "true"
+        } else {
+            "false"
+        }
+        .into());
     }
     if v.is_instance_of::<PyInt>() {
         return Ok(v.extract::<i64>()?.to_string());
@@ -173,8 +179,9 @@ fn series(what: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     let v: Vec<f64> = if let Ok(a) = obj.extract::<PyReadonlyArray1<f64>>() {
         a.as_array().to_vec()
     } else {
-        obj.extract()
-            .map_err(|_| PyValueError::new_err(format!("{what}: expected a 1-D array of numbers")))?
+        obj.extract().map_err(|_| {
+            PyValueError::new_err(format!("{what}: expected a 1-D array of numbers"))
+        })?
     };
     if v.is_empty() {
         return Err(PyValueError::new_err(format!("{what}: the array is empty")));
@@ -230,7 +237,10 @@ fn column_offsets() -> [usize; CSV_COLUMNS] {
     f.map(|b| b / std::mem::size_of::<f64>())
 }
 
-fn metrics_dict<'py>(py: Python<'py>, m: &drill_core::sim::Metrics) -> PyResult<Bound<'py, PyDict>> {
+fn metrics_dict<'py>(
+    py: Python<'py>,
+    m: &drill_core::sim::Metrics,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("window_from", m.from)?;
     d.set_item("window_to", m.to)?;
@@ -269,7 +279,11 @@ impl Run {
             let view = ArrayView1::from_shape_ptr([samples.len()].strides([STRIDE]), base);
             PyArray1::borrow_from_array(&view, slf.clone().into_any())
         };
-        array.call_method("setflags", (), Some(&[("write", false)].into_py_dict(slf.py())?))?;
+        array.call_method(
+            "setflags",
+            (),
+            Some(&[("write", false)].into_py_dict(slf.py())?),
+        )?;
         Ok(array)
     }
 
@@ -310,7 +324,12 @@ impl Run {
 
     /// The metrics over `from_ <= t <= to` (stick threshold 0.1 rad/s, as the maps use).
     #[pyo3(signature = (from_, to = f64::INFINITY))]
-    fn metrics_window<'py>(&self, py: Python<'py>, from_: f64, to: f64) -> PyResult<Bound<'py, PyDict>> {
+    fn metrics_window<'py>(
+        &self,
+        py: Python<'py>,
+        from_: f64,
+        to: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let from_ = finite("from_", from_)?;
         if to.is_nan() {
             return Err(PyValueError::new_err("to: NaN is not a time"));
@@ -327,8 +346,7 @@ impl Run {
     fn to_csv(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         let samples = &self.samples;
         py.detach(|| {
-            let f = File::create(&path)
-                .map_err(|e| format!("--csv {}: {e}", path.display()))?;
+            let f = File::create(&path).map_err(|e| format!("--csv {}: {e}", path.display()))?;
             write_csv(BufWriter::new(f), samples).map_err(|e| format!("writing CSV: {e}"))
         })
         .map_err(PyOSError::new_err)
@@ -407,6 +425,17 @@ fn load_model(
     Model::load_files(&paths(params_file)?, &overrides(params)?, "--param").map_err(model_err)
 }
 
+/// The parameters with the controller flags set, as every simulating subcommand takes them.
+fn controlled_model(
+    params_file: Option<&Bound<'_, PyAny>>,
+    params: Option<&Bound<'_, PyDict>>,
+    choice: ControllerChoice,
+) -> PyResult<Model> {
+    let mut model = load_model(params_file, params)?;
+    choice.apply(&mut model).map_err(model_err)?;
+    Ok(model)
+}
+
 /// The two-DOF string stepped by hand, for a controller of your own. It holds the state, the
 /// last drive command and WOB; [`Plant::sensors`] gives what the batch runner hands its
 /// controller each period (the true state: no measurement chain).
@@ -440,7 +469,11 @@ impl Plant {
         let mut model = load_model(params_file, params)?;
         if let Some(mu) = mu {
             model
-                .set("--mu", "bit_rock.friction_coefficient", Value::Double(finite("--mu", mu)?))
+                .set(
+                    "--mu",
+                    "bit_rock.friction_coefficient",
+                    Value::Double(finite("--mu", mu)?),
+                )
                 .map_err(model_err)?;
         }
         if let Some(i) = integrator {
@@ -522,7 +555,10 @@ impl Plant {
         d.set_item("t", t)?;
         d.set_item("omega_top", self.x[idx::OMEGA_TOP])?;
         d.set_item("omega_bit", self.x[idx::OMEGA_BIT])?;
-        d.set_item("motor_current", self.plant.motor_current(&self.x, self.voltage))?;
+        d.set_item(
+            "motor_current",
+            self.plant.motor_current(&self.x, self.voltage),
+        )?;
         d.set_item("torque_on_bit", o.torque_on_bit + o.brake_torque)?;
         Ok(d)
     }
@@ -600,15 +636,12 @@ impl Controller {
         observer: bool,
         params: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let mut model = load_model(params_file, params)?;
-        ControllerChoice {
+        let choice = ControllerChoice {
             controller,
             wob_regulation,
             observer,
-        }
-        .apply(&mut model)
-        .map_err(model_err)?;
-        let (_, stack) = model.build();
+        };
+        let (_, stack) = controlled_model(params_file, params, choice)?.build();
         Ok(Self {
             stack: std::sync::Mutex::new(stack),
         })
@@ -666,7 +699,7 @@ fn spectrum<'py>(
     signal: &Bound<'py, PyAny>,
     sample_rate: f64,
     window: &str,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<(Column<'py>, Column<'py>)> {
     let x = series("signal", signal)?;
     let fs = positive("sample_rate", sample_rate)?;
     let w = match window {
@@ -726,14 +759,12 @@ fn map_cell<'py>(
     observer: bool,
     params: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let mut model = load_model(params_file, params)?;
-    ControllerChoice {
+    let choice = ControllerChoice {
         controller,
         wob_regulation,
         observer,
-    }
-    .apply(&mut model)
-    .map_err(model_err)?;
+    };
+    let model = controlled_model(params_file, params, choice)?;
     let p = model.plant_params();
     let cp = model.controller_params();
     let setpoint = positive("--setpoints", setpoint)?;

@@ -172,7 +172,9 @@ pub fn compute_map(
         }
     }
     jobs.par_iter()
-        .map(|&(sp, mu, wob, brake, settle)| evaluate_cell(base, cp, sp, mu, wob, brake, settle, cfg))
+        .map(|&(sp, mu, wob, brake, settle)| {
+            evaluate_cell(base, cp, sp, mu, wob, brake, settle, cfg)
+        })
         .collect()
 }
 

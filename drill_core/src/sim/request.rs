@@ -128,7 +128,11 @@ impl RunRequest {
             "bit_rock.friction_coefficient",
             self.mu.map(Value::Double),
         )?;
-        model.set_opt("--wob", "bit_rock.weight_on_bit", self.wob.map(Value::Double))?;
+        model.set_opt(
+            "--wob",
+            "bit_rock.weight_on_bit",
+            self.wob.map(Value::Double),
+        )?;
         model.set_opt("--dt", "sim.dt", self.dt.map(Value::Double))?;
         let integ = self.integrator.clone().map(|i| Value::Str(i.into()));
         model.set_opt("--integrator", "sim.integrator", integ)?;
