@@ -167,6 +167,47 @@ def map_cell(
     wob_regulation: Literal["auto", "on", "off"] | None = None,
     observer: bool = False,
     params: Mapping[str, ParamValue] | None = None,
+    settle: tuple[bool, float] | None = None,
 ) -> dict[str, float | bool | str]:
     """One cell of `drill_sim map` with the same flags: a dict keyed by MAP_COLUMNS, and
-    ``row``, the cell's line of the map CSV."""
+    ``row``, the cell's line of the map CSV. ``settle`` is map_settle() of its setpoint, which
+    all cells at that setpoint share (computed here when absent)."""
+
+def map_settle(
+    params_file: ParamsFiles = None,
+    /,
+    *,
+    setpoint: float,
+    controller: str | None = None,
+    settle_horizon: float = 60.0,
+    wob_regulation: Literal["auto", "on", "off"] | None = None,
+    observer: bool = False,
+    params: Mapping[str, ParamValue] | None = None,
+) -> tuple[bool, float]:
+    """The unloaded start-up's settling at ``setpoint``: (settled, time [s])."""
+
+class MapPlan(TypedDict):
+    controller: str
+    comments: list[str]
+    cells: list[tuple[int, float, float, float, float]]
+
+def map_plan(
+    params_file: ParamsFiles = None,
+    /,
+    *,
+    setpoints: Sequence[float],
+    mu: Sequence[float] | None = None,
+    wob: Sequence[float] | None = None,
+    brake_force: Sequence[float] | None = None,
+    controller: str | None = None,
+    start: Literal["loaded", "rest"] = "loaded",
+    transient: float = 40.0,
+    window: float = 40.0,
+    settle_horizon: float = 60.0,
+    wob_regulation: Literal["auto", "on", "off"] | None = None,
+    observer: bool = False,
+    params: Mapping[str, ParamValue] | None = None,
+) -> MapPlan:
+    """A map laid out as `drill_sim map` lays it out, checked as it checks its flags, not run:
+    the controller's name, the CSV's comment lines and every cell in map order as
+    (setpoint index, setpoint, mu, wob, brake_force)."""

@@ -259,7 +259,7 @@ def test_the_stubs_name_what_the_module_has():
     stubbed |= {n.target.id for n in stub.body if isinstance(n, ast.AnnAssign)}
     public = {n for n in dir(drill_core) if not n.startswith("_")} - {"drill_core"}
     assert public - stubbed == set()
-    assert {"Metrics"} <= stubbed - public  # a TypedDict of the stub only
+    assert {"Metrics", "MapPlan"} <= stubbed - public  # TypedDicts of the stub only
     for name in ("simulate", "Run", "Plant", "Controller", "spectrum", "map_cell"):
         assert getattr(drill_core, name).__doc__, name
     installed = Path(drill_core.__file__).parent

@@ -8,7 +8,7 @@ use crate::plot::{self, MapLabels};
 use crate::validators::{non_negative, non_negative_grid, positive, positive_grid, Grid};
 use clap::{Args, ValueEnum};
 use drill_core::params::Value;
-use drill_core::sim::map::{describe_config, write_map_csv, DEFAULT_TRANSIENT};
+use drill_core::sim::map::{describe_config, write_map_csv, DEFAULT_MUS, DEFAULT_TRANSIENT};
 use drill_core::sim::{compute_map, Cell, MapConfig, MapGrid, Settling, Start, StickSlipRule};
 use std::fs::File;
 use std::io::BufWriter;
@@ -100,7 +100,7 @@ pub fn map_cmd(a: MapArgs) -> Result<(), CliError> {
     let mus = match (&a.mu, &a.brake_force) {
         (Some(g), _) => g.0.clone(),
         (None, Some(_)) => vec![p.bit_rock_friction_coefficient],
-        (None, None) => vec![0.09, 0.2, 0.3, 0.4],
+        (None, None) => DEFAULT_MUS.to_vec(),
     };
     // Each value must be one the parameters accept; the error names the flag.
     for &mu in &mus {

@@ -7,12 +7,13 @@ use drill_core::model::{idx, BrakeActuator, DrillString, HeldInputs, Inputs, Sta
 use drill_core::nodes::{Model, ModelError};
 use drill_core::params::Value;
 use drill_core::sim::map::{
-    evaluate_cell, map_csv_row, settle_at, DEFAULT_TRANSIENT, MAP_CSV_HEADER, STICK_THRESHOLD,
+    describe_config, evaluate_cell, map_csv_row, settle_at, DEFAULT_MUS, DEFAULT_TRANSIENT,
+    MAP_CSV_HEADER, STICK_THRESHOLD,
 };
 use drill_core::sim::request::{parse_brake, summarize, ControllerChoice, RunError, RunRequest};
 use drill_core::sim::{
-    window_metrics, write_csv, Integrator, MapConfig, RunSpec, Sample, Settling, Start, Stepper,
-    StickSlipRule, CSV_HEADER,
+    window_metrics, write_csv, Integrator, MapConfig, MapGrid, RunSpec, Sample, Settled, Settling,
+    Start, Stepper, StickSlipRule, CSV_HEADER,
 };
 use drill_core::spectra::{amplitude_spectrum, stick_slip_severity, stick_time_fraction, Window};
 use numpy::ndarray::{ArrayView1, ShapeBuilder};
@@ -734,58 +735,26 @@ fn stick_fraction(omega: &Bound<'_, PyAny>, threshold: f64) -> PyResult<f64> {
     ))
 }
 
-/// One cell of `drill_sim map`: its settling, run and metrics, as a dict keyed by the map CSV's
-/// columns, plus `row`, the cell's line of that CSV.
-#[pyfunction]
-#[pyo3(signature = (
-    params_file = None, /, *, setpoint, mu = None, wob = None, brake_force = 0.0,
-    controller = None, start = "loaded", transient = DEFAULT_TRANSIENT, window = 40.0,
-    settle_horizon = 60.0, wob_regulation = None, observer = false, params = None
-))]
+/// What every map function shares: the loaded parameters with the controller flags, and the
+/// cells' timing, each checked as `drill_sim map` checks its flags.
+struct MapSetup {
+    model: Model,
+    p: drill_core::model::PlantParams,
+    cp: drill_core::control::ControllerParams,
+    cfg: MapConfig,
+}
+
 #[allow(clippy::too_many_arguments)]
-fn map_cell<'py>(
-    py: Python<'py>,
-    params_file: Option<&Bound<'py, PyAny>>,
-    setpoint: f64,
-    mu: Option<f64>,
-    wob: Option<f64>,
-    brake_force: f64,
-    controller: Option<String>,
+fn map_setup(
+    params_file: Option<&Bound<'_, PyAny>>,
+    params: Option<&Bound<'_, PyDict>>,
+    choice: ControllerChoice,
     start: &str,
     transient: f64,
     window: f64,
     settle_horizon: f64,
-    wob_regulation: Option<String>,
-    observer: bool,
-    params: Option<&Bound<'py, PyDict>>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let choice = ControllerChoice {
-        controller,
-        wob_regulation,
-        observer,
-    };
+) -> PyResult<MapSetup> {
     let model = controlled_model(params_file, params, choice)?;
-    let p = model.plant_params();
-    let cp = model.controller_params();
-    let setpoint = positive("--setpoints", setpoint)?;
-    let mu = non_negative("--mu", mu.unwrap_or(p.bit_rock_friction_coefficient))?;
-    let wob = non_negative("--wob", wob.unwrap_or(p.bit_rock_weight_on_bit))?;
-    // Each value must be one the parameters accept, as drill_sim map checks it.
-    model
-        .clone()
-        .set("--mu", "bit_rock.friction_coefficient", Value::Double(mu))
-        .map_err(model_err)?;
-    model
-        .clone()
-        .set("--wob", "bit_rock.weight_on_bit", Value::Double(wob))
-        .map_err(model_err)?;
-    let brake_force = non_negative("--brake-force", brake_force)?;
-    if brake_force > p.brake_max_force {
-        return Err(PyValueError::new_err(format!(
-            "--brake-force {brake_force} N exceeds brake.max_force {} N",
-            p.brake_max_force
-        )));
-    }
     let start = match start {
         "loaded" => Start::Loaded,
         "rest" => Start::Rest,
@@ -805,13 +774,98 @@ fn map_cell<'py>(
         window: positive("--window", window)?,
         rule: StickSlipRule::default(),
     };
+    Ok(MapSetup {
+        p: model.plant_params(),
+        cp: model.controller_params(),
+        model,
+        cfg,
+    })
+}
+
+impl MapSetup {
+    /// A μ, WOB and brake force the parameters accept (the errors name the map's flags).
+    fn check(&self, mu: f64, wob: f64, brake_force: f64) -> PyResult<()> {
+        let mu = non_negative("--mu", mu)?;
+        let wob = non_negative("--wob", wob)?;
+        self.model
+            .clone()
+            .set("--mu", "bit_rock.friction_coefficient", Value::Double(mu))
+            .map_err(model_err)?;
+        self.model
+            .clone()
+            .set("--wob", "bit_rock.weight_on_bit", Value::Double(wob))
+            .map_err(model_err)?;
+        let brake_force = non_negative("--brake-force", brake_force)?;
+        if brake_force > self.p.brake_max_force {
+            return Err(PyValueError::new_err(format!(
+                "--brake-force {brake_force} N exceeds brake.max_force {} N",
+                self.p.brake_max_force
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// One cell of `drill_sim map`: its settling (or `settle`, `(settled, time)` from
+/// [`map_settle`] of its setpoint), run and metrics, as a dict keyed by the map CSV's columns,
+/// plus `row`, the cell's line of that CSV.
+#[pyfunction]
+#[pyo3(signature = (
+    params_file = None, /, *, setpoint, mu = None, wob = None, brake_force = 0.0,
+    controller = None, start = "loaded", transient = DEFAULT_TRANSIENT, window = 40.0,
+    settle_horizon = 60.0, wob_regulation = None, observer = false, params = None, settle = None
+))]
+#[allow(clippy::too_many_arguments)]
+fn map_cell<'py>(
+    py: Python<'py>,
+    params_file: Option<&Bound<'py, PyAny>>,
+    setpoint: f64,
+    mu: Option<f64>,
+    wob: Option<f64>,
+    brake_force: f64,
+    controller: Option<String>,
+    start: &str,
+    transient: f64,
+    window: f64,
+    settle_horizon: f64,
+    wob_regulation: Option<String>,
+    observer: bool,
+    params: Option<&Bound<'py, PyDict>>,
+    settle: Option<(bool, f64)>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let choice = ControllerChoice {
+        controller,
+        wob_regulation,
+        observer,
+    };
+    let m = map_setup(
+        params_file,
+        params,
+        choice,
+        start,
+        transient,
+        window,
+        settle_horizon,
+    )?;
+    let setpoint = positive("--setpoints", setpoint)?;
+    let mu = mu.unwrap_or(m.p.bit_rock_friction_coefficient);
+    let wob = wob.unwrap_or(m.p.bit_rock_weight_on_bit);
+    m.check(mu, wob, brake_force)?;
+    let settle = settle
+        .map(|(settled, time)| {
+            non_negative("settle time", time).map(|time| Settled { time, settled })
+        })
+        .transpose()?;
     let cell = py
         .detach(|| {
-            let settle = settle_at(&p, &cp, setpoint, &cfg)?;
-            evaluate_cell(&p, &cp, setpoint, mu, wob, brake_force, settle, &cfg)
+            let settle = match settle {
+                Some(s) => s,
+                None => settle_at(&m.p, &m.cp, setpoint, &m.cfg)?,
+            };
+            evaluate_cell(&m.p, &m.cp, setpoint, mu, wob, brake_force, settle, &m.cfg)
         })
         .map_err(|e| SimulationError::new_err(e.to_string()))?;
-    let row = map_csv_row(&cell, start);
+    let row = map_csv_row(&cell, m.cfg.start);
     let d = PyDict::new(py);
     for (name, text) in MAP_CSV_HEADER.iter().zip(row.split(',')) {
         match *name {
@@ -821,6 +875,146 @@ fn map_cell<'py>(
         }
     }
     d.set_item("row", row)?;
+    Ok(d)
+}
+
+/// The settling of the unloaded start-up at `setpoint` that every map cell at that setpoint
+/// shares: `(settled, time)`, for [`map_cell`]'s `settle`.
+#[pyfunction]
+#[pyo3(signature = (
+    params_file = None, /, *, setpoint, controller = None, settle_horizon = 60.0,
+    wob_regulation = None, observer = false, params = None
+))]
+#[allow(clippy::too_many_arguments)]
+fn map_settle(
+    py: Python<'_>,
+    params_file: Option<&Bound<'_, PyAny>>,
+    setpoint: f64,
+    controller: Option<String>,
+    settle_horizon: f64,
+    wob_regulation: Option<String>,
+    observer: bool,
+    params: Option<&Bound<'_, PyDict>>,
+) -> PyResult<(bool, f64)> {
+    let choice = ControllerChoice {
+        controller,
+        wob_regulation,
+        observer,
+    };
+    let m = map_setup(
+        params_file,
+        params,
+        choice,
+        "loaded",
+        0.0,
+        1.0,
+        settle_horizon,
+    )?;
+    let setpoint = positive("--setpoints", setpoint)?;
+    let s = py
+        .detach(|| settle_at(&m.p, &m.cp, setpoint, &m.cfg))
+        .map_err(|e| SimulationError::new_err(e.to_string()))?;
+    Ok((s.settled, s.time))
+}
+
+/// A whole map as `drill_sim map` lays it out, without running it: the controller's name (for
+/// the file name), the CSV's `# ` comment lines, and every cell in map order as
+/// `(setpoint index, setpoint, mu, wob, brake_force)`. `mu` defaults to drill_sim map's
+/// 0.09, 0.2, 0.3, 0.4 (the parameters' one μ with `brake_force`), `wob` to the parameters'.
+#[pyfunction]
+#[pyo3(signature = (
+    params_file = None, /, *, setpoints, mu = None, wob = None, brake_force = None,
+    controller = None, start = "loaded", transient = DEFAULT_TRANSIENT, window = 40.0,
+    settle_horizon = 60.0, wob_regulation = None, observer = false, params = None
+))]
+#[allow(clippy::too_many_arguments)]
+fn map_plan<'py>(
+    py: Python<'py>,
+    params_file: Option<&Bound<'py, PyAny>>,
+    setpoints: Vec<f64>,
+    mu: Option<Vec<f64>>,
+    wob: Option<Vec<f64>>,
+    brake_force: Option<Vec<f64>>,
+    controller: Option<String>,
+    start: &str,
+    transient: f64,
+    window: f64,
+    settle_horizon: f64,
+    wob_regulation: Option<String>,
+    observer: bool,
+    params: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let files = paths(params_file)?;
+    let choice = ControllerChoice {
+        controller,
+        wob_regulation,
+        observer,
+    };
+    let m = map_setup(
+        params_file,
+        params,
+        choice,
+        start,
+        transient,
+        window,
+        settle_horizon,
+    )?;
+    if setpoints.is_empty() {
+        return Err(PyValueError::new_err("--setpoints: the list is empty"));
+    }
+    for &sp in &setpoints {
+        positive("--setpoints", sp)?;
+    }
+    let mus = match (mu, &brake_force) {
+        (Some(g), _) => g,
+        (None, Some(_)) => vec![m.p.bit_rock_friction_coefficient],
+        (None, None) => DEFAULT_MUS.to_vec(),
+    };
+    let wobs = wob.unwrap_or_else(|| vec![m.p.bit_rock_weight_on_bit]);
+    for (what, list) in [("--mu", &mus), ("--wob", &wobs)] {
+        if list.is_empty() {
+            return Err(PyValueError::new_err(format!("{what}: the list is empty")));
+        }
+    }
+    for &mu in &mus {
+        m.check(mu, m.p.bit_rock_weight_on_bit, 0.0)?;
+    }
+    for &w in &wobs {
+        m.check(m.p.bit_rock_friction_coefficient, w, 0.0)?;
+    }
+    for &f in brake_force.iter().flatten() {
+        m.check(
+            m.p.bit_rock_friction_coefficient,
+            m.p.bit_rock_weight_on_bit,
+            f,
+        )?;
+    }
+    let grid = MapGrid {
+        setpoints,
+        mus,
+        wobs,
+        brake_forces: brake_force,
+    };
+    let cells = grid.cells();
+    let described = if files.is_empty() {
+        "built-in defaults".to_string()
+    } else {
+        files
+            .iter()
+            .map(|p| p.as_os_str().to_string_lossy().into_owned())
+            .collect::<Vec<_>>()
+            .join(" + ")
+    };
+    let mut comments = vec![format!(
+        "drill_sim map: params {described}, controller {}, {} cells",
+        m.cp.mode,
+        cells.len()
+    )];
+    comments.extend(describe_config(&m.cfg));
+    let d = PyDict::new(py);
+    d.set_item("controller", m.cp.mode.to_string())?;
+    d.set_item("comments", comments)?;
+    d.set_item("cells", cells)?;
     Ok(d)
 }
 
@@ -835,6 +1029,8 @@ fn drill_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(severity, m)?)?;
     m.add_function(wrap_pyfunction!(stick_fraction, m)?)?;
     m.add_function(wrap_pyfunction!(map_cell, m)?)?;
+    m.add_function(wrap_pyfunction!(map_settle, m)?)?;
+    m.add_function(wrap_pyfunction!(map_plan, m)?)?;
     m.add("ParamsFileError", m.py().get_type::<ParamsFileError>())?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add("COLUMNS", CSV_HEADER.to_vec())?;

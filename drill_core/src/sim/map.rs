@@ -67,7 +67,27 @@ impl MapGrid {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+
+    /// Every cell in map order, as `(setpoint index, setpoint, mu, wob, brake force)`.
+    pub fn cells(&self) -> Vec<(usize, f64, f64, f64, f64)> {
+        let mut cells = Vec::with_capacity(self.len());
+        for &wob in &self.wobs {
+            for &second in self.second_axis() {
+                for (i, &sp) in self.setpoints.iter().enumerate() {
+                    let (mu, brake) = match self.brake_forces {
+                        Some(_) => (self.mus.first().copied().unwrap_or(0.0), second),
+                        None => (second, 0.0),
+                    };
+                    cells.push((i, sp, mu, wob, brake));
+                }
+            }
+        }
+        cells
+    }
 }
+
+/// The μ axis of a map when none is given.
+pub const DEFAULT_MUS: [f64; 4] = [0.09, 0.2, 0.3, 0.4];
 
 /// Timing of every cell's run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -159,18 +179,11 @@ pub fn compute_map(
         .par_iter()
         .map(|&sp| settle_at(base, cp, sp, cfg))
         .collect::<Result<_, _>>()?;
-    let mut jobs = Vec::with_capacity(grid.len());
-    for &wob in &grid.wobs {
-        for &second in grid.second_axis() {
-            for (i, &sp) in grid.setpoints.iter().enumerate() {
-                let (mu, brake) = match grid.brake_forces {
-                    Some(_) => (grid.mus.first().copied().unwrap_or(0.0), second),
-                    None => (second, 0.0),
-                };
-                jobs.push((sp, mu, wob, brake, settles[i]));
-            }
-        }
-    }
+    let jobs: Vec<_> = grid
+        .cells()
+        .into_iter()
+        .map(|(i, sp, mu, wob, brake)| (sp, mu, wob, brake, settles[i]))
+        .collect();
     jobs.par_iter()
         .map(|&(sp, mu, wob, brake, settle)| {
             evaluate_cell(base, cp, sp, mu, wob, brake, settle, cfg)

@@ -1,0 +1,82 @@
+"""`python -m drill_experiments.study map`: drill_sim map's cells on a Dask LocalCluster. The CSV
+must be drill_sim map's, byte for byte, for any number of workers, with a worker lost mid-map,
+and a cell that keeps failing must be reported with its inputs, not dropped."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from conftest import ROOT
+
+pytest.importorskip("drill_core", reason="make setup installs the bindings (drill_py/)")
+pytest.importorskip("dask.distributed", reason="requirements.txt pins dask[distributed]")
+
+FIELD = str(ROOT / "params" / "field.yaml")
+LAB = str(ROOT / "params" / "lab_rig.yaml")
+FIELD_GRID = ["--params", FIELD, "--controller", "stiff_pi", "--setpoints", "4:12:3", "--mu", "0.2,0.4"]
+
+
+def study(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    import os
+
+    return subprocess.run([sys.executable, "-m", "drill_experiments.study", "map", "--no-progress", *args],
+                          capture_output=True, text=True, cwd=ROOT, env={**os.environ, **(env or {})},
+                          timeout=300)
+
+
+def cli_map(out: Path, *args: str) -> Path:
+    r = subprocess.run(["drill_sim", "map", *args, "--no-png", "--out", str(out)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    (csv,) = out.glob("*.csv")
+    return csv
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_the_map_is_drill_sims_for_any_number_of_workers(tmp_path, workers):
+    cli = cli_map(tmp_path / "cli", *FIELD_GRID)
+    r = study(*FIELD_GRID, "--workers", workers, "--out", str(tmp_path / "dask"))
+    assert r.returncode == 0, r.stderr
+    assert f"6 cells in" in r.stdout and f"LocalCluster of {workers} worker" in r.stdout
+    assert (tmp_path / "dask" / cli.name).read_bytes() == cli.read_bytes()
+
+
+def test_a_braked_rest_start_map_of_the_rig_is_drill_sims(tmp_path):
+    args = ["--params", LAB, "--controller", "pid_bit", "--setpoints", "5,20", "--brake-force", "0,1",
+            "--start", "rest", "--window", "20"]
+    cli = cli_map(tmp_path / "cli", *args)
+    assert cli.name == "map_lab_rig_pid_bit_rest.csv"
+    r = study(*args, "--out", str(tmp_path / "dask"))
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "dask" / cli.name).read_bytes() == cli.read_bytes()
+
+
+def test_a_worker_lost_mid_map_loses_only_its_cell_which_runs_again(tmp_path):
+    marker = tmp_path / "crashed"
+    cli = cli_map(tmp_path / "cli", *FIELD_GRID)
+    r = study(*FIELD_GRID, "--out", str(tmp_path / "dask"), env={"DRILL_STUDY_CRASH_ONCE": str(marker)})
+    assert marker.exists(), "no worker died: the test proves nothing"
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "dask" / cli.name).read_bytes() == cli.read_bytes()
+
+
+def test_a_cell_that_keeps_failing_is_reported_with_its_inputs_and_nothing_is_written(tmp_path):
+    r = study(*FIELD_GRID, "--retries", "1", "--out", str(tmp_path / "dask"), env={"DRILL_STUDY_FAIL_SETPOINT": "8"})
+    assert r.returncode == 1
+    failed = [line for line in r.stderr.splitlines() if line.startswith("study: cell ")]
+    assert sorted(failed) == sorted(
+        f"study: cell setpoint 8.0 rad/s, mu {mu}, wob 97347.0 N, brake 0.0 N failed after 1 retries: "
+        "RuntimeError('DRILL_STUDY_FAIL_SETPOINT=8.0: this cell fails on purpose')" for mu in (0.2, 0.4))
+    assert "2 of 6 cells failed; no map written" in r.stderr
+    assert not (tmp_path / "dask").exists()
+
+
+def test_bad_input_is_the_parameters_error_before_any_cluster_starts(tmp_path):
+    r = study("--params", FIELD, "-p", "bit.radiu=0.2", "--setpoints", "6", "--out", str(tmp_path))
+    assert r.returncode == 2
+    assert "study: error: --param: unknown parameter 'bit.radiu'" in r.stderr
+    r = study("--params", FIELD, "--setpoints", "6", "--mu=-0.1", "--out", str(tmp_path))
+    assert r.returncode == 2 and "study: error: --mu: '-0.1' must be a finite number, not negative" in r.stderr
