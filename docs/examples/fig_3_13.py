@@ -1,13 +1,12 @@
 """Thesis Fig. 3.13 from Python, cell by cell (`# %%` cells run in VS Code, Jupyter or as a
-script): the field set, the open-loop run under load, its plot, and a small stick-slip map whose
-cells run on threads (the bindings release the GIL while Rust simulates).
+script): the field set, the open-loop run under load, its plot, and a small stick-slip map on a
+Dask LocalCluster (python -m drill_experiments.study map does the same for whole maps).
 
     python docs/examples/fig_3_13.py [OUT_DIR]     # default bags/examples
 """
 
 # %% The field string (thesis Table 3.1) and Fig. 3.13's run: open loop, 6 rad/s, mu 0.4, WOB at 2 s
 import sys
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import matplotlib
@@ -47,10 +46,17 @@ window = t >= m["window_from"]
 freqs, amps = drill_core.spectrum(run["omega_bit"][window], 1.0 / (t[1] - t[0]))
 print(f"spectrum peak {freqs[1 + amps[1:].argmax()]:.3f} Hz")
 
-# %% A small map of stiff_pi: setpoint x mu, each cell exactly drill_sim map's row, on 2 threads
+# %% A small map of stiff_pi on a Dask LocalCluster: setpoint x mu, each cell drill_sim map's row
+# Two in-process workers of one thread each: the bindings release the GIL while Rust simulates,
+# so the threads run in parallel (and a script needs no __main__ guard, as worker processes would).
+from dask.distributed import Client, LocalCluster  # noqa: E402
+
 cells = [(sp, mu) for mu in (0.2, 0.4) for sp in (4.0, 8.0, 12.0)]
-with ThreadPoolExecutor(max_workers=2) as pool:
-    rows = list(pool.map(lambda c: drill_core.map_cell(FIELD, controller="stiff_pi", setpoint=c[0], mu=c[1]), cells))
+with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster, \
+        Client(cluster) as client:
+    futures = [client.submit(drill_core.map_cell, str(FIELD), controller="stiff_pi", setpoint=sp, mu=mu,
+                             retries=1, pure=False) for sp, mu in cells]
+    rows = client.gather(futures)
 with open(out / "map_field_stiff_pi.csv", "w") as f:
     f.write(",".join(drill_core.MAP_COLUMNS) + "\n")
     f.writelines(r["row"] + "\n" for r in rows)

@@ -21,6 +21,9 @@ docs/results/bench.md when written to the default --out).
 4. The distributed string's whole run (Well B, and a 3,000 m string at 10 m cells) in simulated
    seconds per wall second, and its cost per cell-step.
 5. Criterion estimates of the hot paths (drill_core/benches/hot_paths.rs).
+7. A map of 200 cells on a Dask LocalCluster (`drill_experiments.study map`) of 1 and 2
+   workers against `drill_sim map --jobs 1` and `--jobs 2`: cells per second once the cluster
+   is up, its start-up apart.
 6. The Fig. 3.13 run from Python through the bindings (`drill_core.simulate`) against the
    in-process time `drill_sim run --timing` gives for the same settings, timed in alternation.
 
@@ -404,6 +407,37 @@ def python_bindings() -> tuple[list[list[str]], list[str]]:
     return rows, [sh(cmd)]
 
 
+# 25 setpoints x 4 mu x 2 WOB = 200 cells.
+STUDY_GRID = ["--setpoints", "3:15:25", "--mu", "0.09,0.2,0.3,0.4", "--wob", "60000,97347"]
+
+
+def dask_map() -> tuple[list[list[str]], list[str]]:
+    """The same 200-cell map by drill_sim map and by the Dask study, each with 1 and 2 workers,
+    from the lines each prints; the two CSVs must be the same file."""
+    out = ROOT / "bags" / "bench" / "study"
+    rows, cmds, rate = [], [], {}
+    for n in (1, 2):
+        cli = [str(DRILL_SIM), "map", "--params", FIELD, *STUDY_GRID, "--no-png", "--jobs", str(n),
+               "--out", str(out / "cli")]
+        head = subprocess.run(cli, cwd=ROOT, capture_output=True, text=True, check=True).stdout.splitlines()[0]
+        cells = int(head.split(": ", 1)[1].split(" cells")[0])
+        rate["cli", n] = cells / float(head.split(" cells in ")[1].split(" s wall")[0])
+        study = [sys.executable, "-m", "drill_experiments.study", "map", "--params", FIELD, *STUDY_GRID,
+                 "--workers", str(n), "--no-progress", "--out", str(out / "dask")]
+        line = subprocess.run(study, cwd=ROOT, capture_output=True, text=True, check=True).stdout.splitlines()[-1]
+        rate["dask", n] = float(line.split(" cells/s")[0].rsplit(" ", 1)[1])
+        up = float(line.split("cluster up in ")[1].split(" s")[0])
+        same = all((out / "cli" / f.name).read_bytes() == f.read_bytes() for f in (out / "dask").glob("*.csv"))
+        rows.append([f"Map of {cells} cells on a Dask LocalCluster of {n} worker(s) vs drill_sim map --jobs {n}",
+                     f"{rate['dask', n] / rate['cli', n]:.2f}x", ">= 0.8x (within 20 %)",
+                     f"{rate['dask', n]:.1f} cells/s once the cluster is up (start-up {up:.2f} s) against "
+                     f"{rate['cli', n]:.1f} cells/s; the same CSV: {'yes' if same else 'NO'}"])
+        cmds += [sh(cli), sh(study)]
+    rows.append(["Map scaling on Dask, 2 workers over 1", f"{rate['dask', 2] / rate['dask', 1]:.2f}x", "2x on 2 cores",
+                 f"drill_sim map: {rate['cli', 2] / rate['cli', 1]:.2f}x"])
+    return rows, cmds
+
+
 def criterion() -> tuple[list[list[str]], list[str]]:
     cargo = shlex.split(os.environ.get("BENCH_CARGO", "cargo"))
     cmd = [*cargo, "bench", "--quiet", "-p", "drill_core", "--bench", "hot_paths"]
@@ -450,11 +484,13 @@ def main() -> int:
     dist_rows, dist_cmds = distributed(a.repeats)
     print("bench: the Python bindings ...", file=sys.stderr)
     py_rows, py_cmds = python_bindings()
+    print("bench: a map on Dask ...", file=sys.stderr)
+    dask_rows, dask_cmds = dask_map()
     crit_rows, crit_cmds = ([], [])
     if not a.no_criterion:
         print("bench: criterion (cargo bench) ...", file=sys.stderr)
         crit_rows, crit_cmds = criterion()
-    rows += prog_rows + map_rows + dist_rows + py_rows + crit_rows
+    rows += prog_rows + map_rows + dist_rows + py_rows + dask_rows + crit_rows
     rel = lambda s: s.replace(str(ROOT) + "/", "")  # noqa: E731
     lines = [
         "# drill_sim benchmarks",
@@ -470,6 +506,7 @@ def main() -> int:
         "Programme, maps, distributed string: "
         + "; ".join(f"`{rel(c)}`" for c in prog_cmds + map_cmds + dist_cmds) + ".  ",
         f"Python bindings: `drill_core.simulate` of the simulation-speed case against `{rel(py_cmds[0])}`.  ",
+        "Dask: " + "; ".join(f"`{rel(c)}`" for c in dask_cmds) + ".  ",
         *(["Criterion: " + "; ".join(f"`{c}`" for c in crit_cmds) + "."] if crit_cmds else []),
         "",
         "| measurement | result | goal | how |",
