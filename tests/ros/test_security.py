@@ -405,8 +405,8 @@ def test_readme_commands_are_the_ones_tested():
     assert "make security-build" in block
     recipe = subprocess.run(["make", "-n", "--no-print-directory", "security-build"], cwd=ROOT,
                             capture_output=True, text=True, check=True).stdout
-    assert "--features security --bin drill_plant" in recipe and "target/security/release/" in recipe
-    assert "--bin drill_controller" in recipe
+    assert "--features security" in recipe and "target/security/release/" in recipe
+    assert "--bin drill_plant" in recipe and "--bin drill_controller" in recipe
     export = next(c for c in block if c.startswith("export "))
     env = dict(kv.split("=", 1) for kv in shlex.split(export)[1:])
     assert env == {"ROS_SECURITY_ENABLE": "true", "ROS_SECURITY_STRATEGY": "Enforce",
