@@ -227,7 +227,8 @@ def test_topic_hz_reports_the_plants_publish_rate(graph):
     assert len(m) == 3, r.stdout
     rate, lo, hi, std, window = map(float, m[-1])
     assert 40 <= rate <= 60, r.stdout
-    assert lo <= 1 / rate <= hi and std < 0.02 and window >= 100, r.stdout
+    # min and max are printed to the millisecond, as ros2 topic hz prints them.
+    assert lo - 0.0005 <= 1 / rate <= hi + 0.0005 and std < 0.02 and window >= 100, r.stdout
 
 
 def test_topic_pub_once_sets_the_controllers_setpoint(graph):

@@ -35,7 +35,7 @@ POLL = 0.05         # s between two looks at the page
 SETPOINT = 8.0      # rad/s: the setpoint test's target, well inside the rig's limits
 BASELINE = 6.0      # rad/s: the refusal test's speed before its bad inputs
 NEAR = 0.3          # rad/s: "at the setpoint"
-HELD = 0.3          # rad/s: the most a refused command may move the top drive
+HELD = 0.6          # rad/s: the most a refused command may move the top drive (the rig rings by 0.3)
 BAD_SETPOINTS = ["", "NaN", "-1", "1e6"]
 
 
