@@ -291,6 +291,8 @@ impl ParamClients {
 
 /// How long a command waits for a node to subscribe to its topic.
 const MATCH_WITHIN: Duration = Duration::from_secs(3);
+/// When a sent setpoint or WOB command is written again.
+const RESEND_VALUE_AFTER: Duration = Duration::from_millis(500);
 
 #[derive(Debug, Clone, Copy)]
 enum Stream {
@@ -372,6 +374,8 @@ pub struct Graph {
     limits: Limits,
     pending: Vec<Pending>,
     deferred: Vec<Deferred>,
+    /// Sent setpoint and WOB values to write once more, with when they were sent.
+    resends: Vec<(Stream, f64, Instant)>,
     recorder: Option<Recorder>,
     record_dir: PathBuf,
     controller: String,
@@ -425,6 +429,7 @@ impl Graph {
             limits,
             pending: Vec::new(),
             deferred: Vec::new(),
+            resends: Vec::new(),
             recorder: None,
             record_dir,
             controller: controller.to_string(),
@@ -480,6 +485,32 @@ impl Graph {
     /// it was sent.
     fn poll_deferred(&mut self) -> bool {
         let mut busy = false;
+        // The writer can count a reader matched before that reader has matched the writer,
+        // and a volatile sample written between the two is lost; a setpoint and a WOB command
+        // are values to hold, not events, so each is written once more a moment later (unless
+        // a newer one was sent since).
+        let now = Instant::now();
+        let due: Vec<(Stream, f64)> = self
+            .resends
+            .iter()
+            .filter(|(_, _, at)| now.duration_since(*at) >= RESEND_VALUE_AFTER)
+            .map(|(w, v, _)| (*w, *v))
+            .collect();
+        self.resends
+            .retain(|(_, _, at)| now.duration_since(*at) < RESEND_VALUE_AFTER);
+        for (what, v) in due {
+            let newest = self
+                .resends
+                .iter()
+                .any(|(w, _, _)| std::mem::discriminant(w) == std::mem::discriminant(&what));
+            if !newest {
+                let publisher = match what {
+                    Stream::Setpoint => &self.setpoint,
+                    Stream::Wob => &self.wob,
+                };
+                let _ = publisher.publish(Float64 { data: v });
+            }
+        }
         let mut i = 0;
         while i < self.deferred.len() {
             let d = &self.deferred[i];
@@ -501,13 +532,16 @@ impl Graph {
                 ))
             } else {
                 match publisher.publish(Float64 { data: w }) {
-                    Ok(()) => Reply::ok(match d.what {
-                        Stream::Setpoint => format!(
-                            "speed setpoint {w} rad/s ({:.1} rpm) sent",
-                            w * 60.0 / std::f64::consts::TAU
-                        ),
-                        Stream::Wob => format!("WOB command {w} N sent"),
-                    }),
+                    Ok(()) => {
+                        self.resends.push((d.what, w, Instant::now()));
+                        Reply::ok(match d.what {
+                            Stream::Setpoint => format!(
+                                "speed setpoint {w} rad/s ({:.1} rpm) sent",
+                                w * 60.0 / std::f64::consts::TAU
+                            ),
+                            Stream::Wob => format!("WOB command {w} N sent"),
+                        })
+                    }
                     Err(e) => Reply::refused(format!("publishing on {topic}: {e:?}")),
                 }
             };
