@@ -149,6 +149,7 @@ drill_controller:
     schedule.kd: [396.7001, 396.7001, 396.7001, 274.6385]
     schedule.ki: [344.8834, 344.8834, 68.9767, 34.4883]
     schedule.kp: [0.0, 0.0, 0.0, 0.0]
+    schedule.top_drive_speed_limit: 22.5  # [rad/s] chosen: 90 % of limits.max_top_drive_speed, so that the schedule backs a breakaway off before the plant trips
     schedule.variable: torque_on_bit
     soft_torque.frequency: 0.2
     soft_torque.inertia_compensation: 0.0

@@ -146,6 +146,7 @@ drill_controller:
     schedule.kd: [0.0053, 0.0053, 0.0079]
     schedule.ki: [13.6, 13.6, 4.5]
     schedule.kp: [0.219, 0.219, 0.0]
+    schedule.top_drive_speed_limit: 45.0 # [rad/s] chosen: 90 % of limits.max_top_drive_speed; above the PWM stage's reach, so it never binds on the rig
     schedule.variable: torque_on_bit
     soft_torque.frequency: 0.2
     soft_torque.inertia_compensation: 0.0

@@ -62,11 +62,23 @@ impl Schedule {
 /// What the scheduled PID commands.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ScheduleOutput {
-    /// Motor torque within ±`max` [N m].
-    Torque { max: f64 },
+    /// Motor torque within ±`max` [N m], its positive ceiling fading to 0 over the last 10 %
+    /// below `top_speed_limit` [rad/s] of top-drive speed.
+    Torque { max: f64, top_speed_limit: f64 },
     /// A motor-speed reference: the tracked reference plus the PID's correction, within
     /// 0..`max` [rad/s].
     MotorSpeed { max: f64 },
+}
+
+/// The fraction of the torque ceiling left at top-drive speed `omega`: 1 up to 90 % of
+/// `limit`, falling linearly to 0 at `limit` (a fade rather than a cut, so that the torque
+/// does not chatter on and off at the limit).
+fn governor(limit: f64, omega: f64) -> f64 {
+    if limit.is_finite() {
+        ((limit - omega) / (0.1 * limit)).clamp(0.0, 1.0)
+    } else {
+        1.0
+    }
 }
 
 /// Gain-scheduled PID on bit speed with a ramped setpoint for start-up.
@@ -81,13 +93,15 @@ pub struct GainScheduled {
     /// The scheduling variable is smoothed so that the stick-slip it should cure cannot make
     /// the gains chatter.
     var_filter: LowPass1,
+    /// The command to continue from at the next update, when taking over a running loop.
+    takeover: Option<f64>,
 }
 
 impl GainScheduled {
     pub fn new(schedule: Schedule, ramp_rate: f64, output: ScheduleOutput) -> Self {
         let g0 = schedule.gains[0];
         let (lo, hi) = match output {
-            ScheduleOutput::Torque { max } => (-max, max),
+            ScheduleOutput::Torque { max, .. } => (-max, max),
             ScheduleOutput::MotorSpeed { max } => (-max, max),
         };
         Self {
@@ -97,6 +111,7 @@ impl GainScheduled {
             ramp_rate,
             reference: None,
             var_filter: LowPass1::new(0.2),
+            takeover: None,
         }
     }
 
@@ -127,6 +142,7 @@ impl Controller for GainScheduled {
         self.pid.reset();
         self.reference = None;
         self.var_filter.reset();
+        self.takeover = None;
     }
     fn update(&mut self, m: &Measurement, setpoint: f64, dt: f64) -> Command {
         let r = self.reference.get_or_insert(m.omega_bit);
@@ -153,16 +169,44 @@ impl Controller for GainScheduled {
                 ScheduleOutput::MotorSpeed { .. } => self.pid.set_gains_unabsorbed(g),
             }
         }
+        let e = r - m.omega_bit;
         match self.output {
-            ScheduleOutput::Torque { .. } => Command::Torque(self.pid.update(r - m.omega_bit, dt)),
+            ScheduleOutput::Torque {
+                max,
+                top_speed_limit,
+            } => {
+                // A governor: the loop on bit speed would otherwise drive the top drive as
+                // fast as a breakaway asks (taking over mid-stick, say) until the plant's
+                // overspeed trip stops it. The ceiling moves the PID's limit, so its
+                // anti-windup stops the integral while the governor holds the torque.
+                self.pid.out_max = max * governor(top_speed_limit, m.omega_top);
+                if let Some(u) = self.takeover.take() {
+                    self.pid.preload_at(u, e);
+                }
+                Command::Torque(self.pid.update(e, dt))
+            }
             ScheduleOutput::MotorSpeed { max } => {
                 // The correction's limits follow the reference, so that the integral stops
                 // winding when the whole reference reaches the stage's end.
                 self.pid.out_min = -r.clamp(0.0, max);
                 self.pid.out_max = max - r.clamp(0.0, max);
-                Command::MotorSpeed(r + self.pid.update(r - m.omega_bit, dt))
+                if let Some(u) = self.takeover.take() {
+                    self.pid.preload_at(u - r, e);
+                }
+                Command::MotorSpeed(r + self.pid.update(e, dt))
             }
         }
+    }
+    fn take_over(&mut self, m: &Measurement, previous: Command) {
+        self.reference = Some(m.omega_top);
+        // Continue from the command the drive was following: the same kind as is, else what
+        // the machine delivered (the motor's torque, or its speed for a speed-loop drive).
+        self.takeover = Some(match (self.output, previous) {
+            (ScheduleOutput::Torque { .. }, Command::Torque(t)) => t,
+            (ScheduleOutput::Torque { .. }, _) => m.motor_torque,
+            (ScheduleOutput::MotorSpeed { .. }, Command::MotorSpeed(w)) => w,
+            (ScheduleOutput::MotorSpeed { .. }, _) => m.omega_top,
+        });
     }
     fn retune(&mut self, p: &super::ControllerParams) -> bool {
         // The next update picks the gains at the current scheduling variable; Pid::set_gains
@@ -206,7 +250,14 @@ mod tests {
 
     #[test]
     fn start_up_ramps_the_reference() {
-        let mut c = GainScheduled::new(schedule(true), 0.5, ScheduleOutput::Torque { max: 1e9 });
+        let mut c = GainScheduled::new(
+            schedule(true),
+            0.5,
+            ScheduleOutput::Torque {
+                max: 1e9,
+                top_speed_limit: f64::INFINITY,
+            },
+        );
         let m = Measurement::default();
         for _ in 0..1000 {
             c.update(&m, 6.0, 0.01);
@@ -216,7 +267,14 @@ mod tests {
 
     #[test]
     fn switching_gains_is_bumpless() {
-        let mut c = GainScheduled::new(schedule(false), 0.0, ScheduleOutput::Torque { max: 1e9 });
+        let mut c = GainScheduled::new(
+            schedule(false),
+            0.0,
+            ScheduleOutput::Torque {
+                max: 1e9,
+                top_speed_limit: f64::INFINITY,
+            },
+        );
         let mut m = Measurement {
             omega_bit: 5.0,
             ..Default::default()
@@ -237,6 +295,89 @@ mod tests {
             }
         }
         assert!(jumps < 0.1, "largest step between periods {jumps}");
+    }
+
+    fn torque(c: &mut GainScheduled, m: &Measurement) -> f64 {
+        match c.update(m, 6.0, 0.01) {
+            Command::Torque(t) => t,
+            other => panic!("a DC-drive schedule commands torque, not {other:?}"),
+        }
+    }
+
+    #[test]
+    fn taking_over_a_running_loop_starts_from_its_command() {
+        let out = ScheduleOutput::Torque {
+            max: 1e9,
+            top_speed_limit: f64::INFINITY,
+        };
+        // Stuck bit, top drive at 6 rad/s, the motor delivering 8 kN m under a voltage command.
+        let m = Measurement {
+            omega_top: 6.0,
+            motor_torque: 8000.0,
+            torque_on_bit: 5e3,
+            ..Default::default()
+        };
+        let mut fresh = GainScheduled::new(schedule(true), 0.5, out);
+        assert!(
+            torque(&mut fresh, &m).abs() < 100.0,
+            "a fresh loop starts from rest"
+        );
+        let mut c = GainScheduled::new(schedule(true), 0.5, out);
+        c.take_over(&m, Command::Voltage(400.0));
+        let first = torque(&mut c, &m);
+        // The first period adds only its own integral step (ki 0.5 x 6 rad/s x 0.01 s).
+        assert!((first - 8000.0).abs() < 0.1, "{first}");
+        // A torque command of the previous controller carries over as it was.
+        let mut c = GainScheduled::new(schedule(true), 0.5, out);
+        c.take_over(&m, Command::Torque(7000.0));
+        assert!((torque(&mut c, &m) - 7000.0).abs() < 0.1);
+        // After a reset the next start is from rest again.
+        c.take_over(&m, Command::Torque(7000.0));
+        c.reset();
+        assert!(torque(&mut c, &m).abs() < 100.0);
+    }
+
+    #[test]
+    fn the_governor_fades_the_torque_to_nothing_at_the_top_drive_speed_limit() {
+        let out = ScheduleOutput::Torque {
+            max: 1e4,
+            top_speed_limit: 20.0,
+        };
+        // The bit far below the setpoint asks for all the torque there is.
+        let at = |omega_top: f64| Measurement {
+            omega_top,
+            omega_bit: -1e5,
+            ..Default::default()
+        };
+        let mut c = GainScheduled::new(schedule(false), 0.0, out);
+        for (w, ceiling) in [
+            (10.0, 1e4),
+            (18.0, 1e4),
+            (19.0, 5e3),
+            (20.0, 0.0),
+            (30.0, 0.0),
+        ] {
+            let t = torque(&mut c, &at(w));
+            assert!(
+                (t - ceiling).abs() < 1e-6,
+                "at {w} rad/s: {t} N m, ceiling {ceiling}"
+            );
+        }
+        // The integral did not wind up while governed: with the bit back on the setpoint the
+        // torque is what the error asks for (nothing), not a stored surplus.
+        let on_setpoint = Measurement {
+            omega_top: 10.0,
+            omega_bit: 6.0,
+            ..Default::default()
+        };
+        assert!(torque(&mut c, &on_setpoint).abs() < 1e-6);
+        // Braking torque is never cut.
+        let braking = Measurement {
+            omega_top: 30.0,
+            omega_bit: 1e5,
+            ..Default::default()
+        };
+        assert!(torque(&mut GainScheduled::new(schedule(false), 0.0, out), &braking) < 0.0);
     }
 
     #[test]

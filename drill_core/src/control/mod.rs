@@ -66,6 +66,10 @@ pub trait Controller: Send {
     fn retune(&mut self, _p: &ControllerParams) -> bool {
         false
     }
+    /// Prepares a controller just built for a running loop to continue from it: at the next
+    /// update it commands what the loop commanded last (`previous`, at measurement `m`)
+    /// instead of starting from rest. Controllers without state to preset ignore it.
+    fn take_over(&mut self, _m: &Measurement, _previous: Command) {}
 }
 
 /// The string's characteristic impedance for the baselines [N m s/rad].
@@ -99,9 +103,14 @@ pub fn build(p: &ControllerParams, plant: &DrillString) -> Box<dyn Controller> {
         M::PidPwm => Box::new(PwmPid::new(p.pid_pwm.gains(), p.pid_pwm.stage())),
         M::GainScheduled => {
             let output = match plant.drive {
-                DriveModel::DcMotor => ScheduleOutput::Torque { max: tmax },
+                DriveModel::DcMotor => ScheduleOutput::Torque {
+                    max: tmax,
+                    top_speed_limit: p.schedule.top_drive_speed_limit,
+                },
                 DriveModel::SpeedLoop(_) => ScheduleOutput::MotorSpeed {
-                    max: drive(p, plant).max_speed_reference(),
+                    max: drive(p, plant)
+                        .max_speed_reference()
+                        .min(p.schedule.top_drive_speed_limit),
                 },
             };
             Box::new(GainScheduled::new(schedule(p), p.startup_ramp_rate, output))
@@ -163,6 +172,8 @@ pub struct ControlStack {
     kt: f64,
     setpoint: SlewLimiter,
     setpoint_filter: filters::SetpointFilter,
+    /// The last period's measurement and command, for a bumpless change of controller.
+    last: Option<(Measurement, Command)>,
 }
 
 impl ControlStack {
@@ -181,6 +192,7 @@ impl ControlStack {
             kt: plant.kt,
             setpoint: SlewLimiter::new(p.setpoint_rate),
             setpoint_filter: filters::SetpointFilter::new(p.setpoint_time_constant),
+            last: None,
         }
     }
 
@@ -213,6 +225,9 @@ impl ControlStack {
         let fresh = Self::new(p, plant);
         if !in_place {
             self.controller = fresh.controller;
+            if let Some((m, previous)) = self.last {
+                self.controller.take_over(&m, previous);
+            }
         }
         self.use_observer = fresh.use_observer;
         self.setpoint.rate = p.setpoint_rate;
@@ -228,6 +243,7 @@ impl ControlStack {
 
     pub fn reset(&mut self) {
         self.controller.reset();
+        self.last = None;
         self.setpoint.reset();
         self.setpoint_filter.reset();
         self.observer.reset();
@@ -255,6 +271,7 @@ impl ControlStack {
         let setpoint = self.setpoint.step(setpoint, s.omega_top, dt);
         let setpoint = self.setpoint_filter.step(setpoint, s.omega_top, dt);
         let cmd = self.controller.update(&m, setpoint, dt);
+        self.last = Some((m, cmd));
         let torque_command = match cmd {
             Command::Torque(t) => Some(self.drive.limit(t)),
             Command::Voltage(_) | Command::MotorSpeed(_) => None,

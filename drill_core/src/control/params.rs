@@ -158,6 +158,8 @@ declare_params! {
         kd: DoubleArray = "schedule.kd", default [396.7001, 396.7001, 396.7001, 274.6385], unit "N m s^2/rad | s", range GAIN;
         /// Derivative filter bandwidth N of the scheduled PID.
         derivative_filter: f64 = "schedule.derivative_filter", default 20.0, unit "1/s", range POSITIVE;
+        /// Top-drive speed the gain schedule never drives past: its torque ceiling fades to 0 over the last 10 % below it (a speed-loop drive's reference is capped at it). Keep it below the plant's limits.max_top_drive_speed, so that a breakaway is backed off before the supervisor trips the plant; 22.5 is 90 % of the field set's 25.
+        top_drive_speed_limit: f64 = "schedule.top_drive_speed_limit", default 22.5, unit "rad/s", range POSITIVE;
     }
 }
 

@@ -68,10 +68,14 @@ impl Pid {
         self.last = PidTerms::default();
     }
 
-    /// Presets the integral so that the next output starts from `u` (e.g. to take over from
-    /// another controller without a bump).
-    pub fn preload(&mut self, u: f64) {
-        self.integral = u.clamp(self.out_min, self.out_max) - self.last.p - self.last.d;
+    /// Presets the integral so that the next update, at error `e`, outputs `u` (within the
+    /// limits): taking over from another controller without a bump. The derivative starts
+    /// from rest, as it does after a reset.
+    pub fn preload_at(&mut self, u: f64, e: f64) {
+        let g = self.gains;
+        self.integral = u.clamp(self.out_min, self.out_max) - g.kp * e;
+        self.d_state = 0.0;
+        self.e_prev = None;
     }
 
     /// Changes gains without a step in the output: the integral absorbs the difference the
