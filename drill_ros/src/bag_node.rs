@@ -5,6 +5,7 @@
 use super::node::{type_name, RosNode, StartError};
 use super::qos;
 use super::topics;
+use super::wake::Wake;
 use drill_bag::metadata::Qos;
 use drill_bag::{BagWriter, TopicInfo};
 use drill_core::params::ParamSet;
@@ -114,6 +115,7 @@ struct Tap {
 fn tap<T: Recorded>(
     n: &mut RosNode,
     bag: &mut BagWriter,
+    wake: &mut Wake,
     name: &str,
     latched: bool,
 ) -> Result<Tap, StartError> {
@@ -127,10 +129,12 @@ fn tap<T: Recorded>(
         qos::stream()
     };
     let topic = n.topic(name, type_name::<T>(), &profile)?;
-    let sub: Subscription<T> = n
+    let mut sub: Subscription<T> = n
         .node
         .create_subscription(&topic, None)
         .map_err(|e| StartError(format!("subscribing to {name}: {e:?}")))?;
+    wake.register(&mut sub)
+        .map_err(|e| StartError(format!("waiting on {name}: {e}")))?;
     let offered = if latched {
         Qos::reliable(1, true)
     } else {
@@ -152,19 +156,24 @@ fn tap<T: Recorded>(
     })
 }
 
-fn open_tap(n: &mut RosNode, bag: &mut BagWriter, name: &str) -> Result<Tap, StartError> {
+fn open_tap(
+    n: &mut RosNode,
+    bag: &mut BagWriter,
+    wake: &mut Wake,
+    name: &str,
+) -> Result<Tap, StartError> {
     let Some((kind, latched)) = known(name) else {
         return Err(unknown(name));
     };
     match kind {
-        Kind::JointState => tap::<JointState>(n, bag, name, latched),
-        Kind::TorqueOnBit => tap::<TorqueOnBit>(n, bag, name, latched),
-        Kind::StringTorsion => tap::<StringTorsion>(n, bag, name, latched),
-        Kind::Spectrum => tap::<Spectrum>(n, bag, name, latched),
-        Kind::SafetyState => tap::<SafetyState>(n, bag, name, latched),
-        Kind::Float64 => tap::<Float64>(n, bag, name, latched),
-        Kind::String => tap::<RosString>(n, bag, name, latched),
-        Kind::Clock => tap::<Clock>(n, bag, name, latched),
+        Kind::JointState => tap::<JointState>(n, bag, wake, name, latched),
+        Kind::TorqueOnBit => tap::<TorqueOnBit>(n, bag, wake, name, latched),
+        Kind::StringTorsion => tap::<StringTorsion>(n, bag, wake, name, latched),
+        Kind::Spectrum => tap::<Spectrum>(n, bag, wake, name, latched),
+        Kind::SafetyState => tap::<SafetyState>(n, bag, wake, name, latched),
+        Kind::Float64 => tap::<Float64>(n, bag, wake, name, latched),
+        Kind::String => tap::<RosString>(n, bag, wake, name, latched),
+        Kind::Clock => tap::<Clock>(n, bag, wake, name, latched),
     }
 }
 
@@ -215,9 +224,10 @@ pub fn record(
     if let Some(b) = split.bytes {
         bag = bag.split_at_size(b);
     }
+    let mut wake = n.wake_on(&mut [])?;
     let mut taps = Vec::new();
     for t in topics {
-        taps.push(open_tap(&mut n, &mut bag, t)?);
+        taps.push(open_tap(&mut n, &mut bag, &mut wake, t)?);
     }
     n.log(
         LogLevel::Info,
@@ -240,9 +250,9 @@ pub fn record(
         }
         bag.flush_if_due().map_err(|e| StartError(e.to_string()))?;
         if got == 0 {
-            // Polling: ros2-client's blocking waits are per subscription; 1 ms keeps the
-            // readers' queues short at the graph's few kHz.
-            std::thread::sleep(Duration::from_millis(1));
+            // Until a sample or a parameter request; the timeout bounds how late a stop is
+            // seen and how long a due flush waits.
+            wake.wait(Duration::from_millis(50));
         }
     }
     let count = bag.message_count();

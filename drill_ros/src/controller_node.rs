@@ -129,12 +129,13 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     let mut held: Option<Actuation> = None;
 
     let s = qos::stream();
-    let joint_states: Subscription<JointState> =
+    let mut joint_states: Subscription<JointState> =
         n.subscription::<JointState>(topics::JOINT_STATES.relative(), &s)?;
-    let setpoint_in: Subscription<Float64> =
+    let mut setpoint_in: Subscription<Float64> =
         n.subscription::<Float64>(topics::DRILL_SPEED_SETPOINT.relative(), &s)?;
-    let wob_in: Subscription<Float64> =
+    let mut wob_in: Subscription<Float64> =
         n.subscription::<Float64>(topics::DRILL_WOB_COMMAND.relative(), &s)?;
+    let mut wake = n.wake_on(&mut [&mut joint_states, &mut setpoint_in, &mut wob_in])?;
     let voltage_out: Publisher<Float64> =
         n.publisher::<Float64>(topics::DRILL_ARMATURE_VOLTAGE.relative(), &s)?;
     let wob_out: Publisher<Float64> =
@@ -266,8 +267,9 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
             });
         }
         if !got {
-            // Nothing to do until the next sample; the plant publishes at >= 1 Hz.
-            std::thread::sleep(Duration::from_micros(200));
+            // Until the next sample, command or parameter request; the timeout only bounds
+            // how late a stop (SIGINT) is seen.
+            wake.wait(Duration::from_millis(50));
         }
     }
     n.log(LogLevel::Info, "shutting down");

@@ -13,6 +13,7 @@ pub mod qos;
 pub mod security;
 pub mod spectrum_node;
 pub mod topics;
+pub mod wake;
 
 pub use args::RosArgs;
 pub use env::{DiscoveryRange, RosEnv};

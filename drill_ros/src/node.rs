@@ -16,6 +16,9 @@ use ros2_client::{Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Q
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
+use crate::wake::Wake;
+use mio::event::Source;
+
 pub struct RosNode {
     pub node: Node,
     pub args: RosArgs,
@@ -150,6 +153,17 @@ impl RosNode {
             "",
             line!(),
         );
+    }
+
+    /// A [`Wake`] that the node's parameter services and `readers` wake.
+    pub fn wake_on(&mut self, readers: &mut [&mut dyn Source]) -> Result<Wake, StartError> {
+        let failed = |e: std::io::Error| StartError(format!("waiting on the DDS readers: {e}"));
+        let mut w = Wake::new().map_err(failed)?;
+        self.param_server.register(&mut w).map_err(failed)?;
+        for r in readers.iter_mut() {
+            w.register(&mut **r).map_err(failed)?;
+        }
+        Ok(w)
     }
 
     /// Answers pending parameter requests; returns the names that changed.

@@ -56,6 +56,16 @@ where
 }
 
 impl ParamServer {
+    /// Wakes `wake` when any of the six parameter services has a request.
+    pub fn register(&mut self, wake: &mut crate::wake::Wake) -> std::io::Result<()> {
+        wake.register(&mut self.list)?;
+        wake.register(&mut self.get)?;
+        wake.register(&mut self.types)?;
+        wake.register(&mut self.set)?;
+        wake.register(&mut self.set_atomically)?;
+        wake.register(&mut self.describe)
+    }
+
     pub fn new(node: &mut Node, read_only: &'static [&'static str]) -> Result<Self, String> {
         let fqn = node.fully_qualified_name();
         let events_topic = node

@@ -226,7 +226,9 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     node_can_run(&n.params).map_err(StartError)?;
     let mut p = PlantParams::from_set(&n.params);
     let mut np = PlantNodeParams::from_set(&n.params);
-    let io = open(&mut n, np.publish_clock)?;
+    let mut io = open(&mut n, np.publish_clock)?;
+    // In lockstep the plant waits for each answer on the voltage reader, woken as it arrives.
+    let mut wake = n.wake_on(&mut [&mut io.voltage])?;
     let mut live = LivePlant::new(&p);
     let dt = p.sim_dt;
     let mut publish_every = ((1.0 / np.publish_rate) / dt).round().max(1.0) as u64;
@@ -377,7 +379,7 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
                         );
                         break;
                     }
-                    std::thread::sleep(Duration::from_micros(20));
+                    wake.wait(LOCKSTEP_PATIENCE.saturating_sub(asked.elapsed()));
                 }
             }
             if unpublished > 0 && last_unpublished_log.elapsed() >= Duration::from_secs(5) {

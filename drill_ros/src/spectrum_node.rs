@@ -63,10 +63,11 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     // Deep reader queues: a spectrum needs every sample, and a burst (a replay at speed, or a
     // writer's resend of the samples sent before this reader matched it) must not overflow.
     let s = qos::stream().history(ros2_client::qos::History::KeepLast { depth: 10_000 });
-    let js: Subscription<JointState> =
+    let mut js: Subscription<JointState> =
         n.subscription::<JointState>(topics::JOINT_STATES.relative(), &s)?;
-    let tor: Subscription<StringTorsion> =
+    let mut tor: Subscription<StringTorsion> =
         n.subscription::<StringTorsion>(topics::DRILL_STRING_TORSION.relative(), &s)?;
+    let mut wake = n.wake_on(&mut [&mut js, &mut tor])?;
     let s = qos::spectra();
     let out_bit: Publisher<Spectrum> =
         n.publisher::<Spectrum>(topics::DRILL_SPECTRUM_BIT_SPEED.relative(), &s)?;
@@ -139,7 +140,8 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
             }
         }
         if !got {
-            std::thread::sleep(Duration::from_micros(500));
+            // Until a sample or a parameter request; the timeout bounds how late a stop is seen.
+            wake.wait(Duration::from_millis(50));
         }
     }
     n.log(
