@@ -71,6 +71,14 @@ def graph(tmp_path: Path):
     g.close()
 
 
+@pytest.fixture(scope="module")
+def module_graph(tmp_path_factory, request):
+    """One graph for a module's tests that share it (each test puts back what it changes)."""
+    g = Graph(tmp_path_factory.mktemp(request.module.__name__.rsplit(".", 1)[-1]))
+    yield g
+    g.close()
+
+
 @pytest.fixture(scope="session")
 def rclpy_ctx():
     import rclpy
@@ -79,10 +87,21 @@ def rclpy_ctx():
     rclpy.shutdown()
 
 
+def _node(name: str):
+    from rclpy.node import Node
+    return Node("test_" + name.replace("[", "_").replace("]", "").replace("-", "_").replace(".", "_")[:40])
+
+
 @pytest.fixture
 def node(rclpy_ctx, request):
-    from rclpy.node import Node
-    n = Node("test_" + request.node.name.replace("[", "_").replace("]", "").replace("-", "_")[:40])
+    n = _node(request.node.name)
+    yield n
+    n.destroy_node()
+
+
+@pytest.fixture(scope="module")
+def module_node(rclpy_ctx, request):
+    n = _node(request.module.__name__.rsplit(".", 1)[-1])
     yield n
     n.destroy_node()
 
@@ -221,7 +240,8 @@ class Station:
         return got[0]
 
 
-@pytest.fixture
-def station(graph, node):
-    """The operator station on the rig as built, on 127.0.0.1."""
-    return Station(graph, node)
+@pytest.fixture(scope="module")
+def station(module_graph, module_node):
+    """The operator station on the rig as built, on 127.0.0.1, shared by a module's tests:
+    each puts back the brake and the mode it changed; a test that needs a setpoint sets it."""
+    return Station(module_graph, module_node)

@@ -123,8 +123,15 @@ def test_echo_and_call_refuse_what_they_cannot_do_with_a_message():
 
 # -- drill_topic -----------------------------------------------------------------------------
 
-def test_topic_list_shows_the_graphs_topics_with_their_types(graph):
-    up(graph, "drill_plant", "drill_controller", "drill_spectrum")
+@pytest.fixture(scope="module")
+def field_graph(module_graph):
+    """Plant, controller and spectrum on the field set, shared by the tests that only read the
+    graph or put back what they set."""
+    up(module_graph, "drill_plant", "drill_controller", "drill_spectrum")
+    return module_graph
+
+
+def test_topic_list_shows_the_graphs_topics_with_their_types(field_graph):
     r = tool("drill_topic", "list", "-t", "--timeout", t(10))
     assert r.returncode == 0, r.stderr
     shown = dict(re.findall(r"^(\S+) \[(.*)\]$", r.stdout, re.M))
@@ -136,8 +143,7 @@ def test_topic_list_shows_the_graphs_topics_with_their_types(graph):
     assert set(table.TOPICS) - {table.CLOCK} <= set(plain) and not any("[" in n for n in plain), plain
 
 
-def test_topic_info_names_the_publisher_and_the_subscribers(graph):
-    up(graph, "drill_plant", "drill_controller", "drill_spectrum")
+def test_topic_info_names_the_publisher_and_the_subscribers(field_graph):
     r = tool("drill_topic", "info", table.JOINT_STATES, "-v", "--timeout", t(10))
     assert r.returncode == 0, r.stderr
     assert r.stdout.startswith("Type: sensor_msgs/msg/JointState\nPublisher count: 1\n"), r.stdout
@@ -149,8 +155,7 @@ def test_topic_info_names_the_publisher_and_the_subscribers(graph):
     assert r.returncode == 1 and "no topic /no_such_topic" in r.stderr, r.stderr
 
 
-def test_topic_echo_once_prints_a_joint_state_as_yaml(graph):
-    up(graph, "drill_plant")
+def test_topic_echo_once_prints_a_joint_state_as_yaml(field_graph):
     r = tool("drill_topic", "echo", "/joint_states", "--once", "--timeout", t(10))
     assert r.returncode == 0, r.stderr
     (msg,) = documents(r.stdout)
@@ -182,10 +187,9 @@ def test_topic_echo_of_clock_takes_the_publishers_type(graph):
     assert set(msg) == {"clock"} and set(msg["clock"]) == {"sec", "nanosec"}, msg
 
 
-def test_topic_echo_runs_until_sigint_and_exits_0(graph):
+def test_topic_echo_runs_until_sigint_and_exits_0(field_graph):
     """Without --once, echo runs until Ctrl-C; also when started in the background of a script,
     which leaves SIGINT ignored in the child (the tool sets its handler itself)."""
-    up(graph, "drill_plant")
     p = subprocess.Popen([sys.executable, "-m", "drill_experiments.cli.topic", "echo", "/joint_states",
                           "--field", "header.stamp.sec"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
@@ -206,12 +210,11 @@ def test_topic_echo_runs_until_sigint_and_exits_0(graph):
     assert secs and all(x.isdigit() for x in secs), secs  # --field header.stamp.sec: one integer each
 
 
-def test_topic_echo_gets_a_latched_topics_current_sample(graph):
+def test_topic_echo_gets_a_latched_topics_current_sample(field_graph):
     # /drill/safety is transient local and published only on a change: this is the sample the
     # plant published at its start. The tool asks for the table's QoS (transient local); the
     # plant's RustDDS writer was seen to hand its history to a volatile reader as well, so this
     # holds the result, not which durability the tool asked for.
-    up(graph, "drill_plant")
     r = tool("drill_topic", "echo", table.SAFETY, "--once", "--timeout", t(10))
     assert r.returncode == 0, r.stderr
     (msg,) = documents(r.stdout)
@@ -255,8 +258,7 @@ def test_topic_pub_once_sets_the_controllers_setpoint(graph):
 
 # -- drill_param -----------------------------------------------------------------------------
 
-def test_param_list_get_and_describe_show_the_declared_parameters(graph):
-    up(graph, "drill_plant", "drill_controller")
+def test_param_list_get_and_describe_show_the_declared_parameters(field_graph):
     r = tool("drill_param", "list", "/drill_controller", "--timeout", t(10))
     assert r.returncode == 0, r.stderr
     names = r.stdout.split()
@@ -278,8 +280,7 @@ def test_param_list_get_and_describe_show_the_declared_parameters(graph):
     assert "    Read only: true\n" in r.stdout, r.stdout
 
 
-def test_param_set_refused_shows_the_reason_and_get_keeps_the_old_value(graph):
-    up(graph, "drill_controller")
+def test_param_set_refused_shows_the_reason_and_get_keeps_the_old_value(field_graph):
     old = f"Double value is: {field_value('wob_regulation.threshold')}\n"
     r = tool("drill_param", "set", "/drill_controller", "wob_regulation.threshold", "5.0", "--timeout", t(10))
     assert r.returncode == 1 and "outside [0, 1]" in r.stderr, r.stdout + r.stderr
@@ -292,10 +293,12 @@ def test_param_set_refused_shows_the_reason_and_get_keeps_the_old_value(graph):
     assert r.returncode == 0 and r.stdout == "Set parameter successful\n", r.stdout + r.stderr
     r = tool("drill_param", "get", "/drill_controller", "wob_regulation.threshold", "--timeout", t(10))
     assert r.stdout == "Double value is: 1.0\n", r.stdout
+    r = tool("drill_param", "set", "/drill_controller", "wob_regulation.threshold",
+             str(field_value("wob_regulation.threshold")), "--timeout", t(10))
+    assert r.returncode == 0, r.stdout + r.stderr
 
 
-def test_param_names_a_missing_parameter_and_the_nodes_it_sees(graph):
-    up(graph, "drill_controller")
+def test_param_names_a_missing_parameter_and_the_nodes_it_sees(field_graph):
     r = tool("drill_param", "get", "/drill_controller", "no.such", "--timeout", t(10))
     assert r.returncode == 1 and "node /drill_controller has no parameter 'no.such'" in r.stderr, r.stderr
     r = tool("drill_param", "describe", "/drill_controller", "no.such", "--timeout", t(10))

@@ -251,6 +251,8 @@ def test_a_foxglove_client_publishes_a_setpoint_and_calls_the_brake(station):
     resp = store.deserialize_cdr(replies[0][12 + n:], state["names"][1])
     assert resp.success, resp.message
     station.wait_speed(lambda top, bit: bit < before - 1.0, 20)
+    status, r = station.command({"op": "brake", "mode": "release"})
+    assert r["success"], r
 
 
 def test_the_table_3_2_open_loop_load_case_from_the_panel_and_auto_ending_it(graph, node):
