@@ -2,16 +2,14 @@
 //! ([`drill_core::sim::sweep`]). Every speed runs with no brake, a sudden brake and a ramp
 //! brake; the cases run in parallel and each is summarised in one CSV row.
 
-use crate::args::{ControllerArgs, IntegratorArg, ModelArgs};
+use crate::args::{IntegratorArg, ModelArgs};
 use crate::error::CliError;
 use crate::jobs::with_jobs;
-use crate::model;
 use crate::validators::{positive, positive_grid, Grid};
 use clap::Args;
-use drill_core::params::Value;
 use drill_core::sim::sweep::{
-    run_sweep, write_sweep_csv, SweepConfig, SweepError, BRAKE_AT, BRAKE_FORCE, DURATION,
-    RAMP_TIME, SAMPLE_RATE, SWEEP_CONTROLLER, TABLE_4_4_RPM, WINDOW_FROM,
+    run_sweep, write_sweep_csv, SweepConfig, SweepError, SweepRequest, BRAKE_AT, BRAKE_FORCE,
+    DURATION, RAMP_TIME, SAMPLE_RATE, SWEEP_CONTROLLER, TABLE_4_4_RPM, WINDOW_FROM,
 };
 use drill_core::sim::StickSlipRule;
 use std::fs::File;
@@ -79,71 +77,29 @@ pub struct SweepArgs {
     pub jobs: Option<u16>,
 }
 
-/// The core's refusals, worded with the flags that set the values.
-fn usage(e: SweepError) -> CliError {
-    match e {
-        SweepError::BrakeOverLimit { force, max } => CliError::Usage(format!(
-            "--brake-force {force} N exceeds brake.max_force {max} N"
-        )),
-        SweepError::WindowAfterEnd { from, duration } => CliError::Usage(format!(
-            "--window-from {from} s must be before the end of the run (--duration {duration} s)"
-        )),
-        SweepError::SampleRateTooHigh { rate, max } => CliError::Usage(format!(
-            "--sample-rate {rate} Hz is above 1/sim.dt = {max} Hz"
-        )),
-        e @ SweepError::WindowTooShort { .. } => CliError::Usage(e.to_string()),
-        SweepError::Sim(e) => CliError::Sim(e),
-    }
-}
-
 pub fn sweep_cmd(a: SweepArgs) -> Result<(), CliError> {
-    let mut model = model::load(&a.model)?;
-    model::apply_controller_args(
-        &mut model,
-        &ControllerArgs {
-            controller: Some(a.controller.clone()),
-            wob_regulation: None,
-            observer: false,
+    let request = SweepRequest {
+        params: a.model.params.clone(),
+        overrides: a.model.param.clone(),
+        controller: a.controller.clone(),
+        dt: a.dt,
+        integrator: a.integrator.map(|i| i.name().to_string()),
+        config: SweepConfig {
+            rpms: a.rpm.0.clone(),
+            brake_force: a.brake_force,
+            brake_at: a.brake_at,
+            ramp_time: a.ramp_time,
+            duration: a.duration,
+            window_from: a.window_from,
+            sample_rate: a.sample_rate,
+            rule: StickSlipRule::default(),
         },
-    )?;
-    // In open loop the period is only the recording's: the stiff integrator need not resolve
-    // the rig's L/R = 0.26 ms with 0.1 ms periods as RK4 must (params/lab_rig.yaml). A period
-    // or integrator set with -p is kept.
-    let given = |name: &str| {
-        a.model
-            .param
-            .iter()
-            .any(|s| s.starts_with(&format!("{name}=")))
     };
-    let open_loop = a.controller == "open_loop";
-    let dt =
-        a.dt.or((open_loop && !given("sim.dt")).then(|| 1.0 / a.sample_rate));
-    model.set_opt("--dt", "sim.dt", dt.map(Value::Double))?;
-    let integrator = a
-        .integrator
-        .map(|i| i.name())
-        .or((open_loop && !given("sim.integrator")).then_some("rodas4"));
-    model.set_opt(
-        "--integrator",
-        "sim.integrator",
-        integrator.map(|s| Value::Str(s.into())),
-    )?;
-    let p = model.plant_params();
-    let cp = model.controller_params();
-    let cfg = SweepConfig {
-        rpms: a.rpm.0.clone(),
-        brake_force: a.brake_force,
-        brake_at: a.brake_at,
-        ramp_time: a.ramp_time,
-        duration: a.duration,
-        window_from: a.window_from,
-        sample_rate: a.sample_rate,
-        rule: StickSlipRule::default(),
-    };
-    cfg.check(&p).map_err(usage)?;
+    let sweep = request.prepare()?;
+    let (p, cp, cfg) = (&sweep.params, &sweep.controller, &sweep.config);
     let started = std::time::Instant::now();
-    let (results, jobs) = with_jobs(a.jobs.map(usize::from), || run_sweep(&p, &cp, &cfg))?;
-    let results = results.map_err(usage)?;
+    let (results, jobs) = with_jobs(a.jobs.map(usize::from), || run_sweep(p, cp, cfg))?;
+    let results = results.map_err(SweepError::worded)?;
     let wall = started.elapsed().as_secs_f64();
 
     std::fs::create_dir_all(&a.out)
@@ -151,19 +107,9 @@ pub fn sweep_cmd(a: SweepArgs) -> Result<(), CliError> {
     let csv = a
         .out
         .join(format!("sweep_{}_{}.csv", a.model.stem(), a.controller));
-    let comments = [
-        format!(
-            "drill_sim sweep: params {}, controller {}, {} cases of {} s, recorded at {} Hz",
-            a.model.describe(),
-            a.controller,
-            results.len(),
-            a.duration,
-            cfg.recorded_rate(&p)
-        ),
-        cfg.describe(),
-    ];
+    let comments = sweep.comments(&a.model.describe(), &a.controller);
     File::create(&csv)
-        .and_then(|f| write_sweep_csv(BufWriter::new(f), &comments, &results, &cfg))
+        .and_then(|f| write_sweep_csv(BufWriter::new(f), &comments, &results, cfg))
         .map_err(|e| CliError::Io(format!("writing {}: {e}", csv.display())))?;
 
     println!(

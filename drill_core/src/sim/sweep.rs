@@ -6,12 +6,16 @@
 //! (the caller picks its size) and come back in case order, so the result, and the CSV written
 //! from it, do not depend on how many threads computed them.
 
+use super::request::{ControllerChoice, RunError};
 use super::{simulate, window_metrics, Metrics, RunSpec, SimError, StickSlipRule};
 use crate::control::{ControlStack, ControllerParams};
 use crate::model::{BrakeCommand, DrillString, PlantParams};
+use crate::nodes::Model;
+use crate::params::Value;
 use rayon::prelude::*;
 use std::fmt;
 use std::io::{self, Write};
+use std::path::PathBuf;
 use std::str::FromStr;
 use thiserror::Error;
 
@@ -120,6 +124,26 @@ pub enum SweepError {
     WindowTooShort { from: f64, to: f64, rate: f64 },
     #[error(transparent)]
     Sim(#[from] SimError),
+}
+
+impl SweepError {
+    /// The refusal worded with the `drill_sim sweep` flags that set the values, as a usage
+    /// error; a failed simulation stays one.
+    pub fn worded(self) -> RunError {
+        match self {
+            SweepError::BrakeOverLimit { force, max } => RunError::Usage(format!(
+                "--brake-force {force} N exceeds brake.max_force {max} N"
+            )),
+            SweepError::WindowAfterEnd { from, duration } => RunError::Usage(format!(
+                "--window-from {from} s must be before the end of the run (--duration {duration} s)"
+            )),
+            SweepError::SampleRateTooHigh { rate, max } => RunError::Usage(format!(
+                "--sample-rate {rate} Hz is above 1/sim.dt = {max} Hz"
+            )),
+            e @ SweepError::WindowTooShort { .. } => RunError::Usage(e.to_string()),
+            SweepError::Sim(e) => RunError::Sim(e),
+        }
+    }
 }
 
 /// One computed case.
@@ -254,29 +278,130 @@ pub fn run_sweep(
     cfg.check(p)?;
     cfg.cases()
         .par_iter()
-        .map(|&(rpm, brake)| {
-            let plant = DrillString::new(p);
-            let mut stack = ControlStack::new(cp, &plant);
-            let run = simulate(&plant, &mut stack, &cfg.spec(p, rpm, brake))?;
-            let metrics = window_metrics(
-                &run.samples,
-                cfg.window_from,
-                f64::INFINITY,
-                cfg.rule.stick_threshold,
-            )
-            .ok_or(SweepError::WindowTooShort {
-                from: cfg.window_from,
-                to: cfg.duration,
-                rate: cfg.sample_rate,
-            })?;
-            Ok(Case {
-                rpm,
-                brake,
-                stick_slip: cfg.rule.applies(&metrics),
-                metrics,
-            })
-        })
+        .map(|&(rpm, brake)| run_case(p, cp, cfg, rpm, brake))
         .collect()
+}
+
+/// One case of the sweep, on the calling thread: what [`run_sweep`] computes for it, so that a
+/// caller spreading the cases elsewhere gets the same rows.
+pub fn run_case(
+    p: &PlantParams,
+    cp: &ControllerParams,
+    cfg: &SweepConfig,
+    rpm: f64,
+    brake: BrakeMode,
+) -> Result<Case, SweepError> {
+    let plant = DrillString::new(p);
+    let mut stack = ControlStack::new(cp, &plant);
+    let run = simulate(&plant, &mut stack, &cfg.spec(p, rpm, brake))?;
+    let metrics = window_metrics(
+        &run.samples,
+        cfg.window_from,
+        f64::INFINITY,
+        cfg.rule.stick_threshold,
+    )
+    .ok_or(SweepError::WindowTooShort {
+        from: cfg.window_from,
+        to: cfg.duration,
+        rate: cfg.sample_rate,
+    })?;
+    Ok(Case {
+        rpm,
+        brake,
+        stick_slip: cfg.rule.applies(&metrics),
+        metrics,
+    })
+}
+
+/// A sweep as `drill_sim sweep` states it: params files, `-p` overrides, the controller, the
+/// period and integrator options and the programme. The command line and the bindings both set
+/// their sweeps up here, so that the same options give the same rows from either.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepRequest {
+    pub params: Vec<PathBuf>,
+    /// `NAME=VALUE` overrides (`-p`), applied after the files.
+    pub overrides: Vec<String>,
+    pub controller: String,
+    /// [s]
+    pub dt: Option<f64>,
+    /// `sim.integrator` value (rk4, dopri5, rodas3, rodas4).
+    pub integrator: Option<String>,
+    pub config: SweepConfig,
+}
+
+/// The parameters and controller of a checked sweep.
+#[derive(Debug, Clone)]
+pub struct PreparedSweep {
+    pub params: PlantParams,
+    pub controller: ControllerParams,
+    pub config: SweepConfig,
+}
+
+impl SweepRequest {
+    /// The model with the request's options set, and the sweep checked against it; refusals
+    /// name the flags.
+    pub fn prepare(&self) -> Result<PreparedSweep, RunError> {
+        let mut model = Model::load_files(&self.params, &self.overrides, "--param")?;
+        ControllerChoice {
+            controller: Some(self.controller.clone()),
+            ..ControllerChoice::default()
+        }
+        .apply(&mut model)?;
+        // In open loop the period is only the recording's: the stiff integrator need not
+        // resolve the rig's L/R = 0.26 ms with 0.1 ms periods as RK4 must (params/lab_rig.yaml).
+        // A period or integrator set with -p is kept.
+        let given = |name: &str| {
+            self.overrides
+                .iter()
+                .any(|s| s.starts_with(&format!("{name}=")))
+        };
+        let open_loop = self.controller == "open_loop";
+        let dt = self
+            .dt
+            .or((open_loop && !given("sim.dt")).then(|| 1.0 / self.config.sample_rate));
+        model.set_opt("--dt", "sim.dt", dt.map(Value::Double))?;
+        let integrator = self
+            .integrator
+            .clone()
+            .or((open_loop && !given("sim.integrator")).then(|| "rodas4".to_string()));
+        model.set_opt(
+            "--integrator",
+            "sim.integrator",
+            integrator.map(|s| Value::Str(s.into())),
+        )?;
+        let prepared = PreparedSweep {
+            params: model.plant_params(),
+            controller: model.controller_params(),
+            config: self.config.clone(),
+        };
+        prepared
+            .config
+            .check(&prepared.params)
+            .map_err(SweepError::worded)?;
+        Ok(prepared)
+    }
+}
+
+impl PreparedSweep {
+    /// One case; see [`run_case`].
+    pub fn run_case(&self, rpm: f64, brake: BrakeMode) -> Result<Case, SweepError> {
+        run_case(&self.params, &self.controller, &self.config, rpm, brake)
+    }
+
+    /// The CSV's header comments; `described` names the params files (`built-in defaults`
+    /// without one) and `controller` as the request gave it.
+    pub fn comments(&self, described: &str, controller: &str) -> [String; 2] {
+        let cfg = &self.config;
+        [
+            format!(
+                "drill_sim sweep: params {described}, controller {controller}, {} cases of {} s, recorded at {} Hz",
+                cfg.cases().len(),
+                cfg.duration,
+                cfg.recorded_rate(&self.params)
+            ),
+            cfg.describe(),
+        ]
+    }
 }
 
 /// The columns of the sweep's CSV.
