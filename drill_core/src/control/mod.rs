@@ -25,7 +25,7 @@ pub use observer::{BitObserver, Estimate};
 pub use open_loop::OpenLoop;
 pub use params::{
     schedule_is_consistent, BitSpeedSource, ControllerMode, ControllerParams, Interpolation,
-    WobRegulationMode, CONTROLLER_NAMES,
+    ScheduleParams, WobRegulationMode, CONTROLLER_NAMES,
 };
 pub use pid::{Pid, PidGains, PidTerms};
 pub use pwm_pid::PwmPid;

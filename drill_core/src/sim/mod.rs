@@ -15,6 +15,7 @@ pub mod settling;
 mod stepper;
 pub mod sweep;
 pub mod tune;
+pub mod tune_request;
 
 pub use distributed_run::{simulate_distributed, DistributedPlant};
 pub use map::{

@@ -253,6 +253,67 @@ fn mean_cost(outcomes: &[RigOutcome], window_after: f64) -> f64 {
     outcomes.iter().map(|o| o.cost(window_after)).sum::<f64>() / outcomes.len() as f64
 }
 
+impl RigGrid {
+    /// Length of the window after the brake in which the amplitude is measured [s].
+    pub fn window_after(&self) -> f64 {
+        self.duration - self.brake_at - SETTLE_AFTER_BRAKE
+    }
+}
+
+/// `cp` in open loop: the rig uncontrolled, the baseline of every cost.
+pub fn open_loop(cp: &ControllerParams) -> ControllerParams {
+    let mut open = cp.clone();
+    open.mode = ControllerMode::OpenLoop;
+    open
+}
+
+/// The design at one speed from the outcomes of its design cases under each candidate (in the
+/// candidates' order) and under the open loop: the candidate of least mean cost, ties to the
+/// earlier one.
+pub fn speed_design(
+    setpoint: f64,
+    grid: &RigGrid,
+    candidates: &[PidGains],
+    outcomes: Vec<Vec<RigOutcome>>,
+    open_outcomes: &[RigOutcome],
+) -> SpeedDesign {
+    let window_after = grid.window_after();
+    let costs: Vec<f64> = outcomes
+        .iter()
+        .map(|o| mean_cost(o, window_after))
+        .collect();
+    let best = costs
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1).then(a.0.cmp(&b.0)))
+        .map(|(i, _)| i)
+        .expect("at least one candidate");
+    SpeedDesign {
+        setpoint,
+        gains: candidates[best],
+        cost: costs[best],
+        open_loop_cost: mean_cost(open_outcomes, window_after),
+        outcomes: outcomes.into_iter().nth(best).expect("best is a candidate"),
+    }
+}
+
+/// `base` with the schedule on bit speed that joins the speeds' gains, linearly interpolated
+/// between the setpoints of `grid`.
+pub fn rig_schedule(base: &ControllerParams, grid: &RigGrid, speeds: &[SpeedDesign]) -> RigDesign {
+    let mut params = base.clone();
+    params.mode = ControllerMode::GainScheduled;
+    params.schedule.variable = ScheduleVariable::BitSpeed;
+    params.schedule.interpolation = Interpolation::Linear;
+    params.schedule.breakpoints = grid.setpoints.clone();
+    params.schedule.kp = speeds.iter().map(|d| d.gains.kp).collect::<Vec<_>>();
+    params.schedule.ki = speeds.iter().map(|d| d.gains.ki).collect::<Vec<_>>();
+    params.schedule.kd = speeds.iter().map(|d| d.gains.kd).collect::<Vec<_>>();
+    RigDesign {
+        speeds: speeds.to_vec(),
+        params,
+    }
+}
+
 /// Searches `candidates` at every setpoint of `grid` on its design cases and joins the winners
 /// into a schedule on bit speed, linearly interpolated between the setpoints. Ties go to the
 /// earlier candidate, so the result does not depend on the thread count.
@@ -263,48 +324,22 @@ pub fn design_rig_schedule(
     candidates: &[PidGains],
     mut progress: impl FnMut(&SpeedDesign),
 ) -> Result<RigDesign, SimError> {
-    let window_after = grid.duration - grid.brake_at - SETTLE_AFTER_BRAKE;
-    let mut open = base.clone();
-    open.mode = ControllerMode::OpenLoop;
+    let open = open_loop(base);
     let mut speeds = Vec::new();
     for &w in &grid.setpoints {
         let cases = grid.design_cases_at(w);
         let run_all = |cp: &ControllerParams| -> Result<Vec<RigOutcome>, SimError> {
             cases.iter().map(|&c| run_case(p, cp, grid, c)).collect()
         };
-        let scored: Vec<(f64, Vec<RigOutcome>)> = candidates
+        let outcomes: Vec<Vec<RigOutcome>> = candidates
             .par_iter()
-            .map(|g| {
-                let o = run_all(&constant_schedule(base, *g))?;
-                Ok((mean_cost(&o, window_after), o))
-            })
+            .map(|g| run_all(&constant_schedule(base, *g)))
             .collect::<Result<_, SimError>>()?;
-        let best = scored
-            .iter()
-            .enumerate()
-            .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0).then(a.0.cmp(&b.0)))
-            .map(|(i, _)| i)
-            .expect("at least one candidate");
-        let open_outcomes = run_all(&open)?;
-        let d = SpeedDesign {
-            setpoint: w,
-            gains: candidates[best],
-            cost: scored[best].0,
-            open_loop_cost: mean_cost(&open_outcomes, window_after),
-            outcomes: scored[best].1.clone(),
-        };
+        let d = speed_design(w, grid, candidates, outcomes, &run_all(&open)?);
         progress(&d);
         speeds.push(d);
     }
-    let mut params = base.clone();
-    params.mode = ControllerMode::GainScheduled;
-    params.schedule.variable = ScheduleVariable::BitSpeed;
-    params.schedule.interpolation = Interpolation::Linear;
-    params.schedule.breakpoints = grid.setpoints.clone();
-    params.schedule.kp = speeds.iter().map(|d| d.gains.kp).collect::<Vec<_>>();
-    params.schedule.ki = speeds.iter().map(|d| d.gains.ki).collect::<Vec<_>>();
-    params.schedule.kd = speeds.iter().map(|d| d.gains.kd).collect::<Vec<_>>();
-    Ok(RigDesign { speeds, params })
+    Ok(rig_schedule(base, grid, &speeds))
 }
 
 /// Every case of `grid` (held-out ones too) under `cp` and under the open loop, in the grid's
@@ -314,8 +349,7 @@ pub fn check_rig(
     cp: &ControllerParams,
     grid: &RigGrid,
 ) -> Result<Vec<(RigCase, bool, RigOutcome, RigOutcome)>, SimError> {
-    let mut open = cp.clone();
-    open.mode = ControllerMode::OpenLoop;
+    let open = open_loop(cp);
     grid.all_cases()
         .par_iter()
         .map(|&(c, held)| {

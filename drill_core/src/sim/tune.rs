@@ -232,43 +232,129 @@ pub fn refine(
     cp: &mut ControllerParams,
     mut progress: impl FnMut(&RefineStep),
 ) -> Result<Score, SimError> {
-    let conditions = grid.conditions();
-    let candidates = candidate_grid(plant, cp.schedule.derivative_filter);
-    let bins = bin_conditions(plant, &cp.schedule.breakpoints, &conditions);
-    let overall = ranked_gains(plant, &conditions, &candidates, how.candidates);
-    let mut best = sim_score(p, cp, grid)?;
-    progress(&RefineStep::Start(best));
-    for pass in 1..=how.passes {
-        let before = best;
-        for (i, bin) in bins.iter().enumerate() {
-            let mut trials = ranked_gains(plant, bin, &candidates, how.candidates);
-            for g in &overall {
-                if !trials.contains(g) {
-                    trials.push(*g);
+    let start = sim_score(p, cp, grid)?;
+    let mut r = Refiner::new(plant, grid, how, cp, start);
+    progress(&RefineStep::Start(start));
+    while let Some(trials) = r.trials(cp) {
+        let scores = trials
+            .iter()
+            .map(|t| sim_score(p, t, grid))
+            .collect::<Result<Vec<_>, _>>()?;
+        progress(&r.decide(cp, trials, &scores));
+    }
+    Ok(r.best())
+}
+
+/// The refinement's decisions apart from its simulations: which trials each breakpoint takes,
+/// and which of their scores are kept, in [`refine`]'s order. A breakpoint's trials differ from
+/// one another only in that breakpoint's gains, so they are independent and may be simulated
+/// anywhere; their scores come back in order, and the same scores give the same schedule.
+#[derive(Debug, Clone)]
+pub struct Refiner {
+    /// Per breakpoint, the gain sets tried there.
+    gains: Vec<Vec<PidGains>>,
+    passes: u32,
+    pass: u32,
+    index: usize,
+    best: Score,
+    /// The best score when the current pass began.
+    before: Score,
+}
+
+impl Refiner {
+    /// The refinement of `cp`, whose score over `grid` is `start`.
+    pub fn new(
+        plant: &DrillString,
+        grid: &TuneGrid,
+        how: Refinement,
+        cp: &ControllerParams,
+        start: Score,
+    ) -> Self {
+        let conditions = grid.conditions();
+        let candidates = candidate_grid(plant, cp.schedule.derivative_filter);
+        let bins = bin_conditions(plant, &cp.schedule.breakpoints, &conditions);
+        let overall = ranked_gains(plant, &conditions, &candidates, how.candidates);
+        let gains = bins
+            .iter()
+            .map(|bin| {
+                let mut trials = ranked_gains(plant, bin, &candidates, how.candidates);
+                for g in &overall {
+                    if !trials.contains(g) {
+                        trials.push(*g);
+                    }
                 }
-            }
-            for g in trials {
-                let mut trial = cp.clone();
-                set_gains(&mut trial, i, &g);
-                let score = sim_score(p, &trial, grid)?;
-                if score.better_than(&best) {
-                    best = score;
-                    *cp = trial;
-                }
-            }
-            progress(&RefineStep::Breakpoint {
-                pass,
-                index: i,
-                breakpoint: cp.schedule.breakpoints[i],
-                gains: cp.schedule.gains_at(i),
-                score: best,
-            });
-        }
-        if best == before {
-            break;
+                trials
+            })
+            .collect();
+        Self {
+            gains,
+            passes: how.passes,
+            pass: 1,
+            index: 0,
+            best: start,
+            before: start,
         }
     }
-    Ok(best)
+
+    /// The best score so far.
+    pub fn best(&self) -> Score {
+        self.best
+    }
+
+    /// The next breakpoint's trials: `cp` with that breakpoint's gains replaced by each
+    /// candidate in turn; `None` once the refinement is done.
+    pub fn trials(&self, cp: &ControllerParams) -> Option<Vec<ControllerParams>> {
+        if self.pass > self.passes || self.index >= self.gains.len() {
+            return None;
+        }
+        Some(
+            self.gains[self.index]
+                .iter()
+                .map(|g| {
+                    let mut trial = cp.clone();
+                    set_gains(&mut trial, self.index, g);
+                    trial
+                })
+                .collect(),
+        )
+    }
+
+    /// Takes the scores of [`Refiner::trials`], in their order: each trial that beats the best
+    /// so far becomes `cp`. Returns the breakpoint's step; a pass that changed nothing ends the
+    /// refinement.
+    pub fn decide(
+        &mut self,
+        cp: &mut ControllerParams,
+        trials: Vec<ControllerParams>,
+        scores: &[Score],
+    ) -> RefineStep {
+        assert_eq!(trials.len(), scores.len(), "one score per trial");
+        for (trial, score) in trials.into_iter().zip(scores) {
+            if score.better_than(&self.best) {
+                self.best = *score;
+                *cp = trial;
+            }
+        }
+        let i = self.index;
+        let step = RefineStep::Breakpoint {
+            pass: self.pass,
+            index: i,
+            breakpoint: cp.schedule.breakpoints[i],
+            gains: cp.schedule.gains_at(i),
+            score: self.best,
+        };
+        self.index += 1;
+        if self.index == self.gains.len() {
+            if self.best == self.before {
+                self.pass = self.passes + 1;
+            } else {
+                self.pass += 1;
+                self.index = 0;
+                self.before = self.best;
+            }
+        }
+        step
+    }
 }
 
 /// The stiff PI and the gain schedule of the same parameters over one start's grid.
