@@ -6,7 +6,7 @@ writes. The GIL is released while Rust simulates.
 """
 
 import os
-from typing import Literal, Mapping, Sequence, TypedDict, Union
+from typing import Callable, Literal, Mapping, Sequence, TypedDict, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -19,6 +19,8 @@ ParamValue = Union[float, int, bool, str, Sequence[Union[float, int, bool, str]]
 COLUMNS: list[str]
 #: The CSV columns of `drill_sim map`, in order.
 MAP_COLUMNS: list[str]
+#: The CSV columns of `drill_sim sweep`, in order.
+SWEEP_COLUMNS: list[str]
 
 class ParamsFileError(ValueError):
     """A params file that cannot be read or holds a bad value; the message names file and line."""
@@ -211,3 +213,96 @@ def map_plan(
     """A map laid out as `drill_sim map` lays it out, checked as it checks its flags, not run:
     the controller's name, the CSV's comment lines and every cell in map order as
     (setpoint index, setpoint, mu, wob, brake_force)."""
+
+class SweepPlan(TypedDict):
+    controller: str
+    comments: list[str]
+    cases: list[tuple[float, Literal["none", "sudden", "ramp"]]]
+
+def sweep_plan(
+    params_file: ParamsFiles = None,
+    /,
+    *,
+    rpm: Sequence[float] = ...,
+    controller: str = "open_loop",
+    brake_force: float = 1.0,
+    brake_at: float = 10.0,
+    ramp_time: float = 7.0,
+    duration: float = 60.0,
+    window_from: float = 20.0,
+    sample_rate: float = 1000.0,
+    dt: float | None = None,
+    integrator: Literal["rk4", "dopri5", "rodas3", "rodas4"] | None = None,
+    params: Mapping[str, ParamValue] | None = None,
+) -> SweepPlan:
+    """`drill_sim sweep` with the same flags, checked as it checks them (ValueError names the
+    flag), not run: the controller, the CSV's comment lines and every case in row order as
+    (rpm, brake mode). ``rpm`` defaults to Table 4.4's speeds."""
+
+def sweep_case(
+    params_file: ParamsFiles = None,
+    /,
+    *,
+    rpm: float,
+    brake: Literal["none", "sudden", "ramp", "ramped"],
+    controller: str = "open_loop",
+    brake_force: float = 1.0,
+    brake_at: float = 10.0,
+    ramp_time: float = 7.0,
+    duration: float = 60.0,
+    window_from: float = 20.0,
+    sample_rate: float = 1000.0,
+    dt: float | None = None,
+    integrator: Literal["rk4", "dopri5", "rodas3", "rodas4"] | None = None,
+    params: Mapping[str, ParamValue] | None = None,
+) -> dict[str, float | bool | str]:
+    """One run of `drill_sim sweep` with the same flags: a dict keyed by SWEEP_COLUMNS, and
+    ``row``, the run's line of the sweep CSV."""
+
+#: A tune's controller as its jobs carry it: (mode, schedule.variable, schedule.interpolation,
+#: breakpoints, kp, ki, kd, derivative_filter).
+Controls = tuple[str, str, str, list[float], list[float], list[float], list[float], float]
+#: ("score", controls) | ("check", controls, "loaded" | "rest") |
+#: ("case", controls, (setpoint, brake_force, ramp_time or None for a sudden brake)).
+TuneJob = tuple
+#: ("score", (unsettled, stick_slip, stalls, severity, stall_time, settle, settle_mean)) |
+#: ("line", text) | ("outcome", (case, severity_before, amplitude_after, dip, recovery or None)).
+TuneResult = tuple
+
+class Tune:
+    """`drill_sim tune` with the same flags (None: its default), its simulations handed out in
+    batches of independent jobs while the decisions between them are made in the caller's
+    thread."""
+
+    def __init__(
+        self,
+        params_file: ParamsFiles = None,
+        /,
+        *,
+        mu: Sequence[float] | None = None,
+        setpoints: Sequence[float] | None = None,
+        derivative_filter: float | None = None,
+        no_verify: bool = False,
+        check_only: bool = False,
+        refine: int = 6,
+        passes: int = 2,
+        brake_forces: Sequence[float] | None = None,
+        ramp_time: float | None = None,
+        hold_out: Sequence[str] | None = None,
+        brake_at: float | None = None,
+        duration: float | None = None,
+        kp: Sequence[float] | None = None,
+        ki: Sequence[float] | None = None,
+        params: Mapping[str, ParamValue] | None = None,
+    ) -> None:
+        """Loads the parameters and checks the options (ValueError names the flag)."""
+    @property
+    def setpoints(self) -> list[float]:
+        """The setpoints of the design and check conditions [rad/s]."""
+    def run(self, evaluate: Callable[[list[TuneJob]], list[TuneResult]], out: Callable[[str], object]) -> None:
+        """The whole tune: ``out`` gets every line `drill_sim tune` prints, as it comes;
+        ``evaluate`` gets each step's jobs and returns their results (Tune.job's, from any
+        process with a Tune of the same arguments) in the same order. An exception it raises
+        ends the tune and propagates."""
+    def job(self, job: TuneJob) -> TuneResult:
+        """One job, on one thread, the GIL released."""

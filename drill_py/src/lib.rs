@@ -11,6 +11,16 @@ use drill_core::sim::map::{
     MAP_CSV_HEADER, STICK_THRESHOLD,
 };
 use drill_core::sim::request::{parse_brake, summarize, ControllerChoice, RunError, RunRequest};
+use drill_core::sim::rig_tune::{BrakeProfile, RigCase, RigOutcome};
+use drill_core::sim::sweep::{
+    BrakeMode, PreparedSweep, SweepConfig, SweepRequest, BRAKE_AT, BRAKE_FORCE,
+    CSV_HEADER as SWEEP_CSV_HEADER, DURATION, RAMP_TIME, SAMPLE_RATE, SWEEP_CONTROLLER,
+    TABLE_4_4_RPM, WINDOW_FROM,
+};
+use drill_core::sim::tune::{Refinement, Score};
+use drill_core::sim::tune_request::{
+    Controls, JobResult, PreparedTune, RigOptions, TuneJob, TuneRequest,
+};
 use drill_core::sim::{
     window_metrics, write_csv, Integrator, MapConfig, MapGrid, RunSpec, Sample, Settled, Settling,
     Start, Stepper, StickSlipRule, CSV_HEADER,
@@ -865,13 +875,18 @@ fn map_cell<'py>(
             evaluate_cell(&m.p, &m.cp, setpoint, mu, wob, brake_force, settle, &m.cfg)
         })
         .map_err(|e| SimulationError::new_err(e.to_string()))?;
-    let row = map_csv_row(&cell, m.cfg.start);
+    row_dict(py, MAP_CSV_HEADER, map_csv_row(&cell, m.cfg.start))
+}
+
+/// A CSV row as a dict keyed by its columns (`true`/`false` as bools, numbers as floats, other
+/// text as it is), plus `row`, the line itself.
+fn row_dict<'py>(py: Python<'py>, header: &[&str], row: String) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for (name, text) in MAP_CSV_HEADER.iter().zip(row.split(',')) {
-        match *name {
-            "start" => d.set_item(*name, text)?,
-            "settled" | "stick_slip" => d.set_item(*name, text == "true")?,
-            _ => d.set_item(*name, text.parse::<f64>().unwrap_or(f64::NAN))?,
+    for (name, text) in header.iter().zip(row.split(',')) {
+        match (text, text.parse::<f64>()) {
+            ("true" | "false", _) => d.set_item(*name, text == "true")?,
+            (_, Ok(v)) => d.set_item(*name, v)?,
+            (_, Err(_)) => d.set_item(*name, text)?,
         }
     }
     d.set_item("row", row)?;
@@ -996,17 +1011,9 @@ fn map_plan<'py>(
         brake_forces: brake_force,
     };
     let cells = grid.cells();
-    let described = if files.is_empty() {
-        "built-in defaults".to_string()
-    } else {
-        files
-            .iter()
-            .map(|p| p.as_os_str().to_string_lossy().into_owned())
-            .collect::<Vec<_>>()
-            .join(" + ")
-    };
     let mut comments = vec![format!(
-        "drill_sim map: params {described}, controller {}, {} cells",
+        "drill_sim map: params {}, controller {}, {} cells",
+        described(&files),
         m.cp.mode,
         cells.len()
     )];
@@ -1016,6 +1023,500 @@ fn map_plan<'py>(
     d.set_item("comments", comments)?;
     d.set_item("cells", cells)?;
     Ok(d)
+}
+
+/// The params files as `drill_sim` names them in header comments.
+fn described(files: &[PathBuf]) -> String {
+    if files.is_empty() {
+        "built-in defaults".to_string()
+    } else {
+        files
+            .iter()
+            .map(|p| p.as_os_str().to_string_lossy().into_owned())
+            .collect::<Vec<_>>()
+            .join(" + ")
+    }
+}
+
+/// `drill_sim sweep`'s options, checked as its flags are.
+#[allow(clippy::too_many_arguments)]
+fn sweep_setup(
+    params_file: Option<&Bound<'_, PyAny>>,
+    params: Option<&Bound<'_, PyDict>>,
+    controller: String,
+    rpm: Vec<f64>,
+    brake_force: f64,
+    brake_at: f64,
+    ramp_time: f64,
+    duration: f64,
+    window_from: f64,
+    sample_rate: f64,
+    dt: Option<f64>,
+    integrator: Option<String>,
+) -> PyResult<(PreparedSweep, SweepRequest)> {
+    if rpm.is_empty() {
+        return Err(PyValueError::new_err("--rpm: the list is empty"));
+    }
+    for &r in &rpm {
+        positive("--rpm", r)?;
+    }
+    let request = SweepRequest {
+        params: paths(params_file)?,
+        overrides: overrides(params)?,
+        controller,
+        dt: dt.map(|v| positive("--dt", v)).transpose()?,
+        integrator,
+        config: SweepConfig {
+            rpms: rpm,
+            brake_force: positive("--brake-force", brake_force)?,
+            brake_at: positive("--brake-at", brake_at)?,
+            ramp_time: positive("--ramp-time", ramp_time)?,
+            duration: positive("--duration", duration)?,
+            window_from: positive("--window-from", window_from)?,
+            sample_rate: positive("--sample-rate", sample_rate)?,
+            rule: StickSlipRule::default(),
+        },
+    };
+    Ok((request.prepare().map_err(run_err)?, request))
+}
+
+/// A whole `drill_sim sweep` laid out without running it: the CSV's `# ` comment lines and
+/// every case in row order as `(rpm, brake)`, brake one of none, sudden, ramp.
+#[pyfunction]
+#[pyo3(signature = (
+    params_file = None, /, *, rpm = TABLE_4_4_RPM.to_vec(), controller = SWEEP_CONTROLLER.to_string(),
+    brake_force = BRAKE_FORCE, brake_at = BRAKE_AT, ramp_time = RAMP_TIME, duration = DURATION,
+    window_from = WINDOW_FROM, sample_rate = SAMPLE_RATE, dt = None, integrator = None, params = None
+))]
+#[allow(clippy::too_many_arguments)]
+fn sweep_plan<'py>(
+    py: Python<'py>,
+    params_file: Option<&Bound<'py, PyAny>>,
+    rpm: Vec<f64>,
+    controller: String,
+    brake_force: f64,
+    brake_at: f64,
+    ramp_time: f64,
+    duration: f64,
+    window_from: f64,
+    sample_rate: f64,
+    dt: Option<f64>,
+    integrator: Option<String>,
+    params: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (sweep, request) = sweep_setup(
+        params_file,
+        params,
+        controller,
+        rpm,
+        brake_force,
+        brake_at,
+        ramp_time,
+        duration,
+        window_from,
+        sample_rate,
+        dt,
+        integrator,
+    )?;
+    let cases: Vec<(f64, &str)> = sweep
+        .config
+        .cases()
+        .into_iter()
+        .map(|(rpm, b)| (rpm, b.name()))
+        .collect();
+    let d = PyDict::new(py);
+    d.set_item(
+        "comments",
+        sweep
+            .comments(&described(&request.params), &request.controller)
+            .to_vec(),
+    )?;
+    d.set_item("cases", cases)?;
+    d.set_item("controller", &request.controller)?;
+    Ok(d)
+}
+
+/// One case of `drill_sim sweep` with the same flags: a dict keyed by SWEEP_COLUMNS, and `row`,
+/// the case's line of its CSV.
+#[pyfunction]
+#[pyo3(signature = (
+    params_file = None, /, *, rpm, brake, controller = SWEEP_CONTROLLER.to_string(),
+    brake_force = BRAKE_FORCE, brake_at = BRAKE_AT, ramp_time = RAMP_TIME, duration = DURATION,
+    window_from = WINDOW_FROM, sample_rate = SAMPLE_RATE, dt = None, integrator = None, params = None
+))]
+#[allow(clippy::too_many_arguments)]
+fn sweep_case<'py>(
+    py: Python<'py>,
+    params_file: Option<&Bound<'py, PyAny>>,
+    rpm: f64,
+    brake: &str,
+    controller: String,
+    brake_force: f64,
+    brake_at: f64,
+    ramp_time: f64,
+    duration: f64,
+    window_from: f64,
+    sample_rate: f64,
+    dt: Option<f64>,
+    integrator: Option<String>,
+    params: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let brake: BrakeMode =
+        brake
+            .parse()
+            .map_err(|e: drill_core::sim::sweep::UnknownBrakeMode| {
+                PyValueError::new_err(e.to_string())
+            })?;
+    let (sweep, _) = sweep_setup(
+        params_file,
+        params,
+        controller,
+        vec![rpm],
+        brake_force,
+        brake_at,
+        ramp_time,
+        duration,
+        window_from,
+        sample_rate,
+        dt,
+        integrator,
+    )?;
+    let case = py
+        .detach(|| sweep.run_case(rpm, brake))
+        .map_err(|e| run_err(e.worded()))?;
+    row_dict(
+        py,
+        &SWEEP_CSV_HEADER.split(',').collect::<Vec<_>>(),
+        drill_core::sim::sweep::csv_row(&case, &sweep.config),
+    )
+}
+
+/// `drill_sim tune` with the same flags, its simulations handed out in batches: see
+/// [`Tune::run`] and [`Tune::job`].
+#[pyclass(frozen, module = "drill_core")]
+struct Tune {
+    tune: PreparedTune,
+}
+
+/// Why a tune stopped: the evaluator raised, or a local simulation failed.
+enum TuneFail {
+    Py(PyErr),
+    Sim(drill_core::sim::SimError),
+}
+
+impl From<drill_core::sim::SimError> for TuneFail {
+    fn from(e: drill_core::sim::SimError) -> Self {
+        TuneFail::Sim(e)
+    }
+}
+
+fn controls_to_py<'py>(py: Python<'py>, c: &Controls) -> PyResult<Bound<'py, PyAny>> {
+    let s = &c.schedule;
+    let t = (
+        c.mode.name(),
+        s.variable.name(),
+        s.interpolation.name(),
+        s.breakpoints.clone(),
+        s.kp.clone(),
+        s.ki.clone(),
+        s.kd.clone(),
+        s.derivative_filter,
+    );
+    Ok(t.into_pyobject(py)?.into_any())
+}
+
+fn enum_of<T>(what: &str, name: &str, parse: fn(&str) -> Option<T>) -> PyResult<T> {
+    parse(name).ok_or_else(|| PyValueError::new_err(format!("{what} '{name}' is unknown")))
+}
+
+fn controls_from_py(obj: &Bound<'_, PyAny>) -> PyResult<Controls> {
+    type T = (
+        String,
+        String,
+        String,
+        Vec<f64>,
+        Vec<f64>,
+        Vec<f64>,
+        Vec<f64>,
+        f64,
+    );
+    let (mode, variable, interpolation, breakpoints, kp, ki, kd, derivative_filter): T =
+        obj.extract()?;
+    let mut schedule = drill_core::control::ScheduleParams::default();
+    schedule.variable = enum_of(
+        "schedule.variable",
+        &variable,
+        drill_core::control::ScheduleVariable::from_name,
+    )?;
+    schedule.interpolation = enum_of(
+        "schedule.interpolation",
+        &interpolation,
+        drill_core::control::Interpolation::from_name,
+    )?;
+    schedule.breakpoints = breakpoints;
+    schedule.kp = kp;
+    schedule.ki = ki;
+    schedule.kd = kd;
+    schedule.derivative_filter = derivative_filter;
+    Ok(Controls {
+        mode: enum_of(
+            "controller",
+            &mode,
+            drill_core::control::ControllerMode::from_name,
+        )?,
+        schedule,
+    })
+}
+
+fn case_to_py(c: &RigCase) -> (f64, f64, Option<f64>) {
+    let ramp = match c.profile {
+        BrakeProfile::Sudden => None,
+        BrakeProfile::Ramped(t) => Some(t),
+    };
+    (c.setpoint, c.brake_force, ramp)
+}
+
+fn case_from_py((setpoint, brake_force, ramp): (f64, f64, Option<f64>)) -> RigCase {
+    RigCase {
+        setpoint,
+        brake_force,
+        profile: ramp.map_or(BrakeProfile::Sudden, BrakeProfile::Ramped),
+    }
+}
+
+fn job_to_py<'py>(py: Python<'py>, job: &TuneJob) -> PyResult<Bound<'py, PyAny>> {
+    let t = match job {
+        TuneJob::Score(c) => ("score", controls_to_py(py, c)?)
+            .into_pyobject(py)?
+            .into_any(),
+        TuneJob::Check(c, start) => ("check", controls_to_py(py, c)?, start.name())
+            .into_pyobject(py)?
+            .into_any(),
+        TuneJob::Case(c, case) => ("case", controls_to_py(py, c)?, case_to_py(case))
+            .into_pyobject(py)?
+            .into_any(),
+    };
+    Ok(t)
+}
+
+fn job_from_py(obj: &Bound<'_, PyAny>) -> PyResult<TuneJob> {
+    let kind: String = obj.get_item(0)?.extract()?;
+    let controls = controls_from_py(&obj.get_item(1)?)?;
+    match kind.as_str() {
+        "score" => Ok(TuneJob::Score(controls)),
+        "check" => {
+            let start: String = obj.get_item(2)?.extract()?;
+            let start = match start.as_str() {
+                "loaded" => Start::Loaded,
+                "rest" => Start::Rest,
+                _ => {
+                    return Err(PyValueError::new_err(format!(
+                        "start '{start}': expected loaded or rest"
+                    )))
+                }
+            };
+            Ok(TuneJob::Check(controls, start))
+        }
+        "case" => Ok(TuneJob::Case(
+            controls,
+            case_from_py(obj.get_item(2)?.extract()?),
+        )),
+        _ => Err(PyValueError::new_err(format!(
+            "tune job '{kind}': expected score, check or case"
+        ))),
+    }
+}
+
+type ScoreTuple = (usize, usize, usize, f64, f64, f64, f64);
+type OutcomeTuple = ((f64, f64, Option<f64>), f64, f64, f64, Option<f64>);
+
+fn result_to_py<'py>(py: Python<'py>, r: &JobResult) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match r {
+        JobResult::Score(s) => {
+            let t: ScoreTuple = (
+                s.unsettled,
+                s.stick_slip,
+                s.stalls,
+                s.severity,
+                s.stall_time,
+                s.settle,
+                s.settle_mean,
+            );
+            ("score", t).into_pyobject(py)?.into_any()
+        }
+        JobResult::Line(l) => ("line", l.as_str()).into_pyobject(py)?.into_any(),
+        JobResult::Outcome(o) => {
+            let t: OutcomeTuple = (
+                case_to_py(&o.case),
+                o.severity_before,
+                o.amplitude_after,
+                o.dip,
+                o.recovery,
+            );
+            ("outcome", t).into_pyobject(py)?.into_any()
+        }
+    })
+}
+
+fn result_from_py(obj: &Bound<'_, PyAny>) -> PyResult<JobResult> {
+    let kind: String = obj.get_item(0)?.extract()?;
+    let v = obj.get_item(1)?;
+    match kind.as_str() {
+        "score" => {
+            let (unsettled, stick_slip, stalls, severity, stall_time, settle, settle_mean): ScoreTuple = v.extract()?;
+            Ok(JobResult::Score(Score {
+                unsettled,
+                stick_slip,
+                stalls,
+                severity,
+                stall_time,
+                settle,
+                settle_mean,
+            }))
+        }
+        "line" => Ok(JobResult::Line(v.extract()?)),
+        "outcome" => {
+            let (case, severity_before, amplitude_after, dip, recovery): OutcomeTuple =
+                v.extract()?;
+            Ok(JobResult::Outcome(RigOutcome {
+                case: case_from_py(case),
+                severity_before,
+                amplitude_after,
+                dip,
+                recovery,
+            }))
+        }
+        _ => Err(PyValueError::new_err(format!(
+            "tune result '{kind}': expected score, line or outcome"
+        ))),
+    }
+}
+
+#[pymethods]
+impl Tune {
+    /// Loads the parameters and checks the options as `drill_sim tune` does (ValueError names
+    /// the flag). Nothing is simulated yet.
+    #[new]
+    #[pyo3(signature = (
+        params_file = None, /, *, mu = None, setpoints = None, derivative_filter = None,
+        no_verify = false, check_only = false, refine = 6, passes = 2, brake_forces = None,
+        ramp_time = None, hold_out = None, brake_at = None, duration = None, kp = None, ki = None,
+        params = None
+    ))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        params_file: Option<&Bound<'_, PyAny>>,
+        mu: Option<Vec<f64>>,
+        setpoints: Option<Vec<f64>>,
+        derivative_filter: Option<f64>,
+        no_verify: bool,
+        check_only: bool,
+        refine: usize,
+        passes: u32,
+        brake_forces: Option<Vec<f64>>,
+        ramp_time: Option<f64>,
+        hold_out: Option<Vec<String>>,
+        brake_at: Option<f64>,
+        duration: Option<f64>,
+        kp: Option<Vec<f64>>,
+        ki: Option<Vec<f64>>,
+        params: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        if no_verify && check_only {
+            return Err(PyValueError::new_err(
+                "--no-verify and --check-only exclude each other",
+            ));
+        }
+        let d = RigOptions::default();
+        let request = TuneRequest {
+            params: paths(params_file)?,
+            overrides: overrides(params)?,
+            mu,
+            setpoints,
+            derivative_filter,
+            no_verify,
+            check_only,
+            refinement: Refinement {
+                candidates: refine,
+                passes,
+            },
+            rig: RigOptions {
+                brake_forces: brake_forces.unwrap_or(d.brake_forces),
+                ramp_time: ramp_time.unwrap_or(d.ramp_time),
+                hold_out,
+                brake_at: brake_at.unwrap_or(d.brake_at),
+                duration: duration.unwrap_or(d.duration),
+                kp: kp.unwrap_or(d.kp),
+                ki: ki.unwrap_or(d.ki),
+            },
+        };
+        Ok(Self {
+            tune: request.prepare().map_err(run_err)?,
+        })
+    }
+
+    /// The whole tune in this thread: `out(text)` gets every line `drill_sim tune` prints, as
+    /// it comes; `evaluate(jobs)` gets each step's independent jobs and returns their results
+    /// in the same order, each as [`Tune::job`] gives it, from wherever it ran them. The
+    /// decisions between the steps are made here, so the same results give the same schedule.
+    fn run(&self, evaluate: &Bound<'_, PyAny>, out: &Bound<'_, PyAny>) -> PyResult<()> {
+        let py = evaluate.py();
+        let mut eval = |jobs: Vec<TuneJob>| -> Result<Vec<JobResult>, TuneFail> {
+            let batch: Vec<Bound<'_, PyAny>> = jobs
+                .iter()
+                .map(|j| job_to_py(py, j))
+                .collect::<PyResult<_>>()
+                .map_err(TuneFail::Py)?;
+            let results = evaluate.call1((batch,)).map_err(TuneFail::Py)?;
+            let results: Vec<Bound<'_, PyAny>> = results.extract().map_err(TuneFail::Py)?;
+            if results.len() != jobs.len() {
+                return Err(TuneFail::Py(PyValueError::new_err(format!(
+                    "evaluate: {} results for {} jobs",
+                    results.len(),
+                    jobs.len()
+                ))));
+            }
+            results
+                .iter()
+                .map(|r| result_from_py(r).map_err(TuneFail::Py))
+                .collect()
+        };
+        let mut failed = None;
+        let mut print = |text: &str| {
+            if failed.is_none() {
+                if let Err(e) = out.call1((text,)) {
+                    failed = Some(e);
+                }
+            }
+        };
+        let done = self.tune.run(&mut eval, &mut print);
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        done.map_err(|e| match e {
+            TuneFail::Py(e) => e,
+            TuneFail::Sim(e) => SimulationError::new_err(e.to_string()),
+        })
+    }
+
+    /// The setpoints of the design and check conditions [rad/s].
+    #[getter]
+    fn setpoints(&self) -> Vec<f64> {
+        match &self.tune {
+            PreparedTune::Dc(t) => t.grid.setpoints.clone(),
+            PreparedTune::Rig(t) => t.grid.setpoints.clone(),
+        }
+    }
+
+    /// Runs one job of [`Tune::run`] on one thread (the GIL released) and returns its result.
+    fn job<'py>(&self, py: Python<'py>, job: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let job = job_from_py(job)?;
+        let tune = &self.tune;
+        let r = py
+            .detach(|| tune.run_job_alone(&job))
+            .map_err(|e| SimulationError::new_err(e.to_string()))?;
+        result_to_py(py, &r)
+    }
 }
 
 #[pymodule]
@@ -1031,9 +1532,16 @@ fn drill_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(map_cell, m)?)?;
     m.add_function(wrap_pyfunction!(map_settle, m)?)?;
     m.add_function(wrap_pyfunction!(map_plan, m)?)?;
+    m.add_class::<Tune>()?;
+    m.add_function(wrap_pyfunction!(sweep_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_case, m)?)?;
     m.add("ParamsFileError", m.py().get_type::<ParamsFileError>())?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add("COLUMNS", CSV_HEADER.to_vec())?;
     m.add("MAP_COLUMNS", MAP_CSV_HEADER.to_vec())?;
+    m.add(
+        "SWEEP_COLUMNS",
+        SWEEP_CSV_HEADER.split(',').collect::<Vec<_>>(),
+    )?;
     Ok(())
 }
