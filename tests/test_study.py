@@ -1,6 +1,7 @@
-"""`python -m drill_experiments.study map`: drill_sim map's cells on a Dask LocalCluster. The CSV
-must be drill_sim map's, byte for byte, for any number of workers, with a worker lost mid-map,
-and a cell that keeps failing must be reported with its inputs, not dropped."""
+"""`python -m drill_experiments.study map|sweep|tune`: drill_sim's simulations on a Dask
+LocalCluster. The map's and the sweep's CSV must be drill_sim's, byte for byte, and the tune's
+printed lines drill_sim tune's, for any number of workers (and for the map with a worker lost
+mid-map); a task that keeps failing must be reported with its inputs, and nothing written."""
 
 from __future__ import annotations
 
@@ -20,10 +21,10 @@ LAB = str(ROOT / "params" / "lab_rig.yaml")
 FIELD_GRID = ["--params", FIELD, "--controller", "stiff_pi", "--setpoints", "4:12:3", "--mu", "0.2,0.4"]
 
 
-def study(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
+def study(*args: str, env: dict | None = None, cmd: str = "map") -> subprocess.CompletedProcess:
     import os
 
-    return subprocess.run([sys.executable, "-m", "drill_experiments.study", "map", "--no-progress", *args],
+    return subprocess.run([sys.executable, "-m", "drill_experiments.study", cmd, "--no-progress", *args],
                           capture_output=True, text=True, cwd=ROOT, env={**os.environ, **(env or {})},
                           timeout=300)
 
@@ -80,3 +81,75 @@ def test_bad_input_is_the_parameters_error_before_any_cluster_starts(tmp_path):
     assert "study: error: --param: unknown parameter 'bit.radiu'" in r.stderr
     r = study("--params", FIELD, "--setpoints", "6", "--mu=-0.1", "--out", str(tmp_path))
     assert r.returncode == 2 and "study: error: --mu: '-0.1' must be a finite number, not negative" in r.stderr
+
+
+# Two speeds of the rig, each with no brake, a sudden and a ramped one: 6 runs of 25 s.
+SWEEP = ["--params", LAB, "--rpm", "100,200", "--duration", "25", "--window-from", "15", "--brake-at", "12",
+         "--ramp-time", "3"]
+
+
+def cli_sweep(out: Path, *args: str) -> Path:
+    r = subprocess.run(["drill_sim", "sweep", *args, "--out", str(out)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    (csv,) = out.glob("*.csv")
+    return csv
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_the_sweep_is_drill_sims_for_any_number_of_workers(tmp_path, workers):
+    cli = cli_sweep(tmp_path / "cli", *SWEEP)
+    assert cli.name == "sweep_lab_rig_open_loop.csv"
+    r = study(*SWEEP, "--workers", workers, "--out", str(tmp_path / "dask"), cmd="sweep")
+    assert r.returncode == 0, r.stderr
+    assert "6 cases in" in r.stdout and f"LocalCluster of {workers} worker" in r.stdout
+    assert (tmp_path / "dask" / cli.name).read_bytes() == cli.read_bytes()
+
+
+def test_a_sweep_case_that_keeps_failing_is_reported_with_its_inputs_and_nothing_is_written(tmp_path):
+    r = study(*SWEEP, "--retries", "1", "--out", str(tmp_path / "dask"), cmd="sweep",
+              env={"DRILL_STUDY_FAIL_SETPOINT": "200"})
+    assert r.returncode == 1
+    failed = [line for line in r.stderr.splitlines() if line.startswith("study: case ")]
+    assert sorted(failed) == sorted(
+        f"study: case rpm 200.0, brake {b} failed after 1 retries: "
+        "RuntimeError('DRILL_STUDY_FAIL_SETPOINT=200.0: this case fails on purpose')" for b in ("none", "sudden", "ramp"))
+    assert "3 of 6 cases failed; no sweep written" in r.stderr
+    assert not (tmp_path / "dask").exists()
+
+
+def cli_tune(*args: str) -> str:
+    r = subprocess.run(["drill_sim", "tune", *args], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return r.stdout
+
+
+# The field string's design refined by simulation on one friction and two setpoints.
+DC_TUNE = ["--mu", "0.3", "--setpoints", "5,9", "--refine", "1", "--passes", "1"]
+# The rig as built (a speed-loop drive): its search at two speeds, one brake force, two candidates.
+RIG_TUNE = ["--params", LAB, "--params", str(ROOT / "params" / "lab_rig_as_built.yaml"), "--setpoints", "10.472,15.708",
+            "--brake-forces", "0.5", "--kp", "1,2", "--ki", "0"]
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+@pytest.mark.parametrize("args", [DC_TUNE, RIG_TUNE], ids=["dc", "rig"])
+def test_the_tune_prints_drill_sims_lines_for_any_number_of_workers(args, workers):
+    cli = cli_tune(*args)
+    r = study(*args, "--workers", workers, cmd="tune")
+    assert r.returncode == 0, r.stderr
+    assert f"LocalCluster of {workers} worker" in r.stderr
+    assert r.stdout == cli
+    assert "params file lines" in cli
+
+
+def test_a_tune_job_that_keeps_failing_is_reported_with_its_inputs_and_nothing_is_printed():
+    r = study(*RIG_TUNE, "--retries", "0", cmd="tune", env={"DRILL_STUDY_FAIL_SETPOINT": "15.708"})
+    assert r.returncode == 1
+    assert r.stdout == ""
+    failed = [line for line in r.stderr.splitlines() if line.startswith("study: tune job case")]
+    # The first step to reach 15.708 rad/s is its search: both candidates and the open loop, each on
+    # the sudden and the ramped brake.
+    assert len(failed) == 6
+    for brake in ("sudden", "ramped over 5.0 s"):
+        mine = [f for f in failed if f", case 15.708 rad/s, brake 0.5 N {brake} failed after 0 retries: " in f]
+        assert len(mine) == 3 and all("DRILL_STUDY_FAIL_SETPOINT=15.708: this job fails on purpose" in f for f in mine)
+    assert "6 of 6 jobs of a step failed; no tune result written" in r.stderr

@@ -1,18 +1,35 @@
-"""Studies spread over a Dask cluster: `python -m drill_experiments.study map ...` computes the
-cells of `drill_sim map` on Dask workers and writes the very CSV `drill_sim map --no-png` writes.
+"""Studies spread over a Dask cluster: `python -m drill_experiments.study map|sweep|tune ...`
+computes the simulations of `drill_sim map`, `drill_sim sweep` or `drill_sim tune` on Dask
+workers and writes what drill_sim writes for the same arguments.
 
-A LocalCluster of --workers processes by default (one thread each: a cell is one core's work),
-or the scheduler at --scheduler for a real cluster. Each setpoint's unloaded start-up settles
-once, as in drill_sim map, and its cells depend on it. A cell that raises is retried
-(--retries), and a cell whose worker dies is rescheduled by Dask on another worker; a cell that
-still fails is reported with its inputs and the map is not written (exit status 1), so no
-cell is ever dropped silently. Every cell is the core's own evaluation (drill_core.map_cell),
-so the rows do not depend on how many workers computed them.
+A LocalCluster of --workers processes by default (one thread each: a task is one core's work),
+or the scheduler at --scheduler for a real cluster. A task that raises is retried (--retries),
+and a task whose worker dies is rescheduled by Dask on another worker; a task that still fails
+is reported with its inputs and nothing is written (exit status 1), so no result is ever
+dropped silently. Every task is the core's own evaluation, so the output does not depend on
+how many workers computed it.
+
+map: one task per cell; each setpoint's unloaded start-up settles once, as in drill_sim map,
+and its cells depend on it. The CSV is `drill_sim map --no-png`'s.
+
+sweep: one task per run (speed x brake mode); the CSV is `drill_sim sweep`'s.
+
+tune: the core runs the tune's steps in this process (drill_core.Tune) and hands each step's
+independent simulations to Dask as one batch: the linear design's score, then per breakpoint
+and pass every candidate's score over the grid (one task each, both starts), then the check,
+one task per start (the stiff PI and the schedule over that start's grid); on a speed-loop rig,
+per speed every run of every candidate and of the open loop, then every case of the check, one
+run a task. The decisions between batches (which candidate a breakpoint keeps, which speed's
+gains win) depend on the batch before, so the batches run one after another; within one, a
+candidate's score is a single task because it sums its cells in order. The lines printed are
+`drill_sim tune`'s, byte for byte, on standard output once the tune is done (so a tune that
+fails prints none); the study's own timing goes to standard error.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import sys
 import time
@@ -20,9 +37,9 @@ from pathlib import Path
 
 import drill_core
 
-# For tests: the first cell to start on a worker ends that worker's process (once per marker
-# file), as a machine lost mid-map would; and every cell at one setpoint raises, as a cell
-# that fails on every try would.
+# For tests: the first task to start on a worker ends that worker's process (once per marker
+# file), as a machine lost mid-study would; and every task at one setpoint (rad/s; a sweep's
+# speed in rpm) raises, as a task that fails on every try would.
 CRASH_ONCE = "DRILL_STUDY_CRASH_ONCE"
 FAIL_AT = "DRILL_STUDY_FAIL_SETPOINT"
 
@@ -41,6 +58,11 @@ def grid(text: str) -> list[float]:
     return [a] if n == 1 else [b if i == n - 1 else a + (b - a) * i / (n - 1) for i in range(n)]
 
 
+def comma_list(text: str) -> list[float]:
+    """A comma list of numbers, as drill_sim tune's list flags take them."""
+    return [float(v) for v in text.split(",")]
+
+
 def overrides(pairs: list[str]) -> dict[str, str]:
     out = {}
     for kv in pairs:
@@ -49,6 +71,83 @@ def overrides(pairs: list[str]) -> dict[str, str]:
             raise SystemExit(f"study: -p '{kv}': expected NAME=VALUE")
         out[name.strip()] = value
     return out
+
+
+def _faults(setpoints, what: str) -> None:
+    """The test hooks above, at the start of a task that simulates `setpoints`."""
+    marker = os.environ.get(CRASH_ONCE)
+    if marker:
+        try:
+            fd = os.open(marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            pass
+        else:
+            os.close(fd)
+            os._exit(17)
+    fail = os.environ.get(FAIL_AT)
+    if fail and float(fail) in setpoints:
+        raise RuntimeError(f"{FAIL_AT}={float(fail)}: this {what} fails on purpose")
+
+
+@contextlib.contextmanager
+def _cluster(a: argparse.Namespace):
+    """A client of --scheduler or of a LocalCluster bound to loopback; yields it, where it
+    runs and how long it took to come up, and closes what it started."""
+    from dask.distributed import Client, LocalCluster
+
+    started = time.perf_counter()
+    cluster = None
+    if a.scheduler:
+        client = Client(a.scheduler)
+        where = f"the scheduler at {a.scheduler}"
+    else:
+        cluster = LocalCluster(n_workers=a.workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=40)
+        client = Client(cluster)
+        where = f"a LocalCluster of {a.workers} worker(s)"
+    try:
+        yield client, where, time.perf_counter() - started
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _collect(futures: list, inputs: list, bar) -> tuple[list, list]:
+    """Every future's result in the order of `inputs`, and the (input, exception) of each that
+    failed, as they finish."""
+    from dask.distributed import as_completed
+
+    index = {f.key: k for k, f in enumerate(futures)}
+    results = [None] * len(futures)
+    failed = []
+    for f in as_completed(futures):
+        k = index[f.key]
+        if f.status == "finished":
+            results[k] = f.result()
+        else:
+            failed.append((inputs[k], f.exception()))
+        bar.update()
+    return results, failed
+
+
+def _bar(a: argparse.Namespace, total: int, unit: str):
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit=unit, disable=a.no_progress, file=sys.stderr)
+
+
+def _stem(a: argparse.Namespace) -> str:
+    return "+".join(Path(p).stem for p in a.params) or "defaults"
+
+
+def _report(failed: list, describe, retries: int) -> None:
+    for inputs, err in failed:
+        print(f"study: {describe(inputs)} failed after {retries} retries: {err!r}", file=sys.stderr)
+
+
+def _workers(client) -> int:
+    return len(client.scheduler_info()["workers"])
 
 
 def _settle(common: dict, setpoint: float) -> tuple[bool, float]:
@@ -60,27 +159,14 @@ def _settle(common: dict, setpoint: float) -> tuple[bool, float]:
 
 
 def _cell(common: dict, cell: tuple, settle: tuple[bool, float]) -> str:
-    marker = os.environ.get(CRASH_ONCE)
-    if marker:
-        try:
-            fd = os.open(marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-        except FileExistsError:
-            pass
-        else:
-            os.close(fd)
-            os._exit(17)
     _, sp, mu, wob, brake = cell
-    if os.environ.get(FAIL_AT) and float(os.environ[FAIL_AT]) == sp:
-        raise RuntimeError(f"{FAIL_AT}={sp}: this cell fails on purpose")
+    _faults([sp], "cell")
     c = dict(common)
     params_file = c.pop("params_file")
     return drill_core.map_cell(params_file, setpoint=sp, mu=mu, wob=wob, brake_force=brake, settle=settle, **c)["row"]
 
 
 def map_cmd(a: argparse.Namespace) -> int:
-    from dask.distributed import Client, LocalCluster, as_completed
-    from tqdm import tqdm
-
     common = dict(params_file=[str(p) for p in a.params], controller=a.controller, start=a.start,
                   transient=a.transient, window=a.window, settle_horizon=a.settle_horizon,
                   wob_regulation=a.wob_regulation, observer=a.observer, params=overrides(a.param) or None)
@@ -92,62 +178,149 @@ def map_cmd(a: argparse.Namespace) -> int:
         print(f"study: error: {e}", file=sys.stderr)
         return 2
     cells = plan["cells"]
-    started = time.perf_counter()
-    if a.scheduler:
-        client = Client(a.scheduler)
-        where = f"the scheduler at {a.scheduler}"
-    else:
-        cluster = LocalCluster(n_workers=a.workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=40)
-        client = Client(cluster)
-        where = f"a LocalCluster of {a.workers} worker(s)"
-    up = time.perf_counter() - started
-    try:
+    with _cluster(a) as (client, where, up):
         t0 = time.perf_counter()
         settles = {i: client.submit(_settle, common, sp, retries=a.retries, pure=False)
                    for i, sp in enumerate(a.setpoints)}
         futures = [client.submit(_cell, common, c, settles[c[0]], retries=a.retries, pure=False) for c in cells]
-        index = {f.key: k for k, f in enumerate(futures)}
-        rows: list[str | None] = [None] * len(cells)
-        failed = []
-        bar = tqdm(total=len(cells), unit="cell", disable=a.no_progress, file=sys.stderr)
-        for f in as_completed(futures):
-            k = index[f.key]
-            if f.status == "finished":
-                rows[k] = f.result()
-            else:
-                failed.append((cells[k], f.exception()))
-            bar.update()
-        bar.close()
+        with _bar(a, len(cells), "cell") as bar:
+            rows, failed = _collect(futures, cells, bar)
         wall = time.perf_counter() - t0
-        workers = len(client.scheduler_info()["workers"])
-    finally:
-        client.close()
-        if not a.scheduler:
-            cluster.close()
+        workers = _workers(client)
     if failed:
-        for (_, sp, mu, wob, brake), err in failed:
-            print(f"study: cell setpoint {sp} rad/s, mu {mu}, wob {wob} N, brake {brake} N failed after "
-                  f"{a.retries} retries: {err!r}", file=sys.stderr)
+        _report(failed, lambda c: f"cell setpoint {c[1]} rad/s, mu {c[2]}, wob {c[3]} N, brake {c[4]} N", a.retries)
         print(f"study: {len(failed)} of {len(cells)} cells failed; no map written", file=sys.stderr)
         return 1
-    stem = "+".join(Path(p).stem for p in a.params) or "defaults"
-    name = f"map_{stem}_{plan['controller']}{'_rest' if a.start == 'rest' else ''}.csv"
-    a.out.mkdir(parents=True, exist_ok=True)
-    text = "".join(f"# {c}\n" for c in plan["comments"]) + ",".join(drill_core.MAP_COLUMNS) + "\n"
-    text += "".join(r + "\n" for r in rows)
-    (a.out / name).write_text(text)
+    name = f"map_{_stem(a)}_{plan['controller']}{'_rest' if a.start == 'rest' else ''}.csv"
+    _write(a.out / name, plan["comments"], drill_core.MAP_COLUMNS, rows)
     print(f"study map {name}: {len(cells)} cells in {wall:.2f} s on {where} ({workers} at the end), "
           f"{len(cells) / wall:.1f} cells/s; cluster up in {up:.2f} s")
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m drill_experiments.study", description=__doc__.split("\n")[0])
-    sub = ap.add_subparsers(dest="cmd", required=True)
-    m = sub.add_parser("map", help="drill_sim map's cells on Dask workers; the same CSV")
-    m.add_argument("--params", type=Path, action="append", default=[], help="params file (repeatable)")
-    m.add_argument("-p", "--param", action="append", default=[], metavar="NAME=VALUE")
+def _write(path: Path, comments: list[str], columns: list[str], rows: list[str]) -> None:
+    """The CSV as drill_sim writes it: `# ` comments, the header, the rows."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = "".join(f"# {c}\n" for c in comments) + ",".join(columns) + "\n"
+    path.write_text(text + "".join(r + "\n" for r in rows))
+
+
+def _sweep_case(files: list[str], opts: dict, case: tuple[float, str]) -> str:
+    rpm, brake = case
+    _faults([rpm], "case")
+    return drill_core.sweep_case(files, rpm=rpm, brake=brake, **opts)["row"]
+
+
+def sweep_cmd(a: argparse.Namespace) -> int:
+    files = [str(p) for p in a.params]
+    given = dict(controller=a.controller, brake_force=a.brake_force, brake_at=a.brake_at, ramp_time=a.ramp_time,
+                 duration=a.duration, window_from=a.window_from, sample_rate=a.sample_rate, dt=a.dt,
+                 integrator=a.integrator, params=overrides(a.param) or None)
+    opts = {k: v for k, v in given.items() if v is not None}
+    try:
+        plan = drill_core.sweep_plan(files, **opts, **({"rpm": a.rpm} if a.rpm else {}))
+    except ValueError as e:
+        print(f"study: error: {e}", file=sys.stderr)
+        return 2
+    cases = plan["cases"]
+    with _cluster(a) as (client, where, up):
+        t0 = time.perf_counter()
+        futures = [client.submit(_sweep_case, files, opts, c, retries=a.retries, pure=False) for c in cases]
+        with _bar(a, len(cases), "case") as bar:
+            rows, failed = _collect(futures, cases, bar)
+        wall = time.perf_counter() - t0
+        workers = _workers(client)
+    if failed:
+        _report(failed, lambda c: f"case rpm {c[0]}, brake {c[1]}", a.retries)
+        print(f"study: {len(failed)} of {len(cases)} cases failed; no sweep written", file=sys.stderr)
+        return 1
+    name = f"sweep_{_stem(a)}_{plan['controller']}.csv"
+    _write(a.out / name, plan["comments"], drill_core.SWEEP_COLUMNS, rows)
+    print(f"study sweep {name}: {len(cases)} cases in {wall:.2f} s on {where} ({workers} at the end), "
+          f"{len(cases) / wall:.1f} cases/s; cluster up in {up:.2f} s")
+    return 0
+
+
+def _tune_job(files: list[str], opts: dict, setpoints: list[float], job: tuple) -> tuple:
+    _faults([job[2][0]] if job[0] == "case" else setpoints, "job")
+    return drill_core.Tune(files, **opts).job(job)
+
+
+def _describe_job(job: tuple) -> str:
+    kind, (mode, _, _, breakpoints, kp, ki, kd, _), *rest = job
+    what = f"tune job {kind}, controller {mode}, schedule breakpoints {breakpoints} kp {kp} ki {ki} kd {kd}"
+    if kind == "check":
+        return f"{what}, start {rest[0]}"
+    if kind == "case":
+        w, force, ramp = rest[0]
+        return f"{what}, case {w} rad/s, brake {force} N {'sudden' if ramp is None else f'ramped over {ramp} s'}"
+    return what
+
+
+class _StepFailed(Exception):
+    def __init__(self, failed: list, jobs: int):
+        super().__init__(f"{len(failed)} of {jobs} jobs failed")
+        self.failed, self.jobs = failed, jobs
+
+
+def tune_cmd(a: argparse.Namespace) -> int:
+    files = [str(p) for p in a.params]
+    given = dict(mu=a.mu, setpoints=a.setpoints, derivative_filter=a.derivative_filter, no_verify=a.no_verify,
+                 check_only=a.check_only, refine=a.refine, passes=a.passes, brake_forces=a.brake_forces,
+                 ramp_time=a.ramp_time, hold_out=a.hold_out, brake_at=a.brake_at, duration=a.duration,
+                 kp=a.kp, ki=a.ki, params=overrides(a.param) or None)
+    opts = {k: v for k, v in given.items() if v is not None}
+    try:
+        tune = drill_core.Tune(files, **opts)
+    except ValueError as e:
+        print(f"study: error: {e}", file=sys.stderr)
+        return 2
+    lines: list[str] = []
+    with _cluster(a) as (client, where, up), _bar(a, 0, "job") as bar:
+        t0 = time.perf_counter()
+        jobs = 0
+
+        def evaluate(batch: list[tuple]) -> list[tuple]:
+            nonlocal jobs
+            jobs += len(batch)
+            bar.total += len(batch)
+            bar.refresh()
+            futures = [client.submit(_tune_job, files, opts, tune.setpoints, j, retries=a.retries, pure=False)
+                       for j in batch]
+            results, failed = _collect(futures, batch, bar)
+            if failed:
+                raise _StepFailed(failed, len(batch))
+            return results
+
+        try:
+            tune.run(evaluate, lines.append)
+        except _StepFailed as e:
+            _report(e.failed, _describe_job, a.retries)
+            print(f"study: {len(e.failed)} of {e.jobs} jobs of a step failed; no tune result written",
+                  file=sys.stderr)
+            return 1
+        wall = time.perf_counter() - t0
+        workers = _workers(client)
+    sys.stdout.write("".join(line + "\n" for line in lines))
+    print(f"study tune: {jobs} jobs in {wall:.2f} s on {where} ({workers} at the end); cluster up in {up:.2f} s",
+          file=sys.stderr)
+    return 0
+
+
+def _cluster_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes (default 2)")
+    p.add_argument("--scheduler", help="address of a running Dask scheduler instead of a LocalCluster")
+    p.add_argument("--retries", type=int, default=2, help="retries of a task that raises (default 2)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _model_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--params", type=Path, action="append", default=[], help="params file (repeatable)")
+    p.add_argument("-p", "--param", action="append", default=[], metavar="NAME=VALUE")
+
+
+def _map_parser(m: argparse.ArgumentParser) -> None:
+    _model_args(m)
     m.add_argument("--controller")
     m.add_argument("--wob-regulation", choices=["auto", "on", "off"])
     m.add_argument("--observer", action="store_true")
@@ -160,12 +333,50 @@ def main(argv: list[str] | None = None) -> int:
     m.add_argument("--window", type=float, default=40.0)
     m.add_argument("--settle-horizon", type=float, default=60.0)
     m.add_argument("--out", type=Path, default=Path("bags/maps"))
-    m.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes (default 2)")
-    m.add_argument("--scheduler", help="address of a running Dask scheduler instead of a LocalCluster")
-    m.add_argument("--retries", type=int, default=2, help="retries of a cell that raises (default 2)")
-    m.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _cluster_args(m)
+
+
+def _sweep_parser(s: argparse.ArgumentParser) -> None:
+    """drill_sim sweep's flags (see `drill_sim sweep --help`); unset ones keep the core's defaults."""
+    _model_args(s)
+    s.add_argument("--controller")
+    s.add_argument("--rpm", type=grid)
+    for flag in ("--brake-force", "--brake-at", "--ramp-time", "--duration", "--window-from", "--sample-rate", "--dt"):
+        s.add_argument(flag, type=float)
+    s.add_argument("--integrator", choices=["rk4", "dopri5", "rodas3", "rodas4"])
+    s.add_argument("--out", type=Path, default=Path("bags/sweep"))
+    _cluster_args(s)
+
+
+def _tune_parser(t: argparse.ArgumentParser) -> None:
+    """drill_sim tune's flags (see `drill_sim tune --help`); None leaves the default to the core."""
+    _model_args(t)
+    t.add_argument("--mu", type=comma_list)
+    t.add_argument("--setpoints", type=comma_list)
+    t.add_argument("--brake-forces", type=comma_list)
+    t.add_argument("--ramp-time", type=float)
+    t.add_argument("--hold-out", type=lambda s: s.split(","))
+    t.add_argument("--brake-at", type=float)
+    t.add_argument("--duration", type=float)
+    t.add_argument("--kp", type=comma_list)
+    t.add_argument("--ki", type=comma_list)
+    t.add_argument("--derivative-filter", type=float)
+    how = t.add_mutually_exclusive_group()
+    how.add_argument("--no-verify", action="store_true")
+    how.add_argument("--check-only", action="store_true")
+    t.add_argument("--refine", type=int)
+    t.add_argument("--passes", type=int)
+    _cluster_args(t)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m drill_experiments.study", description=__doc__.split("\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    _map_parser(sub.add_parser("map", help="drill_sim map's cells on Dask workers; the same CSV"))
+    _sweep_parser(sub.add_parser("sweep", help="drill_sim sweep's runs on Dask workers; the same CSV"))
+    _tune_parser(sub.add_parser("tune", help="drill_sim tune's simulations on Dask workers; the same lines"))
     a = ap.parse_args(argv)
-    return map_cmd(a)
+    return {"map": map_cmd, "sweep": sweep_cmd, "tune": tune_cmd}[a.cmd](a)
 
 
 if __name__ == "__main__":
