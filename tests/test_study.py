@@ -153,3 +153,13 @@ def test_a_tune_job_that_keeps_failing_is_reported_with_its_inputs_and_nothing_i
         mine = [f for f in failed if f", case 15.708 rad/s, brake 0.5 N {brake} failed after 0 retries: " in f]
         assert len(mine) == 3 and all("DRILL_STUDY_FAIL_SETPOINT=15.708: this job fails on purpose" in f for f in mine)
     assert "6 of 6 jobs of a step failed; no tune result written" in r.stderr
+
+
+def test_bad_sweep_and_tune_input_is_drill_sims_refusal_before_any_cluster_starts(tmp_path):
+    r = study("--params", LAB, "--brake-force", "1000", "--out", str(tmp_path), cmd="sweep")
+    assert r.returncode == 2 and "study: error: --brake-force 1000 N exceeds brake.max_force" in r.stderr
+    r = study(*RIG_TUNE, "--mu", "0.3", cmd="tune")
+    assert r.returncode == 2
+    assert "study: error: --mu, --check-only and --no-verify are for DC-drive plants" in r.stderr
+    r = study("--setpoints", "5,-9", cmd="tune")
+    assert r.returncode == 2 and "study: error: --setpoints: give positive numbers" in r.stderr
