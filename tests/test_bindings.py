@@ -285,3 +285,24 @@ def test_the_notebook_example_runs_and_its_map_is_drill_sims(tmp_path):
     assert m.returncode == 0, m.stderr
     rows = [line for line in (cli / "map_field_stiff_pi.csv").read_text().splitlines() if not line.startswith("#")]
     assert (tmp_path / "map_field_stiff_pi.csv").read_text().splitlines() == rows
+
+
+def test_a_tune_hands_out_its_jobs_and_refuses_results_or_jobs_of_another_kind():
+    tune = drill_core.Tune(mu=[0.3], setpoints=[5.0, 9.0], refine=1, passes=1)
+    batches = []
+
+    def evaluate(jobs):
+        batches.append(jobs)
+        return [("line", "not a score")] * len(jobs)
+
+    lines = []
+    with pytest.raises(ValueError, match="evaluate: a score job's result is Line"):
+        tune.run(evaluate, lines.append)
+    # The linear design is printed, then its score is the first batch: one job.
+    assert lines[0].startswith("linear design: 2 conditions")
+    ((job,),) = batches
+    assert job[0] == "score" and job[1][0] == "gain_scheduled"
+    rig = drill_core.Tune([LAB, str(ROOT / "params" / "lab_rig_as_built.yaml")], setpoints=[10.472],
+                          brake_forces=[0.5], kp=[1.0], ki=[0.0])
+    with pytest.raises(ValueError, match="score is not a job of this tune"):
+        rig.job(job)

@@ -1476,9 +1476,19 @@ impl Tune {
                     jobs.len()
                 ))));
             }
-            results
-                .iter()
-                .map(|r| result_from_py(r).map_err(TuneFail::Py))
+            jobs.iter()
+                .zip(&results)
+                .map(|(job, r)| {
+                    let r = result_from_py(r).map_err(TuneFail::Py)?;
+                    if job.fits(&r) {
+                        Ok(r)
+                    } else {
+                        Err(TuneFail::Py(PyValueError::new_err(format!(
+                            "evaluate: a {} job's result is {r:?}",
+                            job.kind()
+                        ))))
+                    }
+                })
                 .collect()
         };
         let mut failed = None;
@@ -1514,7 +1524,12 @@ impl Tune {
         let tune = &self.tune;
         let r = py
             .detach(|| tune.run_job_alone(&job))
-            .map_err(|e| SimulationError::new_err(e.to_string()))?;
+            .map_err(|e| match e {
+                // The only refusal a tune's job meets before it simulates: a job of the other
+                // drive's tune.
+                drill_core::sim::SimError::Unsupported(m) => PyValueError::new_err(m),
+                e => SimulationError::new_err(e.to_string()),
+            })?;
         result_to_py(py, &r)
     }
 }

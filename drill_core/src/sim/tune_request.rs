@@ -269,6 +269,27 @@ pub enum TuneJob {
     Case(Controls, RigCase),
 }
 
+impl TuneJob {
+    /// `score`, `check` or `case`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            TuneJob::Score(_) => "score",
+            TuneJob::Check(..) => "check",
+            TuneJob::Case(..) => "case",
+        }
+    }
+
+    /// Whether `r` is of the kind this job gives.
+    pub fn fits(&self, r: &JobResult) -> bool {
+        matches!(
+            (self, r),
+            (TuneJob::Score(_), JobResult::Score(_))
+                | (TuneJob::Check(..), JobResult::Line(_))
+                | (TuneJob::Case(..), JobResult::Outcome(_))
+        )
+    }
+}
+
 /// A job's result, of the job's own kind.
 #[derive(Debug, Clone, PartialEq)]
 pub enum JobResult {
@@ -296,7 +317,10 @@ impl PreparedTune {
                 &t.grid,
                 *case,
             )?)),
-            (_, job) => panic!("{job:?} is not a job of this tune"),
+            (_, job) => Err(SimError::Unsupported(format!(
+                "{} is not a job of this tune",
+                job.kind()
+            ))),
         }
     }
 
@@ -320,7 +344,7 @@ impl PreparedTune {
 
     /// The whole tune: every line `drill_sim tune` prints, to `out` as it comes, with the
     /// simulations of each step handed to `eval` as one batch, whose results come back in the
-    /// batch's order.
+    /// batch's order, each [`TuneJob::fits`] its job (an evaluator that breaks this panics).
     pub fn run<E: From<SimError>>(
         &self,
         eval: &mut dyn FnMut(Vec<TuneJob>) -> Result<Vec<JobResult>, E>,
