@@ -125,9 +125,10 @@ def cli_tune(*args: str) -> str:
 
 # The field string's design refined by simulation on one friction and two setpoints.
 DC_TUNE = ["--mu", "0.3", "--setpoints", "5,9", "--refine", "1", "--passes", "1"]
-# The rig as built (a speed-loop drive): its search at two speeds, one brake force, two candidates.
+# The rig as built (a speed-loop drive): its search at two speeds, one brake force, two candidates,
+# 30 s runs.
 RIG_TUNE = ["--params", LAB, "--params", str(ROOT / "params" / "lab_rig_as_built.yaml"), "--setpoints", "10.472,15.708",
-            "--brake-forces", "0.5", "--kp", "1,2", "--ki", "0"]
+            "--brake-forces", "0.5", "--kp", "1,2", "--ki", "0", "--brake-at", "15", "--duration", "30"]
 
 
 @pytest.mark.parametrize("workers", ["1", "2"])
