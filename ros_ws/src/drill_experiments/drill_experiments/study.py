@@ -93,24 +93,32 @@ def _faults(setpoints, what: str) -> None:
 def _cluster(a: argparse.Namespace):
     """A client of --scheduler or of a LocalCluster bound to loopback; yields it, where it
     runs and how long it took to come up, and closes what it started."""
+    import dask
     from dask.distributed import Client, LocalCluster
 
+    # Dask starts its workers with MALLOC_TRIM_THRESHOLD_=65536, which hands every freed run's
+    # sample buffer back to the kernel and faults it in again on the next run: a tune's job ran
+    # about 30 % slower so. Without it glibc keeps its own adaptive threshold. (The nanny also
+    # restarts a lost worker with this environment, so it holds while the cluster is up.)
+    environ = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ").items()
+               if k != "MALLOC_TRIM_THRESHOLD_"}
     started = time.perf_counter()
     cluster = None
-    if a.scheduler:
-        client = Client(a.scheduler)
-        where = f"the scheduler at {a.scheduler}"
-    else:
-        cluster = LocalCluster(n_workers=a.workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=40)
-        client = Client(cluster)
-        where = f"a LocalCluster of {a.workers} worker(s)"
-    try:
-        yield client, where, time.perf_counter() - started
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+        if a.scheduler:
+            client = Client(a.scheduler)
+            where = f"the scheduler at {a.scheduler}"
+        else:
+            cluster = LocalCluster(n_workers=a.workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=40)
+            client = Client(cluster)
+            where = f"a LocalCluster of {a.workers} worker(s)"
+        try:
+            yield client, where, time.perf_counter() - started
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
 
 
 def _collect(futures: list, inputs: list, bar) -> tuple[list, list]:
