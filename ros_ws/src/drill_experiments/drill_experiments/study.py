@@ -19,9 +19,11 @@ independent simulations to Dask as one batch: the linear design's score, then pe
 and pass every candidate's score over the grid (one task each, both starts), then the check,
 one task per start (the stiff PI and the schedule over that start's grid); on a speed-loop rig,
 per speed every run of every candidate and of the open loop, then every case of the check, one
-run a task. The decisions between batches (which candidate a breakpoint keeps, which speed's
-gains win) depend on the batch before, so the batches run one after another; within one, a
-candidate's score is a single task because it sums its cells in order. The lines printed are
+run a task. A breakpoint's candidates start from the schedule the breakpoint before chose, so
+those batches run one after another. A candidate's score is one task: it sums its cells in
+order on the worker, and spreading its cells too would need each cell sent back whole. The rig's speeds do not depend on
+one another, but each is still one batch, so that drill_sim tune prints each speed's line as it
+is found; the end of each batch leaves workers idle. The lines printed are
 `drill_sim tune`'s, byte for byte, on standard output once the tune is done (so a tune that
 fails prints none); the study's own timing goes to standard error.
 """
