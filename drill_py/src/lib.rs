@@ -1242,22 +1242,24 @@ fn controls_from_py(obj: &Bound<'_, PyAny>) -> PyResult<Controls> {
     );
     let (mode, variable, interpolation, breakpoints, kp, ki, kd, derivative_filter): T =
         obj.extract()?;
-    let mut schedule = drill_core::control::ScheduleParams::default();
-    schedule.variable = enum_of(
-        "schedule.variable",
-        &variable,
-        drill_core::control::ScheduleVariable::from_name,
-    )?;
-    schedule.interpolation = enum_of(
-        "schedule.interpolation",
-        &interpolation,
-        drill_core::control::Interpolation::from_name,
-    )?;
-    schedule.breakpoints = breakpoints;
-    schedule.kp = kp;
-    schedule.ki = ki;
-    schedule.kd = kd;
-    schedule.derivative_filter = derivative_filter;
+    // Every field of the schedule is given, so no default stands in for one.
+    let schedule = drill_core::control::ScheduleParams {
+        variable: enum_of(
+            "schedule.variable",
+            &variable,
+            drill_core::control::ScheduleVariable::from_name,
+        )?,
+        interpolation: enum_of(
+            "schedule.interpolation",
+            &interpolation,
+            drill_core::control::Interpolation::from_name,
+        )?,
+        breakpoints,
+        kp,
+        ki,
+        kd,
+        derivative_filter,
+    };
     Ok(Controls {
         mode: enum_of(
             "controller",

@@ -4,9 +4,9 @@
 //!
 //! The rig has no bit-rock contact: its load is the brake on the lower disc, so a case is a
 //! setpoint and a brake applied once the start-up has settled. Cases can be held out of the
-//! design (thesis §4.12's 100 and 150 rpm at 1 N are its test). Pure core: no printing; the
-//! search reports each speed to a callback, and every result is the same with any number of
-//! threads.
+//! design (thesis §4.12's 100 and 150 rpm at 1 N are its test). Pure core: no printing. The
+//! search and its check run in [`super::tune_request`], which hands out the cases as
+//! independent jobs and decides per speed with [`speed_design`].
 
 use super::map::window_metrics;
 use super::metrics::{brake_response, measured_oscillation, BrakeResponse};
@@ -16,7 +16,6 @@ use crate::control::{
     ControlStack, ControllerMode, ControllerParams, Interpolation, PidGains, ScheduleVariable,
 };
 use crate::model::{BrakeCommand, DrillString, PlantParams};
-use rayon::prelude::*;
 
 /// Seconds after the brake before its amplitude is measured: §4.12's window starts 10 s after
 /// its brake (brake at 30 s, metrics from 40 s).
@@ -312,55 +311,6 @@ pub fn rig_schedule(base: &ControllerParams, grid: &RigGrid, speeds: &[SpeedDesi
         speeds: speeds.to_vec(),
         params,
     }
-}
-
-/// Searches `candidates` at every setpoint of `grid` on its design cases and joins the winners
-/// into a schedule on bit speed, linearly interpolated between the setpoints. Ties go to the
-/// earlier candidate, so the result does not depend on the thread count.
-pub fn design_rig_schedule(
-    p: &PlantParams,
-    base: &ControllerParams,
-    grid: &RigGrid,
-    candidates: &[PidGains],
-    mut progress: impl FnMut(&SpeedDesign),
-) -> Result<RigDesign, SimError> {
-    let open = open_loop(base);
-    let mut speeds = Vec::new();
-    for &w in &grid.setpoints {
-        let cases = grid.design_cases_at(w);
-        let run_all = |cp: &ControllerParams| -> Result<Vec<RigOutcome>, SimError> {
-            cases.iter().map(|&c| run_case(p, cp, grid, c)).collect()
-        };
-        let outcomes: Vec<Vec<RigOutcome>> = candidates
-            .par_iter()
-            .map(|g| run_all(&constant_schedule(base, *g)))
-            .collect::<Result<_, SimError>>()?;
-        let d = speed_design(w, grid, candidates, outcomes, &run_all(&open)?);
-        progress(&d);
-        speeds.push(d);
-    }
-    Ok(rig_schedule(base, grid, &speeds))
-}
-
-/// Every case of `grid` (held-out ones too) under `cp` and under the open loop, in the grid's
-/// order: the check of a design.
-pub fn check_rig(
-    p: &PlantParams,
-    cp: &ControllerParams,
-    grid: &RigGrid,
-) -> Result<Vec<(RigCase, bool, RigOutcome, RigOutcome)>, SimError> {
-    let open = open_loop(cp);
-    grid.all_cases()
-        .par_iter()
-        .map(|&(c, held)| {
-            Ok((
-                c,
-                held,
-                run_case(p, cp, grid, c)?,
-                run_case(p, &open, grid, c)?,
-            ))
-        })
-        .collect()
 }
 
 #[cfg(test)]

@@ -76,7 +76,9 @@ impl Default for RigOptions {
     }
 }
 
-/// A checked tune: the DC-drive design or the rig's search.
+/// A checked tune: the DC-drive design or the rig's search. One value per tune, so the
+/// variants' difference in size costs nothing worth a box.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum PreparedTune {
     Dc(DcTune),
