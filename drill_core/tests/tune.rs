@@ -168,3 +168,51 @@ fn the_field_schedule_cures_the_stiff_pi_from_rest() {
     assert_eq!(c.cured_share(), 100.0);
     assert!(c.cured_but_stalled().iter().all(|m| m.stall_time > 0.0));
 }
+
+/// `drill_sim tune`'s steps as a request, its simulations handed out as jobs that name the
+/// controller by its controls only, print the linear design, the very steps `refine` takes on
+/// the same grid, the schedule it keeps and that schedule's check.
+#[test]
+fn the_request_hands_out_refines_trials_as_jobs_and_keeps_its_schedule() {
+    use drill_core::sim::map::StickSlipRule;
+    use drill_core::sim::tune_request::{
+        check_line, design_report, schedule_report, step_report, TuneRequest,
+    };
+    let mut request = TuneRequest::new(Vec::new());
+    request.mu = Some(vec![0.3]);
+    request.setpoints = Some(vec![5.0]);
+    request.refinement = Refinement {
+        candidates: 1,
+        passes: 1,
+    };
+    let mut lines = Vec::new();
+    request
+        .prepare()
+        .unwrap()
+        .run_local(&mut |s| lines.push(s.to_string()))
+        .unwrap();
+
+    let (p, mut cp) = field();
+    let plant = DrillString::new(&p);
+    let grid = TuneGrid {
+        mus: vec![0.3],
+        setpoints: vec![5.0],
+        wob: p.bit_rock_weight_on_bit,
+    };
+    let design = linear_design(&plant, &grid.conditions(), &mut cp);
+    let mut expected = vec![design_report(&design, 1, &cp)];
+    let how = request.refinement;
+    refine(&p, &plant, &grid, how, &mut cp, |s| {
+        expected.push(step_report(s))
+    })
+    .unwrap();
+    expected.push(schedule_report(&cp));
+    expected.push(format!(
+        "\ncheck by simulation ({}):",
+        StickSlipRule::default().describe()
+    ));
+    for start in [Start::Loaded, Start::Rest] {
+        expected.push(check_line(&check_schedule(&p, &cp, &grid, start).unwrap()));
+    }
+    assert_eq!(lines, expected);
+}
