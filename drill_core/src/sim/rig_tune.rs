@@ -4,9 +4,9 @@
 //!
 //! The rig has no bit-rock contact: its load is the brake on the lower disc, so a case is a
 //! setpoint and a brake applied once the start-up has settled. Cases can be held out of the
-//! design (thesis §4.12's 100 and 150 rpm at 1 N are its test). Pure core: no printing; the
-//! search reports each speed to a callback, and every result is the same with any number of
-//! threads.
+//! design (thesis §4.12's 100 and 150 rpm at 1 N are its test). Pure core: no printing. The
+//! search and its check run in [`super::tune_request`], which hands out the cases as
+//! independent jobs and decides per speed with [`speed_design`].
 
 use super::map::window_metrics;
 use super::metrics::{brake_response, measured_oscillation, BrakeResponse};
@@ -16,7 +16,6 @@ use crate::control::{
     ControlStack, ControllerMode, ControllerParams, Interpolation, PidGains, ScheduleVariable,
 };
 use crate::model::{BrakeCommand, DrillString, PlantParams};
-use rayon::prelude::*;
 
 /// Seconds after the brake before its amplitude is measured: §4.12's window starts 10 s after
 /// its brake (brake at 30 s, metrics from 40 s).
@@ -253,49 +252,53 @@ fn mean_cost(outcomes: &[RigOutcome], window_after: f64) -> f64 {
     outcomes.iter().map(|o| o.cost(window_after)).sum::<f64>() / outcomes.len() as f64
 }
 
-/// Searches `candidates` at every setpoint of `grid` on its design cases and joins the winners
-/// into a schedule on bit speed, linearly interpolated between the setpoints. Ties go to the
-/// earlier candidate, so the result does not depend on the thread count.
-pub fn design_rig_schedule(
-    p: &PlantParams,
-    base: &ControllerParams,
+impl RigGrid {
+    /// Length of the window after the brake in which the amplitude is measured [s].
+    pub fn window_after(&self) -> f64 {
+        self.duration - self.brake_at - SETTLE_AFTER_BRAKE
+    }
+}
+
+/// `cp` in open loop: the rig uncontrolled, the baseline of every cost.
+pub fn open_loop(cp: &ControllerParams) -> ControllerParams {
+    let mut open = cp.clone();
+    open.mode = ControllerMode::OpenLoop;
+    open
+}
+
+/// The design at one speed from the outcomes of its design cases under each candidate (in the
+/// candidates' order) and under the open loop: the candidate of least mean cost, ties to the
+/// earlier one.
+pub fn speed_design(
+    setpoint: f64,
     grid: &RigGrid,
     candidates: &[PidGains],
-    mut progress: impl FnMut(&SpeedDesign),
-) -> Result<RigDesign, SimError> {
-    let window_after = grid.duration - grid.brake_at - SETTLE_AFTER_BRAKE;
-    let mut open = base.clone();
-    open.mode = ControllerMode::OpenLoop;
-    let mut speeds = Vec::new();
-    for &w in &grid.setpoints {
-        let cases = grid.design_cases_at(w);
-        let run_all = |cp: &ControllerParams| -> Result<Vec<RigOutcome>, SimError> {
-            cases.iter().map(|&c| run_case(p, cp, grid, c)).collect()
-        };
-        let scored: Vec<(f64, Vec<RigOutcome>)> = candidates
-            .par_iter()
-            .map(|g| {
-                let o = run_all(&constant_schedule(base, *g))?;
-                Ok((mean_cost(&o, window_after), o))
-            })
-            .collect::<Result<_, SimError>>()?;
-        let best = scored
-            .iter()
-            .enumerate()
-            .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0).then(a.0.cmp(&b.0)))
-            .map(|(i, _)| i)
-            .expect("at least one candidate");
-        let open_outcomes = run_all(&open)?;
-        let d = SpeedDesign {
-            setpoint: w,
-            gains: candidates[best],
-            cost: scored[best].0,
-            open_loop_cost: mean_cost(&open_outcomes, window_after),
-            outcomes: scored[best].1.clone(),
-        };
-        progress(&d);
-        speeds.push(d);
+    outcomes: Vec<Vec<RigOutcome>>,
+    open_outcomes: &[RigOutcome],
+) -> SpeedDesign {
+    let window_after = grid.window_after();
+    let costs: Vec<f64> = outcomes
+        .iter()
+        .map(|o| mean_cost(o, window_after))
+        .collect();
+    let best = costs
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1).then(a.0.cmp(&b.0)))
+        .map(|(i, _)| i)
+        .expect("at least one candidate");
+    SpeedDesign {
+        setpoint,
+        gains: candidates[best],
+        cost: costs[best],
+        open_loop_cost: mean_cost(open_outcomes, window_after),
+        outcomes: outcomes.into_iter().nth(best).expect("best is a candidate"),
     }
+}
+
+/// `base` with the schedule on bit speed that joins the speeds' gains, linearly interpolated
+/// between the setpoints of `grid`.
+pub fn rig_schedule(base: &ControllerParams, grid: &RigGrid, speeds: &[SpeedDesign]) -> RigDesign {
     let mut params = base.clone();
     params.mode = ControllerMode::GainScheduled;
     params.schedule.variable = ScheduleVariable::BitSpeed;
@@ -304,29 +307,10 @@ pub fn design_rig_schedule(
     params.schedule.kp = speeds.iter().map(|d| d.gains.kp).collect::<Vec<_>>();
     params.schedule.ki = speeds.iter().map(|d| d.gains.ki).collect::<Vec<_>>();
     params.schedule.kd = speeds.iter().map(|d| d.gains.kd).collect::<Vec<_>>();
-    Ok(RigDesign { speeds, params })
-}
-
-/// Every case of `grid` (held-out ones too) under `cp` and under the open loop, in the grid's
-/// order: the check of a design.
-pub fn check_rig(
-    p: &PlantParams,
-    cp: &ControllerParams,
-    grid: &RigGrid,
-) -> Result<Vec<(RigCase, bool, RigOutcome, RigOutcome)>, SimError> {
-    let mut open = cp.clone();
-    open.mode = ControllerMode::OpenLoop;
-    grid.all_cases()
-        .par_iter()
-        .map(|&(c, held)| {
-            Ok((
-                c,
-                held,
-                run_case(p, cp, grid, c)?,
-                run_case(p, &open, grid, c)?,
-            ))
-        })
-        .collect()
+    RigDesign {
+        speeds: speeds.to_vec(),
+        params,
+    }
 }
 
 #[cfg(test)]
