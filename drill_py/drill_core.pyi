@@ -260,8 +260,8 @@ def sweep_case(
     ``row``, the run's line of the sweep CSV."""
 
 #: A tune's controller as its jobs carry it: (mode, schedule.variable, schedule.interpolation,
-#: breakpoints, kp, ki, kd, derivative_filter).
-Controls = tuple[str, str, str, list[float], list[float], list[float], list[float], float]
+#: breakpoints, kp, ki, kd, derivative_filter, top_drive_speed_limit).
+Controls = tuple[str, str, str, list[float], list[float], list[float], list[float], float, float]
 #: ("score", controls) | ("check", controls, "loaded" | "rest") |
 #: ("case", controls, (setpoint, brake_force, ramp_time or None for a sudden brake)).
 TuneJob = tuple

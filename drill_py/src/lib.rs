@@ -1221,6 +1221,7 @@ fn controls_to_py<'py>(py: Python<'py>, c: &Controls) -> PyResult<Bound<'py, PyA
         s.ki.clone(),
         s.kd.clone(),
         s.derivative_filter,
+        s.top_drive_speed_limit,
     );
     Ok(t.into_pyobject(py)?.into_any())
 }
@@ -1239,9 +1240,19 @@ fn controls_from_py(obj: &Bound<'_, PyAny>) -> PyResult<Controls> {
         Vec<f64>,
         Vec<f64>,
         f64,
+        f64,
     );
-    let (mode, variable, interpolation, breakpoints, kp, ki, kd, derivative_filter): T =
-        obj.extract()?;
+    let (
+        mode,
+        variable,
+        interpolation,
+        breakpoints,
+        kp,
+        ki,
+        kd,
+        derivative_filter,
+        top_drive_speed_limit,
+    ): T = obj.extract()?;
     // Every field of the schedule is given, so no default stands in for one.
     let schedule = drill_core::control::ScheduleParams {
         variable: enum_of(
@@ -1259,6 +1270,7 @@ fn controls_from_py(obj: &Bound<'_, PyAny>) -> PyResult<Controls> {
         ki,
         kd,
         derivative_filter,
+        top_drive_speed_limit,
     };
     Ok(Controls {
         mode: enum_of(

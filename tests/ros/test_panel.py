@@ -370,7 +370,8 @@ def field_panel(graph, node, browser):
 def test_the_table_3_2_open_loop_load_case_at_the_panel_sticks_and_slips(field_panel):
     """The issue's acceptance case, by clicking: Manual (open loop), 6 rad/s, the Table 3.1
     weight on bit, and the bit readout shows it sticking (below 0.1 rad/s) and slipping past
-    twice the setpoint; a screenshot then (DRILL_PANEL_SCREENSHOT_STICK_SLIP); then Auto."""
+    twice the setpoint; a screenshot then (DRILL_PANEL_SCREENSHOT_STICK_SLIP); then Auto, and
+    the stick-slip is gone."""
     p = field_panel
     outcome, text = p.select_mode("open_loop")
     assert outcome == "success", text
@@ -395,10 +396,11 @@ def test_the_table_3_2_open_loop_load_case_at_the_panel_sticks_and_slips(field_p
         p.wait(lambda: "peak —" not in p.text("spectrum-peak"), 30, "a spectrum with its peak")
         p.readings("omega-bit", 8.0)  # 40 s of sim: a few cycles on the charts
         assert p.driver.save_screenshot(path)
-    # Auto is accepted. That it ends the stick-slip is held by test_station.py's API test and
-    # not here: switched on during a long stick phase, the schedule winds up through the stall
-    # and the breakaway can take the top drive past limits.max_top_drive_speed, which trips
-    # the plant (seen in 2 of 4 browser runs); the transfer from Manual is not bumpless yet.
+    # Auto takes over bumplessly, and its governor keeps the breakaway below the plant's trip
+    # wherever in the cycle the click falls (drill_core/tests/mode_transfer.rs): the bit readout
+    # then holds within 10 % of the setpoint and the safety state stays normal.
     outcome, text = p.select_mode("gain_scheduled")
     assert outcome == "success", text
     p.wait(lambda: p.mode() == "gain_scheduled", 10, "the mode select showing Auto")
+    p.wait(settled(p, "omega-bit", 6.0, 0.6), 90, "the bit readout within 10 % of 6 rad/s for a second")
+    assert p.state().split(":")[0] == "normal", p.state()

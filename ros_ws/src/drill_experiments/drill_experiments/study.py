@@ -257,7 +257,7 @@ def _tune_job(files: list[str], opts: dict, setpoints: list[float], job: tuple) 
 
 
 def _describe_job(job: tuple) -> str:
-    kind, (mode, _, _, breakpoints, kp, ki, kd, _), *rest = job
+    kind, (mode, _, _, breakpoints, kp, ki, kd, *_), *rest = job
     what = f"tune job {kind}, controller {mode}, schedule breakpoints {breakpoints} kp {kp} ki {ki} kd {kd}"
     if kind == "check":
         return f"{what}, start {rest[0]}"
