@@ -71,10 +71,11 @@ def graph(tmp_path: Path):
     g.close()
 
 
-@pytest.fixture(scope="module")
-def module_graph(tmp_path_factory, request):
-    """One graph for a module's tests that share it (each test puts back what it changes)."""
-    g = Graph(tmp_path_factory.mktemp(request.module.__name__.rsplit(".", 1)[-1]))
+@pytest.fixture(scope="class")
+def class_graph(tmp_path_factory, request):
+    """One graph for the tests of a class, which share it (each test puts back what it
+    changes); ended with the class's last test, so no other test's graph runs beside it."""
+    g = Graph(tmp_path_factory.mktemp(request.cls.__name__ if request.cls else "graph"))
     yield g
     g.close()
 
@@ -99,9 +100,9 @@ def node(rclpy_ctx, request):
     n.destroy_node()
 
 
-@pytest.fixture(scope="module")
-def module_node(rclpy_ctx, request):
-    n = _node(request.module.__name__.rsplit(".", 1)[-1])
+@pytest.fixture(scope="class")
+def class_node(rclpy_ctx, request):
+    n = _node(request.cls.__name__ if request.cls else "shared")
     yield n
     n.destroy_node()
 
@@ -240,8 +241,8 @@ class Station:
         return got[0]
 
 
-@pytest.fixture(scope="module")
-def station(module_graph, module_node):
-    """The operator station on the rig as built, on 127.0.0.1, shared by a module's tests:
+@pytest.fixture(scope="class")
+def station(class_graph, class_node):
+    """The operator station on the rig as built, on 127.0.0.1, shared by a class's tests:
     each puts back the brake and the mode it changed; a test that needs a setpoint sets it."""
-    return Station(module_graph, module_node)
+    return Station(class_graph, class_node)

@@ -123,48 +123,137 @@ def test_echo_and_call_refuse_what_they_cannot_do_with_a_message():
 
 # -- drill_topic -----------------------------------------------------------------------------
 
-@pytest.fixture(scope="module")
-def field_graph(module_graph):
+@pytest.fixture(scope="class")
+def field_graph(class_graph):
     """Plant, controller and spectrum on the field set, shared by the tests that only read the
     graph or put back what they set."""
-    up(module_graph, "drill_plant", "drill_controller", "drill_spectrum")
-    return module_graph
+    up(class_graph, "drill_plant", "drill_controller", "drill_spectrum")
+    return class_graph
 
 
-def test_topic_list_shows_the_graphs_topics_with_their_types(field_graph):
-    r = tool("drill_topic", "list", "-t", "--timeout", t(10))
-    assert r.returncode == 0, r.stderr
-    shown = dict(re.findall(r"^(\S+) \[(.*)\]$", r.stdout, re.M))
-    # Every topic of the table; /clock only with node.publish_clock, which is off here.
-    for name, topic in table.TOPICS.items():
-        if name != table.CLOCK:
-            assert name in shown and topic.type in shown[name].split(", "), (name, r.stdout)
-    plain = tool("drill_topic", "list", "--timeout", t(10)).stdout.split()
-    assert set(table.TOPICS) - {table.CLOCK} <= set(plain) and not any("[" in n for n in plain), plain
+class TestOnOneFieldGraph:
+    """Plant, controller and spectrum on the field set, shared by the tests that only read the graph or put back what they set."""
+
+    def test_topic_list_shows_the_graphs_topics_with_their_types(self, field_graph):
+        r = tool("drill_topic", "list", "-t", "--timeout", t(10))
+        assert r.returncode == 0, r.stderr
+        shown = dict(re.findall(r"^(\S+) \[(.*)\]$", r.stdout, re.M))
+        # Every topic of the table; /clock only with node.publish_clock, which is off here.
+        for name, topic in table.TOPICS.items():
+            if name != table.CLOCK:
+                assert name in shown and topic.type in shown[name].split(", "), (name, r.stdout)
+        plain = tool("drill_topic", "list", "--timeout", t(10)).stdout.split()
+        assert set(table.TOPICS) - {table.CLOCK} <= set(plain) and not any("[" in n for n in plain), plain
 
 
-def test_topic_info_names_the_publisher_and_the_subscribers(field_graph):
-    r = tool("drill_topic", "info", table.JOINT_STATES, "-v", "--timeout", t(10))
-    assert r.returncode == 0, r.stderr
-    assert r.stdout.startswith("Type: sensor_msgs/msg/JointState\nPublisher count: 1\n"), r.stdout
-    assert "\nSubscription count: 2\n" in r.stdout, r.stdout
-    pubs, subs = r.stdout.split("Subscription count")
-    assert "  /drill_plant [sensor_msgs/msg/JointState] reliable, volatile" in pubs, r.stdout
-    assert "/drill_controller " in subs and "/drill_spectrum " in subs, r.stdout
-    r = tool("drill_topic", "info", "/no_such_topic", "--timeout", "1")
-    assert r.returncode == 1 and "no topic /no_such_topic" in r.stderr, r.stderr
+    def test_topic_info_names_the_publisher_and_the_subscribers(self, field_graph):
+        r = tool("drill_topic", "info", table.JOINT_STATES, "-v", "--timeout", t(10))
+        assert r.returncode == 0, r.stderr
+        assert r.stdout.startswith("Type: sensor_msgs/msg/JointState\nPublisher count: 1\n"), r.stdout
+        assert "\nSubscription count: 2\n" in r.stdout, r.stdout
+        pubs, subs = r.stdout.split("Subscription count")
+        assert "  /drill_plant [sensor_msgs/msg/JointState] reliable, volatile" in pubs, r.stdout
+        assert "/drill_controller " in subs and "/drill_spectrum " in subs, r.stdout
+        r = tool("drill_topic", "info", "/no_such_topic", "--timeout", "1")
+        assert r.returncode == 1 and "no topic /no_such_topic" in r.stderr, r.stderr
 
 
-def test_topic_echo_once_prints_a_joint_state_as_yaml(field_graph):
-    r = tool("drill_topic", "echo", "/joint_states", "--once", "--timeout", t(10))
-    assert r.returncode == 0, r.stderr
-    (msg,) = documents(r.stdout)
-    assert msg["name"] == ["top_drive_joint", "bit_joint"], msg
-    assert len(msg["position"]) == len(msg["velocity"]) == len(msg["effort"]) == 2
-    r = tool("drill_topic", "echo", "/joint_states", "-n", "3", "--field", "header.stamp", "--timeout", t(10))
-    assert r.returncode == 0, r.stderr
-    stamps = [(d["sec"], d["nanosec"]) for d in documents(r.stdout)]
-    assert len(stamps) == 3 and stamps == sorted(set(stamps)), stamps
+    def test_topic_echo_once_prints_a_joint_state_as_yaml(self, field_graph):
+        r = tool("drill_topic", "echo", "/joint_states", "--once", "--timeout", t(10))
+        assert r.returncode == 0, r.stderr
+        (msg,) = documents(r.stdout)
+        assert msg["name"] == ["top_drive_joint", "bit_joint"], msg
+        assert len(msg["position"]) == len(msg["velocity"]) == len(msg["effort"]) == 2
+        r = tool("drill_topic", "echo", "/joint_states", "-n", "3", "--field", "header.stamp", "--timeout", t(10))
+        assert r.returncode == 0, r.stderr
+        stamps = [(d["sec"], d["nanosec"]) for d in documents(r.stdout)]
+        assert len(stamps) == 3 and stamps == sorted(set(stamps)), stamps
+
+
+    def test_topic_echo_runs_until_sigint_and_exits_0(self, field_graph):
+        """Without --once, echo runs until Ctrl-C; also when started in the background of a script,
+        which leaves SIGINT ignored in the child (the tool sets its handler itself)."""
+        p = subprocess.Popen([sys.executable, "-m", "drill_experiments.cli.topic", "echo", "/joint_states",
+                              "--field", "header.stamp.sec"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+        try:
+            end = time.monotonic() + deadline(10)
+            lines = []
+            while lines.count("---") < 2 and time.monotonic() < end and p.poll() is None:
+                lines.append(p.stdout.readline().rstrip("\n"))  # blocks at most a sample period (10 ms)
+            assert lines.count("---") == 2, (lines, p.poll())
+            p.send_signal(signal.SIGINT)
+            out, err = p.communicate(timeout=deadline(10))
+        finally:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+        assert p.returncode == 0 and "Traceback" not in err, err
+        secs = [x for x in lines + out.splitlines() if x != "---"]
+        assert secs and all(x.isdigit() for x in secs), secs  # --field header.stamp.sec: one integer each
+
+
+    def test_topic_echo_gets_a_latched_topics_current_sample(self, field_graph):
+        # /drill/safety is transient local and published only on a change: this is the sample the
+        # plant published at its start. The tool asks for the table's QoS (transient local); the
+        # plant's RustDDS writer was seen to hand its history to a volatile reader as well, so this
+        # holds the result, not which durability the tool asked for.
+        r = tool("drill_topic", "echo", table.SAFETY, "--once", "--timeout", t(10))
+        assert r.returncode == 0, r.stderr
+        (msg,) = documents(r.stdout)
+        assert msg["state_name"] == "normal" and msg["state"] == 0, msg
+
+
+    def test_param_list_get_and_describe_show_the_declared_parameters(self, field_graph):
+        r = tool("drill_param", "list", "/drill_controller", "--timeout", t(10))
+        assert r.returncode == 0, r.stderr
+        names = r.stdout.split()
+        assert {"schedule.kp", "controller.mode", "wob_regulation.threshold"} <= set(names), names
+        r = tool("drill_param", "list", "drill_controller", "--param-type", "--timeout", t(10))
+        assert "  wob_regulation.threshold (type: double)\n" in r.stdout, r.stdout
+        assert "  schedule.kp (type: double array)\n" in r.stdout, r.stdout
+
+        r = tool("drill_param", "get", "/drill_controller", "wob_regulation.threshold", "--timeout", t(10))
+        assert r.returncode == 0 and r.stdout == f"Double value is: {field_value('wob_regulation.threshold')}\n", r.stdout
+        r = tool("drill_param", "get", "/drill_controller", "controller.mode", "--timeout", t(10))
+        assert r.stdout == f"String value is: {field_value('controller.mode')}\n", r.stdout
+
+        r = tool("drill_param", "describe", "/drill_controller", "wob_regulation.threshold", "--timeout", t(10))
+        assert r.returncode == 0, r.stderr
+        assert "  Type: double\n" in r.stdout and re.search(r"^  Description: \S.*$", r.stdout, re.M), r.stdout
+        assert "    Read only: false\n    Min value: 0.0\n    Max value: 1.0\n" in r.stdout, r.stdout
+        r = tool("drill_param", "describe", "/drill_plant", "sim.dt", "--timeout", t(10))
+        assert "    Read only: true\n" in r.stdout, r.stdout
+
+
+    def test_param_set_refused_shows_the_reason_and_get_keeps_the_old_value(self, field_graph):
+        old = f"Double value is: {field_value('wob_regulation.threshold')}\n"
+        r = tool("drill_param", "set", "/drill_controller", "wob_regulation.threshold", "5.0", "--timeout", t(10))
+        assert r.returncode == 1 and "outside [0, 1]" in r.stderr, r.stdout + r.stderr
+        r = tool("drill_param", "set", "/drill_controller", "schedule.kp", "[1.0, 2.0]", "--timeout", t(10))
+        assert r.returncode == 1 and "schedule.breakpoints" in r.stderr, r.stdout + r.stderr
+        r = tool("drill_param", "get", "/drill_controller", "wob_regulation.threshold", "--timeout", t(10))
+        assert r.stdout == old, r.stdout
+        # An integer for a double parameter (sent as a double: test_param_values_are_read_as_yaml).
+        r = tool("drill_param", "set", "/drill_controller", "wob_regulation.threshold", "1", "--timeout", t(10))
+        assert r.returncode == 0 and r.stdout == "Set parameter successful\n", r.stdout + r.stderr
+        r = tool("drill_param", "get", "/drill_controller", "wob_regulation.threshold", "--timeout", t(10))
+        assert r.stdout == "Double value is: 1.0\n", r.stdout
+        r = tool("drill_param", "set", "/drill_controller", "wob_regulation.threshold",
+                 str(field_value("wob_regulation.threshold")), "--timeout", t(10))
+        assert r.returncode == 0, r.stdout + r.stderr
+
+
+    def test_param_names_a_missing_parameter_and_the_nodes_it_sees(self, field_graph):
+        r = tool("drill_param", "get", "/drill_controller", "no.such", "--timeout", t(10))
+        assert r.returncode == 1 and "node /drill_controller has no parameter 'no.such'" in r.stderr, r.stderr
+        r = tool("drill_param", "describe", "/drill_controller", "no.such", "--timeout", t(10))
+        assert r.returncode == 1 and "no parameter 'no.such'" in r.stderr, r.stderr
+        r = tool("drill_param", "get", "/drill_controler", "schedule.kp", "--timeout", "2")
+        assert r.returncode == 1 and "no node /drill_controler" in r.stderr and "/drill_controller" in r.stderr, r.stderr
+
+
+    # -- drill_service ---------------------------------------------------------------------------
 
 
 def test_topic_echo_takes_an_unlisted_topics_type_and_qos_from_its_publishers(graph):
@@ -185,40 +274,6 @@ def test_topic_echo_of_clock_takes_the_publishers_type(graph):
     assert r.returncode == 0, r.stderr
     (msg,) = documents(r.stdout)
     assert set(msg) == {"clock"} and set(msg["clock"]) == {"sec", "nanosec"}, msg
-
-
-def test_topic_echo_runs_until_sigint_and_exits_0(field_graph):
-    """Without --once, echo runs until Ctrl-C; also when started in the background of a script,
-    which leaves SIGINT ignored in the child (the tool sets its handler itself)."""
-    p = subprocess.Popen([sys.executable, "-m", "drill_experiments.cli.topic", "echo", "/joint_states",
-                          "--field", "header.stamp.sec"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
-    try:
-        end = time.monotonic() + deadline(10)
-        lines = []
-        while lines.count("---") < 2 and time.monotonic() < end and p.poll() is None:
-            lines.append(p.stdout.readline().rstrip("\n"))  # blocks at most a sample period (10 ms)
-        assert lines.count("---") == 2, (lines, p.poll())
-        p.send_signal(signal.SIGINT)
-        out, err = p.communicate(timeout=deadline(10))
-    finally:
-        if p.poll() is None:
-            p.kill()
-            p.wait()
-    assert p.returncode == 0 and "Traceback" not in err, err
-    secs = [x for x in lines + out.splitlines() if x != "---"]
-    assert secs and all(x.isdigit() for x in secs), secs  # --field header.stamp.sec: one integer each
-
-
-def test_topic_echo_gets_a_latched_topics_current_sample(field_graph):
-    # /drill/safety is transient local and published only on a change: this is the sample the
-    # plant published at its start. The tool asks for the table's QoS (transient local); the
-    # plant's RustDDS writer was seen to hand its history to a volatile reader as well, so this
-    # holds the result, not which durability the tool asked for.
-    r = tool("drill_topic", "echo", table.SAFETY, "--once", "--timeout", t(10))
-    assert r.returncode == 0, r.stderr
-    (msg,) = documents(r.stdout)
-    assert msg["state_name"] == "normal" and msg["state"] == 0, msg
 
 
 def test_topic_hz_reports_the_plants_publish_rate(graph):
@@ -257,57 +312,6 @@ def test_topic_pub_once_sets_the_controllers_setpoint(graph):
 
 
 # -- drill_param -----------------------------------------------------------------------------
-
-def test_param_list_get_and_describe_show_the_declared_parameters(field_graph):
-    r = tool("drill_param", "list", "/drill_controller", "--timeout", t(10))
-    assert r.returncode == 0, r.stderr
-    names = r.stdout.split()
-    assert {"schedule.kp", "controller.mode", "wob_regulation.threshold"} <= set(names), names
-    r = tool("drill_param", "list", "drill_controller", "--param-type", "--timeout", t(10))
-    assert "  wob_regulation.threshold (type: double)\n" in r.stdout, r.stdout
-    assert "  schedule.kp (type: double array)\n" in r.stdout, r.stdout
-
-    r = tool("drill_param", "get", "/drill_controller", "wob_regulation.threshold", "--timeout", t(10))
-    assert r.returncode == 0 and r.stdout == f"Double value is: {field_value('wob_regulation.threshold')}\n", r.stdout
-    r = tool("drill_param", "get", "/drill_controller", "controller.mode", "--timeout", t(10))
-    assert r.stdout == f"String value is: {field_value('controller.mode')}\n", r.stdout
-
-    r = tool("drill_param", "describe", "/drill_controller", "wob_regulation.threshold", "--timeout", t(10))
-    assert r.returncode == 0, r.stderr
-    assert "  Type: double\n" in r.stdout and re.search(r"^  Description: \S.*$", r.stdout, re.M), r.stdout
-    assert "    Read only: false\n    Min value: 0.0\n    Max value: 1.0\n" in r.stdout, r.stdout
-    r = tool("drill_param", "describe", "/drill_plant", "sim.dt", "--timeout", t(10))
-    assert "    Read only: true\n" in r.stdout, r.stdout
-
-
-def test_param_set_refused_shows_the_reason_and_get_keeps_the_old_value(field_graph):
-    old = f"Double value is: {field_value('wob_regulation.threshold')}\n"
-    r = tool("drill_param", "set", "/drill_controller", "wob_regulation.threshold", "5.0", "--timeout", t(10))
-    assert r.returncode == 1 and "outside [0, 1]" in r.stderr, r.stdout + r.stderr
-    r = tool("drill_param", "set", "/drill_controller", "schedule.kp", "[1.0, 2.0]", "--timeout", t(10))
-    assert r.returncode == 1 and "schedule.breakpoints" in r.stderr, r.stdout + r.stderr
-    r = tool("drill_param", "get", "/drill_controller", "wob_regulation.threshold", "--timeout", t(10))
-    assert r.stdout == old, r.stdout
-    # An integer for a double parameter (sent as a double: test_param_values_are_read_as_yaml).
-    r = tool("drill_param", "set", "/drill_controller", "wob_regulation.threshold", "1", "--timeout", t(10))
-    assert r.returncode == 0 and r.stdout == "Set parameter successful\n", r.stdout + r.stderr
-    r = tool("drill_param", "get", "/drill_controller", "wob_regulation.threshold", "--timeout", t(10))
-    assert r.stdout == "Double value is: 1.0\n", r.stdout
-    r = tool("drill_param", "set", "/drill_controller", "wob_regulation.threshold",
-             str(field_value("wob_regulation.threshold")), "--timeout", t(10))
-    assert r.returncode == 0, r.stdout + r.stderr
-
-
-def test_param_names_a_missing_parameter_and_the_nodes_it_sees(field_graph):
-    r = tool("drill_param", "get", "/drill_controller", "no.such", "--timeout", t(10))
-    assert r.returncode == 1 and "node /drill_controller has no parameter 'no.such'" in r.stderr, r.stderr
-    r = tool("drill_param", "describe", "/drill_controller", "no.such", "--timeout", t(10))
-    assert r.returncode == 1 and "no parameter 'no.such'" in r.stderr, r.stderr
-    r = tool("drill_param", "get", "/drill_controler", "schedule.kp", "--timeout", "2")
-    assert r.returncode == 1 and "no node /drill_controler" in r.stderr and "/drill_controller" in r.stderr, r.stderr
-
-
-# -- drill_service ---------------------------------------------------------------------------
 
 def test_service_list_and_call_trigger_brake(graph):
     up(graph, "drill_plant", params=LAB)

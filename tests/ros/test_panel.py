@@ -232,123 +232,126 @@ def settle_at(panel: Panel, setpoint: float, timeout: float = 30.0):
                f"omega-top within {NEAR} of {setpoint} for a second")
 
 
-def test_page_loads_connects_and_the_readouts_update(panel):
-    assert panel.driver.title == "Drill-string operator station"
-    for testid in ("setpoint-input", "setpoint-apply", "wob-input", "wob-apply", "mode-select",
-                   "brake-force-input", "brake-ramp-time-input", "brake-sudden", "brake-ramp",
-                   "brake-release", "safety-state", "message", "record-toggle", "reset-trip",
-                   "schedule-table", "schedule-apply", "record-status", "spectrum-peak"):
-        assert panel.el(testid).is_displayed(), f"{testid} is not on screen"
-    first = panel.text("omega-top")
-    panel.wait(lambda: panel.text("omega-top") != first, 2.0, f"omega-top changes from {first}")
-    assert panel.text("safety-state").split(":")[0] in ("normal", "watchdog", "tripped")
+class TestOnTheRig:
+    """The rig as built under one station (the class's): each test puts back the brake and the mode it changed."""
+
+    def test_page_loads_connects_and_the_readouts_update(self, panel):
+        assert panel.driver.title == "Drill-string operator station"
+        for testid in ("setpoint-input", "setpoint-apply", "wob-input", "wob-apply", "mode-select",
+                       "brake-force-input", "brake-ramp-time-input", "brake-sudden", "brake-ramp",
+                       "brake-release", "safety-state", "message", "record-toggle", "reset-trip",
+                       "schedule-table", "schedule-apply", "record-status", "spectrum-peak"):
+            assert panel.el(testid).is_displayed(), f"{testid} is not on screen"
+        first = panel.text("omega-top")
+        panel.wait(lambda: panel.text("omega-top") != first, 2.0, f"omega-top changes from {first}")
+        assert panel.text("safety-state").split(":")[0] in ("normal", "watchdog", "tripped")
 
 
-def test_the_charts_redraw_at_20_hz_or_more(panel):
-    """The bridge sends a sample frame every ~40 ms and the page redraws for the frames that
-    bring samples (two within 30 ms are drawn once), so at 20 Hz or more when the frames come
-    at 25 Hz. What the page answers for is keeping up: on a machine so loaded that the frames
-    come slower, it must still draw four in five of them (window.drillPanel.stats counts both)."""
-    stats = "return {...window.drillPanel.stats}"
-    first, t0 = panel.driver.execute_script(stats), time.monotonic()
-    panel.readings("omega-top", 3.0)
-    last, dt = panel.driver.execute_script(stats), time.monotonic() - t0
-    rate = (last["redraws"] - first["redraws"]) / dt
-    frames = (last["sampleFrames"] - first["sampleFrames"]) / dt
-    # 0.8 x 25 frames/s = 20 redraws/s
-    assert rate >= 0.8 * min(frames, 25.0), f"{rate:.1f} redraws/s from {frames:.1f} sample frames/s"
+    def test_the_charts_redraw_at_20_hz_or_more(self, panel):
+        """The bridge sends a sample frame every ~40 ms and the page redraws for the frames that
+        bring samples (two within 30 ms are drawn once), so at 20 Hz or more when the frames come
+        at 25 Hz. What the page answers for is keeping up: on a machine so loaded that the frames
+        come slower, it must still draw four in five of them (window.drillPanel.stats counts both)."""
+        stats = "return {...window.drillPanel.stats}"
+        first, t0 = panel.driver.execute_script(stats), time.monotonic()
+        panel.readings("omega-top", 3.0)
+        last, dt = panel.driver.execute_script(stats), time.monotonic() - t0
+        rate = (last["redraws"] - first["redraws"]) / dt
+        frames = (last["sampleFrames"] - first["sampleFrames"]) / dt
+        # 0.8 x 25 frames/s = 20 redraws/s
+        assert rate >= 0.8 * min(frames, 25.0), f"{rate:.1f} redraws/s from {frames:.1f} sample frames/s"
 
 
-def test_a_setpoint_typed_in_the_page_drives_the_top_drive(panel, station):
-    panel.type("setpoint-input", f"{SETPOINT:g}")
-    outcome, text = panel.command("setpoint-apply")
-    assert outcome == "success", text
-    panel.wait(settled(panel, "omega-top", SETPOINT, NEAR), 30,
-               f"omega-top within {NEAR} of {SETPOINT} for a second")
-    # The page shows the plant: /joint_states says the same.
-    omega_top, _ = station.read_joint_states(deadline(5))
-    assert abs(omega_top - SETPOINT) < NEAR, (omega_top, panel.state())
-
-
-@pytest.mark.parametrize("raw", BAD_SETPOINTS, ids=["empty", "NaN", "negative", "1e6"])
-def test_a_bad_setpoint_is_refused_with_the_reason_and_changes_nothing(panel, raw):
-    settle_at(panel, BASELINE)
-    before = statistics.mean(panel.readings("omega-top", 1.0))
-    panel.type("setpoint-input", raw)
-    outcome, text = panel.command("setpoint-apply")
-    assert outcome == "refused", f"{raw!r} was accepted: {text}"
-    assert "refused" in text.lower() and panel.reason(), f"no reason shown for {raw!r}: {text!r}"
-    after = panel.readings("omega-top", 2.0)
-    assert max(abs(v - before) for v in after) < HELD, (raw, before, min(after), max(after))
-
-
-def test_a_sudden_brake_slows_the_bit(panel):
-    """Lab rig in open loop (as the graph test of the brake): a sudden 1 N on the disc slows the
-    bit. The mode the station had and the brake are put back afterwards."""
-    mode = panel.mode()
-    outcome, text = panel.select_mode("open_loop")
-    assert outcome == "success", text
-    try:
-        panel.type("setpoint-input", "10")
+    def test_a_setpoint_typed_in_the_page_drives_the_top_drive(self, panel, station):
+        panel.type("setpoint-input", f"{SETPOINT:g}")
         outcome, text = panel.command("setpoint-apply")
         assert outcome == "success", text
-        panel.wait(lambda: (panel.number("omega-bit") or 0) > 8.0, 30, "the bit turning at 10 rad/s")
-        panel.wait(steady(panel, "omega-bit", 0.03), 30, "the bit's speed steady within 3 %")
-        before = statistics.mean(panel.readings("omega-bit", 1.0))
-        panel.type("brake-force-input", "1")
-        outcome, text = panel.command("brake-sudden")
+        panel.wait(settled(panel, "omega-top", SETPOINT, NEAR), 30,
+                   f"omega-top within {NEAR} of {SETPOINT} for a second")
+        # The page shows the plant: /joint_states says the same.
+        omega_top, _ = station.read_joint_states(deadline(5))
+        assert abs(omega_top - SETPOINT) < NEAR, (omega_top, panel.state())
+
+
+    @pytest.mark.parametrize("raw", BAD_SETPOINTS, ids=["empty", "NaN", "negative", "1e6"])
+    def test_a_bad_setpoint_is_refused_with_the_reason_and_changes_nothing(self, panel, raw):
+        settle_at(panel, BASELINE)
+        before = statistics.mean(panel.readings("omega-top", 1.0))
+        panel.type("setpoint-input", raw)
+        outcome, text = panel.command("setpoint-apply")
+        assert outcome == "refused", f"{raw!r} was accepted: {text}"
+        assert "refused" in text.lower() and panel.reason(), f"no reason shown for {raw!r}: {text!r}"
+        after = panel.readings("omega-top", 2.0)
+        assert max(abs(v - before) for v in after) < HELD, (raw, before, min(after), max(after))
+
+
+    def test_a_sudden_brake_slows_the_bit(self, panel):
+        """Lab rig in open loop (as the graph test of the brake): a sudden 1 N on the disc slows the
+        bit. The mode the station had and the brake are put back afterwards."""
+        mode = panel.mode()
+        outcome, text = panel.select_mode("open_loop")
         assert outcome == "success", text
-        recent: list[float] = []
+        try:
+            panel.type("setpoint-input", "10")
+            outcome, text = panel.command("setpoint-apply")
+            assert outcome == "success", text
+            panel.wait(lambda: (panel.number("omega-bit") or 0) > 8.0, 30, "the bit turning at 10 rad/s")
+            panel.wait(steady(panel, "omega-bit", 0.03), 30, "the bit's speed steady within 3 %")
+            before = statistics.mean(panel.readings("omega-bit", 1.0))
+            panel.type("brake-force-input", "1")
+            outcome, text = panel.command("brake-sudden")
+            assert outcome == "success", text
+            recent: list[float] = []
 
-        def slowed():
-            recent.append(panel.number("omega-bit") or 0.0)
-            del recent[:-20]  # the last second of readings
-            return len(recent) == 20 and statistics.mean(recent) < 0.9 * before
+            def slowed():
+                recent.append(panel.number("omega-bit") or 0.0)
+                del recent[:-20]  # the last second of readings
+                return len(recent) == 20 and statistics.mean(recent) < 0.9 * before
 
-        panel.wait(slowed, 10, f"the bit's speed 10 % below {before:.2f} rad/s")
-    finally:
-        outcome, text = panel.command("brake-release")
+            panel.wait(slowed, 10, f"the bit's speed 10 % below {before:.2f} rad/s")
+        finally:
+            outcome, text = panel.command("brake-release")
+            assert outcome == "success", text
+            if mode and mode != panel.mode():
+                assert panel.select_mode(mode)[0] == "success"
+
+
+    def test_mode_select_and_the_gain_schedule_table(self, panel):
+        mode = panel.mode()
+        outcome, text = panel.select_mode("open_loop")
         assert outcome == "success", text
-        if mode and mode != panel.mode():
-            assert panel.select_mode(mode)[0] == "success"
+        panel.wait(lambda: panel.mode() == "open_loop", 5, "the select shows open_loop")
+        try:
+            cell = panel.wait(lambda: panel.cell("kp", 0).get_attribute("value"), 10, "a kp cell")
+            old = float(cell)
+            new = round(old * 1.1 + 0.001, 6)
+            panel.type_into(panel.cell("kp", 0), f"{new:g}")
+            outcome, text = panel.command("schedule-apply")
+            assert outcome == "success", text
+            panel.wait(lambda: panel.schedule_from_node() and abs(panel.kp0() - new) < 1e-9, 10,
+                       f"the table shows the node's kp[0] = {new:g}")
+            panel.type_into(panel.cell("kp", 0), "abc")
+            outcome, text = panel.command("schedule-apply")
+            assert outcome == "refused", f"kp 'abc' was accepted: {text}"
+            assert panel.reason(), f"no reason shown: {text!r}"
+            # The table shows the node's schedule again, which still has the value set before.
+            assert panel.schedule_from_node() and abs(panel.kp0() - new) < 1e-9, panel.kp0()
+            panel.type_into(panel.cell("kp", 0), f"{old:g}")
+            assert panel.command("schedule-apply")[0] == "success"
+        finally:
+            if mode and mode != panel.mode():
+                assert panel.select_mode(mode)[0] == "success"
 
 
-def test_mode_select_and_the_gain_schedule_table(panel):
-    mode = panel.mode()
-    outcome, text = panel.select_mode("open_loop")
-    assert outcome == "success", text
-    panel.wait(lambda: panel.mode() == "open_loop", 5, "the select shows open_loop")
-    try:
-        cell = panel.wait(lambda: panel.cell("kp", 0).get_attribute("value"), 10, "a kp cell")
-        old = float(cell)
-        new = round(old * 1.1 + 0.001, 6)
-        panel.type_into(panel.cell("kp", 0), f"{new:g}")
-        outcome, text = panel.command("schedule-apply")
-        assert outcome == "success", text
-        panel.wait(lambda: panel.schedule_from_node() and abs(panel.kp0() - new) < 1e-9, 10,
-                   f"the table shows the node's kp[0] = {new:g}")
-        panel.type_into(panel.cell("kp", 0), "abc")
-        outcome, text = panel.command("schedule-apply")
-        assert outcome == "refused", f"kp 'abc' was accepted: {text}"
-        assert panel.reason(), f"no reason shown: {text!r}"
-        # The table shows the node's schedule again, which still has the value set before.
-        assert panel.schedule_from_node() and abs(panel.kp0() - new) < 1e-9, panel.kp0()
-        panel.type_into(panel.cell("kp", 0), f"{old:g}")
-        assert panel.command("schedule-apply")[0] == "success"
-    finally:
-        if mode and mode != panel.mode():
-            assert panel.select_mode(mode)[0] == "success"
-
-
-def test_screenshot(panel):
-    path = os.environ.get("DRILL_PANEL_SCREENSHOT")
-    if not path:
-        pytest.skip("DRILL_PANEL_SCREENSHOT is not set")
-    panel.wait(lambda: "peak —" not in panel.text("spectrum-peak"), 30, "a spectrum with its peak")
-    panel.readings("omega-top", 3.0)  # a few seconds of history on the charts
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    assert panel.driver.save_screenshot(path)
-    assert Path(path).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    def test_screenshot(self, panel):
+        path = os.environ.get("DRILL_PANEL_SCREENSHOT")
+        if not path:
+            pytest.skip("DRILL_PANEL_SCREENSHOT is not set")
+        panel.wait(lambda: "peak —" not in panel.text("spectrum-peak"), 30, "a spectrum with its peak")
+        panel.readings("omega-top", 3.0)  # a few seconds of history on the charts
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        assert panel.driver.save_screenshot(path)
+        assert Path(path).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.fixture
@@ -403,4 +406,4 @@ def test_the_table_3_2_open_loop_load_case_at_the_panel_sticks_and_slips(field_p
     assert outcome == "success", text
     p.wait(lambda: p.mode() == "gain_scheduled", 10, "the mode select showing Auto")
     p.wait(settled(p, "omega-bit", 6.0, 0.6), 90, "the bit readout within 10 % of 6 rad/s for a second")
-    assert p.state().split(":")[0] == "normal", p.state()
+    assert p.text("safety-state").split(":")[0] == "normal", p.state()
