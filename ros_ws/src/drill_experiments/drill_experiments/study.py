@@ -188,23 +188,36 @@ def map_cmd(a: argparse.Namespace) -> int:
         print(f"study: error: {e}", file=sys.stderr)
         return 2
     cells = plan["cells"]
-    with _cluster(a) as (client, where, up):
-        t0 = time.perf_counter()
+
+    def submit(client):
         settles = {i: client.submit(_settle, common, sp, retries=a.retries, pure=False)
                    for i, sp in enumerate(a.setpoints)}
-        futures = [client.submit(_cell, common, c, settles[c[0]], retries=a.retries, pure=False) for c in cells]
-        with _bar(a, len(cells), "cell") as bar:
-            rows, failed = _collect(futures, cells, bar)
+        return [client.submit(_cell, common, c, settles[c[0]], retries=a.retries, pure=False) for c in cells]
+    name = f"map_{_stem(a)}_{plan['controller']}{'_rest' if a.start == 'rest' else ''}.csv"
+    return _csv_study(a, "map", "cell", cells, submit,
+                      lambda c: f"cell setpoint {c[1]} rad/s, mu {c[2]}, wob {c[3]} N, brake {c[4]} N",
+                      name, plan["comments"], drill_core.MAP_COLUMNS)
+
+
+def _csv_study(a: argparse.Namespace, kind: str, unit: str, items: list, submit, describe,
+               name: str, comments: list[str], columns: list[str]) -> int:
+    """One task per item (`submit(client)` returns their futures, in the items' order) on the
+    cluster, collected with a progress bar into the CSV drill_sim writes, or, if a task still
+    failed, a report of each with its inputs and no CSV. Returns the exit status."""
+    with _cluster(a) as (client, where, up):
+        t0 = time.perf_counter()
+        futures = submit(client)
+        with _bar(a, len(items), unit) as bar:
+            rows, failed = _collect(futures, items, bar)
         wall = time.perf_counter() - t0
         workers = _workers(client)
     if failed:
-        _report(failed, lambda c: f"cell setpoint {c[1]} rad/s, mu {c[2]}, wob {c[3]} N, brake {c[4]} N", a.retries)
-        print(f"study: {len(failed)} of {len(cells)} cells failed; no map written", file=sys.stderr)
+        _report(failed, describe, a.retries)
+        print(f"study: {len(failed)} of {len(items)} {unit}s failed; no {kind} written", file=sys.stderr)
         return 1
-    name = f"map_{_stem(a)}_{plan['controller']}{'_rest' if a.start == 'rest' else ''}.csv"
-    _write(a.out / name, plan["comments"], drill_core.MAP_COLUMNS, rows)
-    print(f"study map {name}: {len(cells)} cells in {wall:.2f} s on {where} ({workers} at the end), "
-          f"{len(cells) / wall:.1f} cells/s; cluster up in {up:.2f} s")
+    _write(a.out / name, comments, columns, rows)
+    print(f"study {kind} {name}: {len(items)} {unit}s in {wall:.2f} s on {where} ({workers} at the end), "
+          f"{len(items) / wall:.1f} {unit}s/s; cluster up in {up:.2f} s")
     return 0
 
 
@@ -233,22 +246,11 @@ def sweep_cmd(a: argparse.Namespace) -> int:
         print(f"study: error: {e}", file=sys.stderr)
         return 2
     cases = plan["cases"]
-    with _cluster(a) as (client, where, up):
-        t0 = time.perf_counter()
-        futures = [client.submit(_sweep_case, files, opts, c, retries=a.retries, pure=False) for c in cases]
-        with _bar(a, len(cases), "case") as bar:
-            rows, failed = _collect(futures, cases, bar)
-        wall = time.perf_counter() - t0
-        workers = _workers(client)
-    if failed:
-        _report(failed, lambda c: f"case rpm {c[0]}, brake {c[1]}", a.retries)
-        print(f"study: {len(failed)} of {len(cases)} cases failed; no sweep written", file=sys.stderr)
-        return 1
-    name = f"sweep_{_stem(a)}_{plan['controller']}.csv"
-    _write(a.out / name, plan["comments"], drill_core.SWEEP_COLUMNS, rows)
-    print(f"study sweep {name}: {len(cases)} cases in {wall:.2f} s on {where} ({workers} at the end), "
-          f"{len(cases) / wall:.1f} cases/s; cluster up in {up:.2f} s")
-    return 0
+    return _csv_study(a, "sweep", "case", cases,
+                      lambda client: [client.submit(_sweep_case, files, opts, c, retries=a.retries, pure=False)
+                                      for c in cases],
+                      lambda c: f"case rpm {c[0]}, brake {c[1]}",
+                      f"sweep_{_stem(a)}_{plan['controller']}.csv", plan["comments"], drill_core.SWEEP_COLUMNS)
 
 
 def _tune_job(files: list[str], opts: dict, setpoints: list[float], job: tuple) -> tuple:
