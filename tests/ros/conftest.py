@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Callable
 
 import pytest
+from rclpy.node import Node
 
 ROOT = Path(__file__).resolve().parents[2]
 BIN = ROOT / "target" / "release"  # "examples/x" reaches the test tools
@@ -63,6 +64,16 @@ class Graph:
     def close(self):
         self.launcher.close()
 
+    def wait_started(self, timeout: float) -> None:
+        """Waits until each node started so far has logged its ready line or exited; a node
+        that does neither in `timeout` is left to the test's own checks."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            waiting = [n for n in self.launcher.running() if not self.launcher.is_ready(n)]
+            if not waiting:
+                return
+            time.sleep(0.02)  # polling the log files for a line, not waiting out a race
+
 
 @pytest.fixture
 def graph(tmp_path: Path):
@@ -80,31 +91,54 @@ def class_graph(tmp_path_factory, request):
     g.close()
 
 
-@pytest.fixture(scope="session")
-def rclpy_ctx():
-    import rclpy
-    rclpy.init()
-    yield rclpy
-    rclpy.shutdown()
+class LateNode(Node):
+    """The test's rclpy node, built on first use, once every node its graph has started so far
+    has logged its ready line (or exited), in a context, so a DDS participant, of its own.
+    rclpy joining while a Rust node still creates its endpoints can miss some of them for good
+    (docs/graph.md, "Known issue"); a participant that joins after them sees them all. A node
+    started after the first use is still exposed to that loss."""
+
+    def __init__(self, name: str, graph: Graph):  # Node.__init__ runs on first use
+        self.__dict__["_late"] = (name, graph)
+
+    def __getattr__(self, attr):
+        # Python comes here only for what the unbuilt node lacks, which every method and
+        # property of Node reads first: build it, then look again.
+        late = self.__dict__.pop("_late", None)
+        if late is None:
+            raise AttributeError(attr)
+        import rclpy
+        name, graph = late
+        graph.wait_started(deadline(60))
+        ctx = rclpy.Context()
+        rclpy.init(context=ctx)
+        super().__init__(name, context=ctx)
+        return getattr(self, attr)
+
+    def close(self):
+        if "_late" not in self.__dict__:
+            import rclpy
+            ctx = self.context
+            self.destroy_node()
+            rclpy.try_shutdown(context=ctx)
 
 
-def _node(name: str):
-    from rclpy.node import Node
-    return Node("test_" + name.replace("[", "_").replace("]", "").replace("-", "_").replace(".", "_")[:40])
+def _node_name(name: str) -> str:
+    return "test_" + name.replace("[", "_").replace("]", "").replace("-", "_").replace(".", "_")[:40]
 
 
 @pytest.fixture
-def node(rclpy_ctx, request):
-    n = _node(request.node.name)
+def node(graph, request):
+    n = LateNode(_node_name(request.node.name), graph)
     yield n
-    n.destroy_node()
+    n.close()
 
 
 @pytest.fixture(scope="class")
-def class_node(rclpy_ctx, request):
-    n = _node(request.cls.__name__ if request.cls else "shared")
+def class_node(class_graph, request):
+    n = LateNode(_node_name(request.cls.__name__ if request.cls else "shared"), class_graph)
     yield n
-    n.destroy_node()
+    n.close()
 
 
 # The product's own rclpy helpers, as a user's script uses them, with the tests' deadlines scaled.

@@ -12,13 +12,30 @@ import time
 from typing import Callable
 
 import rclpy
+from rclpy.executors import SingleThreadedExecutor
+
+_executors: dict = {}
+
+
+def executor_for(node):
+    """The executor that spins `node`: rclpy's global one for a node of the default context, or
+    one of the node's own context (a DDS participant of its own), kept while that context is
+    up."""
+    ctx = node.context
+    if ctx is rclpy.get_default_context():
+        return None
+    for c in [c for c in _executors if not c.ok()]:
+        _executors.pop(c).shutdown()
+    if ctx not in _executors:
+        _executors[ctx] = SingleThreadedExecutor(context=ctx)
+    return _executors[ctx]
 
 
 def spin_until(node, cond: Callable[[], bool], timeout: float) -> bool:
     """Spins `node` until `cond()` holds or `timeout` wall seconds pass; returns `cond()`."""
     end = time.monotonic() + timeout
     while time.monotonic() < end:
-        rclpy.spin_once(node, timeout_sec=0.02)
+        rclpy.spin_once(node, executor=executor_for(node), timeout_sec=0.02)
         if cond():
             return True
     return cond()
@@ -32,7 +49,7 @@ def call(node, client, request, timeout: float = 10.0, resend_after: float = 0.5
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         fut = client.call_async(request)
-        rclpy.spin_until_future_complete(node, fut, timeout_sec=resend_after)
+        rclpy.spin_until_future_complete(node, fut, executor=executor_for(node), timeout_sec=resend_after)
         if fut.done():
             return fut.result()
         client.remove_pending_request(fut)
