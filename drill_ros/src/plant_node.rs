@@ -227,8 +227,14 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     let mut p = PlantParams::from_set(&n.params);
     let mut np = PlantNodeParams::from_set(&n.params);
     let mut io = open(&mut n, np.publish_clock)?;
-    // In lockstep the plant waits for each answer on the voltage reader, woken as it arrives.
-    let mut wake = n.wake_on(&mut [&mut io.voltage])?;
+    // The inputs are drained only once one of their readers signals, not on every physics step;
+    // in lockstep the plant also waits on the voltage reader for each answer.
+    let mut wake = n.wake_on(&mut [
+        &mut io.voltage,
+        &mut io.wob_in,
+        &mut io.reset,
+        &mut io.brake,
+    ])?;
     let mut live = LivePlant::new(&p);
     let dt = p.sim_dt;
     let mut publish_every = ((1.0 / np.publish_rate) / dt).round().max(1.0) as u64;
@@ -254,79 +260,82 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
         ),
     );
     while n.running() {
-        let changed = n.poll_params();
-        if !changed.is_empty() {
-            p = PlantParams::from_set(&n.params);
-            let old_rtf = np.real_time_factor;
-            np = PlantNodeParams::from_set(&n.params);
-            live.reconfigure(&p);
-            sup.reconfigure(Limits::from_set(&n.params), p.brake_max_force);
-            publish_every = ((1.0 / np.publish_rate) / dt).round().max(1.0) as u64;
-            if np.real_time_factor != old_rtf {
-                wall_origin = Instant::now();
-                sim_origin = live.time();
+        // Whatever arrived before the readers were registered is served on the first pass.
+        if step == 0 || wake.take_signal() {
+            let changed = n.poll_params();
+            if !changed.is_empty() {
+                p = PlantParams::from_set(&n.params);
+                let old_rtf = np.real_time_factor;
+                np = PlantNodeParams::from_set(&n.params);
+                live.reconfigure(&p);
+                sup.reconfigure(Limits::from_set(&n.params), p.brake_max_force);
+                publish_every = ((1.0 / np.publish_rate) / dt).round().max(1.0) as u64;
+                if np.real_time_factor != old_rtf {
+                    wall_origin = Instant::now();
+                    sim_origin = live.time();
+                }
+                n.log(
+                    LogLevel::Info,
+                    &format!("parameters changed: {}", changed.join(", ")),
+                );
             }
-            n.log(
-                LogLevel::Info,
-                &format!("parameters changed: {}", changed.join(", ")),
-            );
-        }
-        while let Ok(Some((m, _))) = io.voltage.take() {
-            on_voltage(&n, &io, &mut sup, &mut commanded, live.time(), m.data);
-            if free_running {
-                free_running = false;
-                n.log(LogLevel::Info, "controller answers again: lockstep resumed");
+            while let Ok(Some((m, _))) = io.voltage.take() {
+                on_voltage(&n, &io, &mut sup, &mut commanded, live.time(), m.data);
+                if free_running {
+                    free_running = false;
+                    n.log(LogLevel::Info, "controller answers again: lockstep resumed");
+                }
             }
-        }
-        while let Ok(Some((m, _))) = io.wob_in.take() {
-            match check_wob(m.data, sup.limits()) {
-                Ok(w) => live.weight_on_bit = w,
-                Err(e) => n.log(
-                    LogLevel::Warn,
-                    &format!("{e}: refused, keeping {} N", live.weight_on_bit),
-                ),
-            }
-        }
-        while let Ok(Some((id, req))) = io.reset.receive_request() {
-            let (omega_top, string_torque) = live.protected_state();
-            let t = live.time();
-            let resp = match sup.reset(t, omega_top, string_torque) {
-                Ok(msg) => {
-                    n.log(
+            while let Ok(Some((m, _))) = io.wob_in.take() {
+                match check_wob(m.data, sup.limits()) {
+                    Ok(w) => live.weight_on_bit = w,
+                    Err(e) => n.log(
                         LogLevel::Warn,
-                        &format!("{msg}; operator's reason: '{}'", req.reason),
-                    );
-                    publish_safety(&io, &sup, t, live.drive_command);
-                    ResetTripResponse {
-                        success: true,
-                        message: msg,
-                    }
+                        &format!("{e}: refused, keeping {} N", live.weight_on_bit),
+                    ),
                 }
-                Err(reason) => ResetTripResponse {
-                    success: false,
-                    message: reason,
-                },
-            };
-            let _ = io.reset.send_response(id, resp);
-        }
-        while let Ok(Some((id, req))) = io.brake.receive_request() {
-            let resp = match brake_command(&req).and_then(|c| live.brake(c).map(|()| c)) {
-                Ok(c) => {
-                    n.log(
-                        LogLevel::Info,
-                        &format!("brake: {c:?} at t = {:.3} s", live.time()),
-                    );
-                    TriggerBrakeResponse {
-                        success: true,
-                        message: format!("{c:?} at t = {:.3} s", live.time()),
+            }
+            while let Ok(Some((id, req))) = io.reset.receive_request() {
+                let (omega_top, string_torque) = live.protected_state();
+                let t = live.time();
+                let resp = match sup.reset(t, omega_top, string_torque) {
+                    Ok(msg) => {
+                        n.log(
+                            LogLevel::Warn,
+                            &format!("{msg}; operator's reason: '{}'", req.reason),
+                        );
+                        publish_safety(&io, &sup, t, live.drive_command);
+                        ResetTripResponse {
+                            success: true,
+                            message: msg,
+                        }
                     }
-                }
-                Err(reason) => TriggerBrakeResponse {
-                    success: false,
-                    message: reason,
-                },
-            };
-            let _ = io.brake.send_response(id, resp);
+                    Err(reason) => ResetTripResponse {
+                        success: false,
+                        message: reason,
+                    },
+                };
+                let _ = io.reset.send_response(id, resp);
+            }
+            while let Ok(Some((id, req))) = io.brake.receive_request() {
+                let resp = match brake_command(&req).and_then(|c| live.brake(c).map(|()| c)) {
+                    Ok(c) => {
+                        n.log(
+                            LogLevel::Info,
+                            &format!("brake: {c:?} at t = {:.3} s", live.time()),
+                        );
+                        TriggerBrakeResponse {
+                            success: true,
+                            message: format!("{c:?} at t = {:.3} s", live.time()),
+                        }
+                    }
+                    Err(reason) => TriggerBrakeResponse {
+                        success: false,
+                        message: reason,
+                    },
+                };
+                let _ = io.brake.send_response(id, resp);
+            }
         }
         let (omega_top, string_torque) = live.protected_state();
         let d = sup.step(live.time(), omega_top, string_torque, commanded);

@@ -6,6 +6,11 @@
 //! The readiness is edge-triggered: a reader signals new data once. Every loop therefore drains
 //! its readers (`take` until `None`) before it waits again, and data that arrives between the
 //! last `take` and the wait is still seen, since the signal stays pending in the poll.
+//!
+//! A loop that cannot afford to drain every reader on every pass (the plant's 10 kHz physics
+//! steps) asks [`Wake::take_signal`] instead, which is one non-blocking poll: it drains only
+//! after a signal. A signal that a blocking [`Wake::wait`] consumed while waiting for one
+//! particular reader is remembered for it, so the other readers are still served.
 
 use std::io;
 use std::time::Duration;
@@ -17,6 +22,7 @@ pub struct Wake {
     poll: Poll,
     events: Events,
     registered: usize,
+    signalled: bool,
 }
 
 impl Wake {
@@ -25,6 +31,7 @@ impl Wake {
             poll: Poll::new()?,
             events: Events::with_capacity(64),
             registered: 0,
+            signalled: false,
         })
     }
 
@@ -40,10 +47,24 @@ impl Wake {
     /// Blocks until a registered reader has data or `timeout` passes; returns whether one woke
     /// it. An interrupted wait (a signal, as Ctrl-C) returns early, so the caller sees the stop.
     pub fn wait(&mut self, timeout: Duration) -> bool {
-        match self.poll.poll(&mut self.events, Some(timeout)) {
+        let woke = match self.poll.poll(&mut self.events, Some(timeout)) {
             Ok(()) => !self.events.is_empty(),
             Err(_) => false,
-        }
+        };
+        self.signalled |= woke;
+        woke
+    }
+
+    /// Whether a registered reader has signalled data since the last call, without blocking:
+    /// signals consumed by [`Wake::wait`] in between count. A failed poll counts as a signal,
+    /// so the caller drains its readers rather than miss data.
+    pub fn take_signal(&mut self) -> bool {
+        let failed = self
+            .poll
+            .poll(&mut self.events, Some(Duration::ZERO))
+            .is_err();
+        let now = failed || !self.events.is_empty();
+        std::mem::take(&mut self.signalled) || now
     }
 }
 
@@ -58,5 +79,24 @@ mod tests {
         let t0 = Instant::now();
         assert!(!w.wait(Duration::from_millis(20)));
         assert!(t0.elapsed() >= Duration::from_millis(19));
+    }
+
+    #[test]
+    fn a_signal_is_taken_once_and_one_a_wait_consumed_is_not_lost() {
+        let mut w = Wake::new().unwrap();
+        let waker = mio::Waker::new(w.poll.registry(), Token(usize::MAX)).unwrap();
+        assert!(!w.take_signal(), "nothing has signalled yet");
+        waker.wake().unwrap();
+        assert!(w.take_signal());
+        assert!(!w.take_signal(), "the signal was taken");
+        waker.wake().unwrap();
+        assert!(w.wait(Duration::from_secs(5)), "a wait sees the signal");
+        assert!(
+            w.take_signal(),
+            "the signal the wait consumed is remembered"
+        );
+        assert!(!w.take_signal());
+        assert!(!w.wait(Duration::from_millis(1)));
+        assert!(!w.take_signal(), "a wait that timed out signals nothing");
     }
 }
