@@ -148,7 +148,7 @@ test-rust:
 # env.sh: the venv, drill_sim on PATH, and the colcon-built drill_msgs for rclpy (tests/test_rclpy_cdr.py);
 # tests/test_colcon_install.py checks what colcon-build installed.
 test-python: $(STAMP) $(PY_BINDINGS) setup-ros colcon-build
-	. ./env.sh && $(PY) -m pytest -q --durations=15 tests --ignore=tests/ros
+	. ./env.sh && $(PY) -m pytest -q -n 2 --dist loadgroup --durations=15 tests --ignore=tests/ros
 
 # The ROS 2 graph end to end (scripts/run_ros_tests.sh keeps DDS on loopback): test-tools
 # builds what the graph tests run besides the nodes (drill_echo round-trips every drill_msgs
@@ -198,7 +198,7 @@ up: setup
 # drive the real nodes (run_scenario all on the field set, speed_sweep on the lab rig) at
 # DEMO_RTF x real time on loopback, drill_bag records one bag per run, and analyze writes
 # $(DEMO_DIR)/report.md. DEMO_DIR is the demo's own output and is rewritten on each run.
-DEMO_RTF ?= 10
+DEMO_RTF ?= 20
 demo: setup
 	@rm -rf $(DEMO_DIR) && mkdir -p $(DEMO_DIR)/batch
 	@echo "== Thesis Fig. 3.13 in batch: open loop, setpoint 6 rad/s, mu 0.4, load (WOB) at 2 s, 100 s =="

@@ -7,7 +7,7 @@
 #   scripts/demo_graph.sh OUT [REAL_TIME_FACTOR]
 set -euo pipefail
 out=${1:?usage: demo_graph.sh OUT [REAL_TIME_FACTOR]}
-rtf=${2:-10}
+rtf=${2:-20}
 mkdir -p "$out/logs"
 # Only the plant declares node.real_time_factor; the others refuse an unknown -p, so it is set
 # on the plant alone. Node output goes to OUT/logs/LABEL-NODE.log.

@@ -85,6 +85,8 @@ def test_scenario_all_writes_five_csvs_and_plots(tmp_path: Path):
     assert bad.returncode == 2 and "closed_loop_load_2s" in bad.stderr
 
 
+# `make` runs `make setup`, which two pytest-xdist workers must not run at once.
+@pytest.mark.xdist_group("make")
 def test_published_maps_table_is_what_make_maps_prints(tmp_path: Path):
     published = MAPS_RESULTS.read_text()
     r = subprocess.run(["make", "--no-print-directory", "maps", f"MAPS_DIR={tmp_path}"], cwd=ROOT,

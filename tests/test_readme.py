@@ -129,6 +129,8 @@ def test_params_table_is_the_one_the_code_declares():
     assert m.group(1).strip() == table, "docs/parameters.md's table differs from `drill_sim params --format markdown`"
 
 
+# `make` runs `make setup`, which two pytest-xdist workers must not run at once.
+@pytest.mark.xdist_group("make")
 def test_make_demo_writes_what_the_readme_shows(tmp_path: Path):
     """`make demo` end to end: the batch reproductions, then the ROS graph driven by the rclpy
     scripts with one bag per run, and analyze's report, whose path is the last line printed."""
