@@ -55,15 +55,21 @@ help:
 PY_BINDINGS := $(VENV)/.drill-py-installed
 DRILL_PY_SOURCES := Cargo.lock drill_core/Cargo.toml drill_py/Cargo.toml drill_py/pyproject.toml \
   drill_py/drill_core.pyi $(shell find drill_core/src drill_py/src -name '*.rs')
-$(PY_BINDINGS): $(STAMP) $(DRILL_PY_SOURCES)
+$(PY_BINDINGS): $(STAMP) $(DRILL_PY_SOURCES) | rust-bins
 	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(VENV)/bin/pip install --quiet --disable-pip-version-check \
 	  --no-build-isolation --no-deps --force-reinstall ./drill_py
 	touch $@
 
 # Idempotent: pip runs only when requirements.txt changed; cargo's own no-op check is ~1 s,
-# colcon-build's ~3 s.
-setup: $(STAMP) $(PY_BINDINGS) setup-ros colcon-build panel
-	cargo build --release --workspace --bins --quiet
+# colcon-build's ~3 s. The workspace's release build runs first, as one cargo run (the most
+# parallel one), and the bindings' and colcon's cargo runs after it reuse its crates. Under
+# `make -j2 setup` (make test) it runs beside pip, the ROS wheels, colcon's C build and npm;
+# MAKEFLAGS is dropped so that cargo keeps both cores instead of one jobserver slot.
+.PHONY: rust-bins
+rust-bins:
+	env -u MAKEFLAGS -u MFLAGS cargo build --release --workspace --bins --quiet
+
+setup: rust-bins $(STAMP) $(PY_BINDINGS) setup-ros colcon-build panel
 
 # drill_experiments goes into the venv editable: its modules are the sources in $(PY_PKG), so
 # `$(PY) -m drill_experiments...`, pytest and the console scripts need no PYTHONPATH. --no-deps:
@@ -101,7 +107,7 @@ $(ROS_BUILT): $(ROS_STAMP) $(ROS_SOURCES)
 # target/, hence the release build is the very one `cargo build --release` makes, not a second.
 # Always runs colcon (cargo and CMake decide what is stale); a no-op takes about 3 s.
 .PHONY: colcon-build
-colcon-build: setup-ros
+colcon-build: setup-ros | rust-bins
 	@mkdir -p target $(ROS_WS)/build
 	@[ "$$(readlink $(ROS_WS)/build/drill_nodes)" = ../../target ] || \
 	  { rm -rf $(ROS_WS)/build/drill_nodes && ln -s ../../target $(ROS_WS)/build/drill_nodes; }
@@ -127,7 +133,7 @@ TEST_TIMES := target/make-test-times.txt
 TIMED := scripts/timed.sh $(TEST_TIMES)
 test:
 	@mkdir -p target && rm -f $(TEST_TIMES)
-	@$(TIMED) setup $(MAKE) --no-print-directory setup
+	@$(TIMED) setup $(MAKE) --no-print-directory -j2 setup
 	@$(TIMED) test-rust $(MAKE) --no-print-directory test-rust
 	@$(TIMED) test-tools $(MAKE) --no-print-directory test-tools
 	@rc=0; $(MAKE) --no-print-directory timed-test-python || rc=$$?; \
