@@ -1,7 +1,7 @@
 """`python -m drill_experiments.study map|sweep|tune`: drill_sim's simulations on a Dask
 LocalCluster. The map's and the sweep's CSV must be drill_sim's, byte for byte, and the tune's
-printed lines drill_sim tune's, for any number of workers (and for the map with a worker lost
-mid-map); a task that keeps failing must be reported with its inputs, and nothing written."""
+printed lines drill_sim tune's, for any number of workers and with a worker lost mid-study; a
+task that keeps failing must be reported with its inputs, and nothing written."""
 
 from __future__ import annotations
 
@@ -105,6 +105,15 @@ def test_the_sweep_is_drill_sims_for_any_number_of_workers(tmp_path, workers):
     assert (tmp_path / "dask" / cli.name).read_bytes() == cli.read_bytes()
 
 
+def test_a_worker_lost_mid_sweep_loses_only_its_case_which_runs_again(tmp_path):
+    marker = tmp_path / "crashed"
+    cli = cli_sweep(tmp_path / "cli", *SWEEP)
+    r = study(*SWEEP, "--out", str(tmp_path / "dask"), cmd="sweep", env={"DRILL_STUDY_CRASH_ONCE": str(marker)})
+    assert marker.exists(), "no worker died: the test proves nothing"
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "dask" / cli.name).read_bytes() == cli.read_bytes()
+
+
 def test_a_sweep_case_that_keeps_failing_is_reported_with_its_inputs_and_nothing_is_written(tmp_path):
     r = study(*SWEEP, "--retries", "1", "--out", str(tmp_path / "dask"), cmd="sweep",
               env={"DRILL_STUDY_FAIL_SETPOINT": "200"})
@@ -140,6 +149,15 @@ def test_the_tune_prints_drill_sims_lines_for_any_number_of_workers(args, worker
     assert f"LocalCluster of {workers} worker" in r.stderr
     assert r.stdout == cli
     assert "params file lines" in cli
+
+
+def test_a_worker_lost_mid_tune_changes_nothing_it_prints(tmp_path):
+    marker = tmp_path / "crashed"
+    cli = cli_tune(*DC_TUNE)
+    r = study(*DC_TUNE, cmd="tune", env={"DRILL_STUDY_CRASH_ONCE": str(marker)})
+    assert marker.exists(), "no worker died: the test proves nothing"
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == cli
 
 
 def test_a_tune_job_that_keeps_failing_is_reported_with_its_inputs_and_nothing_is_printed():
