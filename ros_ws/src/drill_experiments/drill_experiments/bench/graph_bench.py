@@ -696,6 +696,58 @@ def graph_c(out: Path, logdir: Path, duration: float, rtf: float, topics: list[s
             "plant_warn": plant_warn, "bag_dir": bag_dir, "sampler": sampler}
 
 
+LOCKSTEP_RATES = (1000.0, 100.0)  # [Hz] node.publish_rate of the lockstep runs (item: >= 10x at 1 kHz)
+
+
+def graph_d(logdir: Path, duration: float, rate: float) -> dict:
+    """The closed loop in lockstep: drill_controller and drill_plant alone, the plant asked for
+    1000x real time, so only the controller's answers pace it. The speed comes from two
+    /joint_states stamps `duration` wall seconds apart, taken by an rclpy reader that is spun only
+    at those two moments (best effort, depth 1), so that it adds no load to the loop it measures;
+    the first is taken 2 s after the first sample, past the plant's free run before the
+    controller's first answer."""
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    name = f"lockstep_{rate:g}hz"
+    g = Graph(logdir, name)
+    ros = None
+    try:
+        g.start("controller", "drill_controller", "--ros-args", "--params-file", FIELD,
+                "-p", f"node.initial_setpoint:={SETPOINT}")
+        g.start("plant", "drill_plant", *plant_args(rate, 1000.0), "-p", "node.lockstep:=true")
+        g.wait_ready()
+        ros = Ros()
+        got: list[tuple[float, float]] = []
+        qos = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
+        ros.node.create_subscription(
+            JointState, "/joint_states",
+            lambda m: got.append((time.monotonic(), m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)), qos)
+
+        def take() -> tuple[float, float]:
+            n = len(got)
+            ros.spin_until({"a /joint_states sample": lambda: len(got) > n}, 60, g, f"{name} sample")
+            return got[-1]
+
+        take()
+        time.sleep(2.0)  # past the free run before the controller's first answer, not a race
+        w0, s0 = take()
+        usage = Usage({k: p.pid for k, p in g.procs.items()})
+        log(f"{name}: plant and controller in lockstep at {rate:g} Hz samples, {duration:g} s")
+        usage.begin()
+        time.sleep(duration)  # the measurement window: nothing is spun inside it
+        usage.end()
+        w1, s1 = take()
+        g.check_alive()
+        free = g.log("plant").count("running free until the controller answers")
+    finally:
+        g.close()
+        if ros is not None:
+            ros.close()
+    speed = (s1 - s0) / (w1 - w0)
+    return {"rate": rate, "speed": speed, "wall": w1 - w0, "per_sample": 1.0 / (speed * rate),
+            "usage": usage, "free": free}
+
+
 # --- report ---------------------------------------------------------------------------------
 
 def build_info() -> str:
@@ -748,9 +800,9 @@ def rows_a(A: dict) -> list[list[str]]:
         ["/joint_states receive time vs header stamp (lateness over the earliest)", spread(ra.lateness),
          "rclpy subscriber; the plant's pacing, the transport and the receiver together"],
         ["/joint_states receive-interval deviation from 1 ms", spread(rb.interval_dev),
-         "Rust: drill_bag recorder's log times; it polls with a 1 ms sleep when idle, so ~1 ms is its resolution"],
+         "Rust: drill_bag recorder's log times (it wakes on its readers, mio)"],
         ["/joint_states receive time vs header stamp (lateness over the earliest)", spread(rb.lateness),
-         "Rust: drill_bag recorder (same polling caveat)"],
+         "Rust: drill_bag recorder"],
         [f"samples later than {LATE_MS:g} ms (lateness as above)",
          f"rclpy {len(late_r)}, recorder {len(late_b)}, both {len(late_r & late_b)} (of {ra.expected})",
          "late at both receivers: the plant or the machine; at one only: that receiver"],
@@ -837,6 +889,22 @@ def rows_c(C: list[dict]) -> list[list[str]]:
     return rows
 
 
+def rows_d(D: list[dict]) -> list[list[str]]:
+    rows = []
+    for d in D:
+        u = d["usage"]
+        goal = " (goal >= 10)" if d["rate"] == 1000.0 else ""
+        rows.append([f"lockstep closed loop at {d['rate']:g} Hz samples: simulated s per wall s",
+                     f"{d['speed']:.1f}{goal}; {us(d['per_sample'] * 1e9)} of wall per sample (the plant's steps, "
+                     f"its publish, the controller's step and its answer); the plant ran free "
+                     f"{d['free']} times (no answer within its patience)",
+                     f"two /joint_states stamps {d['wall']:.1f} s apart (rclpy, spun only then); plant "
+                     f"{100 * u.cpu['plant']:.0f} % of a core, {u.thread_text('plant')}; controller "
+                     f"{100 * u.cpu['controller']:.0f} % of a core, {u.thread_text('controller')}; "
+                     f"machine {u.machine_text()}"])
+    return rows
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--duration", type=float, default=60.0,
@@ -848,7 +916,9 @@ def main() -> int:
     default_out = ROOT / "bags" / "bench"
     ap.add_argument("--out", type=Path, default=default_out,
                     help="output directory (default: the table also to docs/results/graph.md, which the docs link to)")
-    ap.add_argument("--parts", default="A,B,C", help="which graphs to run (A: 1 kHz graph, B: latency, C: ceiling)")
+    ap.add_argument("--parts", default="A,B,C,D",
+                    help="which graphs to run (A: 1 kHz graph, B: latency, C: ceiling, D: lockstep)")
+    ap.add_argument("--lockstep-duration", type=float, default=20.0, help="wall seconds of each lockstep run")
     a = ap.parse_args()
     if os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE") != "LOCALHOST" or "ROS_DOMAIN_ID" not in os.environ:
         print("graph_bench: run me through scripts/loopback.sh (DDS on loopback, a domain of its own)",
@@ -869,9 +939,11 @@ def main() -> int:
     B = graph_b(logdir, a.reps) if "B" in parts else None
     C = ([graph_c(out, logdir, a.ceiling_duration, float(r), []) for r in a.ceiling_rtf.split(",")]
          if "C" in parts else None)
+    D = [graph_d(logdir, a.lockstep_duration, r) for r in LOCKSTEP_RATES] if "D" in parts else None
     load_after = Path("/proc/loadavg").read_text().split()[0]
 
-    rows = (rows_a(A) if A else []) + (rows_b(B) if B else []) + (rows_c(C) if C else [])
+    rows = ((rows_a(A) if A else []) + (rows_b(B) if B else []) + (rows_c(C) if C else [])
+            + (rows_d(D) if D else []))
     cmd = " ".join(shlex.quote(x) for x in [os.path.relpath(sys.executable, ROOT) if sys.executable.startswith(str(ROOT)) else sys.executable, *sys.argv])
     lines = [
         "# The ROS 2 graph at 1 kHz",
@@ -884,7 +956,8 @@ def main() -> int:
         f"Graph A ({a.duration:g} s): drill_plant `{FIELD}` publish_rate {RATE:g} Hz, real_time_factor 1; "
         f"drill_controller (gain_scheduled, setpoint {SETPOINT:g} rad/s); drill_spectrum (defaults); "
         "`drill_bag record` (every drill stream); this rclpy subscriber. Graph B: the same plant, "
-        "drill_controller open_loop, drill_spectrum. Ceiling: drill_plant and drill_bag alone.  ",
+        "drill_controller open_loop, drill_spectrum. Ceiling: drill_plant and drill_bag alone. "
+        "Lockstep: drill_plant (asked for 1000x) and drill_controller alone.  ",
         f"Logs: {rel(logdir)}/; graph A's raw samples: {rel(out / 'graph_1khz_samples.npz')}.",
         "",
         "| measurement | result | receiver / how |",
@@ -896,8 +969,8 @@ def main() -> int:
     print(text)
     (out / "graph.md").write_text(text)
     log(f"written {rel(out / 'graph.md')}")
-    # Only a whole run (all three graphs) replaces the published table.
-    if sorted(parts) == ["A", "B", "C"]:
+    # Only a whole run (all four graphs) replaces the published table.
+    if sorted(parts) == ["A", "B", "C", "D"]:
         published = results.publish("graph.md", "bench", __spec__.name, text, out, default_out)
         if published:
             log(f"written {rel(published)}")
