@@ -62,9 +62,10 @@ $(PY_BINDINGS): $(STAMP) $(DRILL_PY_SOURCES) | rust-bins
 
 # Idempotent: pip runs only when requirements.txt changed; cargo's own no-op check is ~1 s,
 # colcon-build's ~3 s. The workspace's release build runs first, as one cargo run (the most
-# parallel one), and the bindings' and colcon's cargo runs after it reuse its crates. Under
-# `make -j2 setup` (make test) it runs beside pip, the ROS wheels, colcon's C build and npm;
-# MAKEFLAGS is dropped so that cargo keeps both cores instead of one jobserver slot.
+# parallel one), and the bindings' and colcon's cargo runs after it reuse its crates (one
+# feature set: workspace_hack). Under `make -j3 setup test-packages` (make test) it runs beside
+# apt, pip, the ROS wheels, colcon's C build and npm; MAKEFLAGS is dropped so that cargo keeps
+# both cores instead of one jobserver slot.
 .PHONY: rust-bins
 rust-bins:
 	env -u MAKEFLAGS -u MFLAGS cargo build --release --workspace --bins --quiet
@@ -111,7 +112,8 @@ colcon-build: setup-ros | rust-bins
 	@mkdir -p target $(ROS_WS)/build
 	@[ "$$(readlink $(ROS_WS)/build/drill_nodes)" = ../../target ] || \
 	  { rm -rf $(ROS_WS)/build/drill_nodes && ln -s ../../target $(ROS_WS)/build/drill_nodes; }
-	cd $(ROS_WS) && $(ROS_BUILD_ENV) colcon build --base-paths src --packages-select $(COLCON_PKGS) \
+	cd $(ROS_WS) && flock $(CURDIR)/target/.colcon-build.lock \
+	  $(ROS_BUILD_ENV) colcon build --base-paths src --packages-select $(COLCON_PKGS) \
 	  --symlink-install --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$(CURDIR)/$(PY)" \
 	  --cargo-args --release
 
@@ -124,20 +126,26 @@ pin-ros:
 	cmp -s "$$tmp/pins" requirements-ros.txt || mv "$$tmp/pins" requirements-ros.txt
 
 # Each part timed; the breakdown (target/make-test-times.txt) is printed at the end, and by
-# .ci/run also when a part fails. The pytest suite and the ROS graph tests share no port and no
-# DDS domain, but they do not run side by side: the graph tests run nodes in real time and judge
-# them on wall-clock deadlines, and on a slow two-core machine the pytest suite beside them made
-# them miss those deadlines (they passed alone), so they get the machine to themselves. Both run
-# whatever the other's result.
+# .ci/run also when a part fails. The ROS graph tests run nodes in real time and judge them on
+# wall-clock deadlines, and they keep a two-core machine about a third busy (CPU time over wall
+# time); at normal priority the pytest suite beside them made them miss those deadlines. So the
+# pytest suite runs beside them under SCHED_IDLE (chrt --idle): it gets only the cycles the
+# graph tests leave, and a graph process that wakes preempts it at once. They share no port and
+# no DDS domain (each graph runs in a network namespace of its own), and the builds that both
+# suites' make calls start wait for each other (cargo's own lock, flock around colcon). The pytest output is printed after
+# the graph tests'; both run whatever the other's result.
 TEST_TIMES := target/make-test-times.txt
 TIMED := scripts/timed.sh $(TEST_TIMES)
+IDLE := $(shell command -v chrt >/dev/null && echo chrt --idle 0)
 test:
 	@mkdir -p target && rm -f $(TEST_TIMES)
-	@$(TIMED) setup $(MAKE) --no-print-directory -j2 setup
+	@$(TIMED) setup $(MAKE) --no-print-directory -j3 setup test-packages
 	@$(TIMED) test-rust $(MAKE) --no-print-directory test-rust
 	@$(TIMED) test-tools $(MAKE) --no-print-directory test-tools
-	@rc=0; $(MAKE) --no-print-directory timed-test-python || rc=$$?; \
+	@rc=0; $(IDLE) $(MAKE) --no-print-directory timed-test-python > target/test-python.log 2>&1 & py=$$!; \
 	  $(MAKE) --no-print-directory timed-test-graph || rc=$$?; \
+	  wait $$py || rc=$$?; \
+	  echo "== make test: the pytest suite (beside the graph tests, SCHED_IDLE)"; cat target/test-python.log; \
 	  echo "== make test: time per part"; cat $(TEST_TIMES); exit $$rc
 
 .PHONY: timed-test-python timed-test-graph test-tools test-graph
@@ -161,8 +169,12 @@ test-python: $(STAMP) $(PY_BINDINGS) setup-ros colcon-build
 # type; drill_probe and the secured build for tests/ros/test_security.py), test-graph runs them.
 test-ros: test-tools test-graph
 
-test-tools: setup
+# Debian's packages download and unpack beside setup's compilers under `make test`.
+.PHONY: test-packages
+test-packages:
 	@scripts/test_packages.sh
+
+test-tools: setup test-packages
 	cargo build --release --example drill_echo --example drill_probe --quiet
 	@if pkg-config --exists openssl 2>/dev/null; then $(MAKE) --no-print-directory security-build; \
 	  else echo "test-ros: libssl-dev/pkg-config missing: tests/ros/test_security.py will skip"; fi
