@@ -6,7 +6,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 [ $# -gt 0 ] || { echo "usage: scripts/loopback.sh CMD [ARG...]" >&2; exit 2; }
-domain=${ROS_DOMAIN_ID_FOR_TESTS:-$(( (RANDOM % 100) + 100 ))}
+# 1-99: the graph tests (scripts/run_ros_tests.sh) take 100-199, so that a graph started here
+# beside them (make test runs the pytest suite during the graph tests) never shares their domain.
+domain=${ROS_DOMAIN_ID_FOR_TESTS:-$(( (RANDOM % 99) + 1 ))}
 cmd=$(printf '%q ' "$@")
 inner="set -e; set +u; . ./env.sh; set -u; export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_DOMAIN_ID=$domain; exec $cmd"
 if unshare -n true 2>/dev/null; then
