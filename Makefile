@@ -130,29 +130,37 @@ pin-ros:
 # wall-clock deadlines, and they keep a two-core machine about a third busy (CPU time over wall
 # time); at normal priority the pytest suite beside them made them miss those deadlines. So the
 # pytest suite runs beside them under SCHED_IDLE (chrt --idle): it gets only the cycles the
-# graph tests leave, and a graph process that wakes preempts it at once. They share no port and
-# no DDS domain (each graph runs in a network namespace of its own), and the builds that both
-# suites' make calls start wait for each other (cargo's own lock, flock around colcon). The pytest output is printed after
-# the graph tests'; both run whatever the other's result.
+# graph tests leave, and a graph process that wakes preempts it at once. Its one graph, `make
+# demo`'s (DEMO_TEST), is left out of it and runs after the graph tests at normal priority:
+# starved beside them, its rclpy script fell behind the lockstep graph until the plant gave up
+# on it. The suites share no port and no DDS domain (each graph runs in a network namespace of
+# its own), and the builds that their make calls start wait for each other (cargo's own lock,
+# flock around colcon). The pytest output is printed after the graph tests'; every part runs
+# whatever the others' results.
 TEST_TIMES := target/make-test-times.txt
 TIMED := scripts/timed.sh $(TEST_TIMES)
 IDLE := $(shell command -v chrt >/dev/null && echo chrt --idle 0)
+DEMO_TEST := tests/test_readme.py::test_make_demo_writes_what_the_readme_shows
 test:
 	@mkdir -p target && rm -f $(TEST_TIMES)
 	@$(TIMED) setup $(MAKE) --no-print-directory -j3 setup test-packages
 	@$(TIMED) test-rust $(MAKE) --no-print-directory test-rust
 	@$(TIMED) test-tools $(MAKE) --no-print-directory test-tools
-	@rc=0; $(IDLE) $(MAKE) --no-print-directory timed-test-python > target/test-python.log 2>&1 & py=$$!; \
+	@rc=0; $(IDLE) $(MAKE) --no-print-directory timed-test-python PYTEST_ARGS="--deselect $(DEMO_TEST)" \
+	    > target/test-python.log 2>&1 & py=$$!; \
 	  $(MAKE) --no-print-directory timed-test-graph || rc=$$?; \
+	  $(MAKE) --no-print-directory timed-test-demo || rc=$$?; \
 	  wait $$py || rc=$$?; \
 	  echo "== make test: the pytest suite (beside the graph tests, SCHED_IDLE)"; cat target/test-python.log; \
 	  echo "== make test: time per part"; cat $(TEST_TIMES); exit $$rc
 
-.PHONY: timed-test-python timed-test-graph test-tools test-graph
+.PHONY: timed-test-python timed-test-graph timed-test-demo test-tools test-graph test-demo
 timed-test-python:
 	@$(TIMED) test-python $(MAKE) --no-print-directory test-python
 timed-test-graph:
 	@$(TIMED) test-graph $(MAKE) --no-print-directory test-graph
+timed-test-demo:
+	@$(TIMED) test-demo $(MAKE) --no-print-directory test-demo
 
 # The release profile, so that the tests reuse the dependencies `make setup` built for the
 # binaries instead of building every one again at the dev profile.
@@ -161,8 +169,13 @@ test-rust:
 
 # env.sh: the venv, drill_sim on PATH, and the colcon-built drill_msgs for rclpy (tests/test_rclpy_cdr.py);
 # tests/test_colcon_install.py checks what colcon-build installed.
+PYTEST_ARGS ?=
 test-python: $(STAMP) $(PY_BINDINGS) setup-ros colcon-build
-	. ./env.sh && $(PY) -m pytest -q -n 2 --dist loadgroup --durations=15 tests --ignore=tests/ros
+	. ./env.sh && $(PY) -m pytest -q -n 2 --dist loadgroup --durations=15 tests --ignore=tests/ros $(PYTEST_ARGS)
+
+# `make demo` end to end (tests/test_readme.py), the pytest suite's one test that runs a graph.
+test-demo: $(STAMP) $(PY_BINDINGS) setup-ros colcon-build
+	. ./env.sh && $(PY) -m pytest -q $(DEMO_TEST)
 
 # The ROS 2 graph end to end (scripts/run_ros_tests.sh keeps DDS on loopback): test-tools
 # builds what the graph tests run besides the nodes (drill_echo round-trips every drill_msgs
