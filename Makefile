@@ -53,8 +53,9 @@ help:
 # shared target/ (so the release build's drill_core is reused) and reinstalled whenever the
 # crate or the core it wraps changes. No build isolation: maturin is pinned in requirements.txt.
 PY_BINDINGS := $(VENV)/.drill-py-installed
-DRILL_PY_SOURCES := Cargo.lock drill_core/Cargo.toml drill_py/Cargo.toml drill_py/pyproject.toml \
-  drill_py/drill_core.pyi $(shell find drill_core/src drill_py/src -name '*.rs')
+DRILL_PY_SOURCES := Cargo.toml Cargo.lock workspace_hack/Cargo.toml drill_core/Cargo.toml \
+  drill_py/Cargo.toml drill_py/pyproject.toml drill_py/drill_core.pyi \
+  $(shell find drill_core/src drill_py/src -name '*.rs')
 $(PY_BINDINGS): $(STAMP) $(DRILL_PY_SOURCES) | rust-bins
 	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(VENV)/bin/pip install --quiet --disable-pip-version-check \
 	  --no-build-isolation --no-deps --force-reinstall ./drill_py
