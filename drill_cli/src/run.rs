@@ -121,7 +121,9 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
     let from = a
         .metrics_from
         .unwrap_or_else(|| prepared.default_metrics_from());
+    let summarised = std::time::Instant::now();
     let summary = prepared.summary(&samples, from);
+    let summary_wall = summarised.elapsed().as_secs_f64();
     let real_time = spec.duration / wall.max(1e-9);
     match &plant {
         RunPlant::TwoDof(plant) => {
@@ -196,11 +198,14 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
             }
         };
         eprintln!(
-            "timing: simulate_wall_s={fastest:.9} first_wall_s={wall:.9} repeats={} simulated_s={} \
-             periods={periods} rhs_evaluations={evaluations}{cell_steps}",
+            "timing: simulate_wall_s={fastest:.9} first_wall_s={wall:.9} summary_wall_s={summary_wall:.9} \
+             repeats={} simulated_s={} periods={periods} rhs_evaluations={evaluations}{cell_steps}",
             a.repeat, spec.duration
         );
     }
+    // The samples' pages go back to the kernel with the process a moment from now; unmapping
+    // them here first cost a tenth of a Fig. 3.13 run's whole process.
+    std::mem::forget(samples);
     Ok(())
 }
 

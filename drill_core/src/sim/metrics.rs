@@ -126,11 +126,11 @@ pub fn measured_oscillation(samples: &[Sample], from: f64) -> Option<MeasuredOsc
         return None;
     }
     let omega: Vec<f64> = w.iter().map(|s| s.omega_bit_measured).collect();
-    let mut sorted = omega.clone();
-    sorted.sort_by(f64::total_cmp);
+    let mut scratch = omega.clone();
     let (f, _) = amplitude_spectrum(&omega, 1.0 / (w[1].t - w[0].t), Window::Hann).peak();
     Some(MeasuredOscillation {
-        amplitude: 0.5 * (percentile(&sorted, 95.0) - percentile(&sorted, 5.0)),
+        amplitude: 0.5
+            * (selected_percentile(&mut scratch, 95.0) - selected_percentile(&mut scratch, 5.0)),
         frequency: f,
         mean: omega.iter().sum::<f64>() / omega.len() as f64,
     })
@@ -178,6 +178,21 @@ pub fn brake_response(
 
 /// The `q`-th percentile of ascending `sorted` by linear interpolation between closest ranks
 /// (numpy's default), so that figures agree with the Python analysis.
+/// [`percentile`] of `values` in any order, found by selection rather than a sort (a run's
+/// window is some 10^5 samples, and sorting them cost more than the rest of the summary's
+/// statistics). Reorders `values`; the result is the sorted one's to the bit, since both read the
+/// same two order statistics.
+fn selected_percentile(values: &mut [f64], q: f64) -> f64 {
+    let pos = q / 100.0 * (values.len() - 1) as f64;
+    let (i, frac) = (pos.floor() as usize, pos.fract());
+    let (_, &mut at, above) = values.select_nth_unstable_by(i, f64::total_cmp);
+    match above.iter().copied().min_by(f64::total_cmp) {
+        Some(next) => at + frac * (next - at),
+        None => at,
+    }
+}
+
+#[cfg(test)]
 fn percentile(sorted: &[f64], q: f64) -> f64 {
     let pos = q / 100.0 * (sorted.len() - 1) as f64;
     let (i, frac) = (pos.floor() as usize, pos.fract());
@@ -209,6 +224,25 @@ pub fn stuck_time(samples: &[Sample], from: f64, to: f64, threshold: f64) -> f64
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_selected_percentile_is_the_sorted_ones_to_the_bit() {
+        // Ties, negative zero and a spread of magnitudes, in a scrambled order.
+        let mut x: Vec<f64> = (0..1001)
+            .map(|i| ((i * 7919) % 1001) as f64 * 0.37 - 120.0)
+            .chain([0.0, -0.0, 5.5, 5.5, 5.5, 1e-300, -1e9])
+            .collect();
+        let mut sorted = x.clone();
+        sorted.sort_by(f64::total_cmp);
+        for q in [0.0, 0.1, 5.0, 33.3, 50.0, 95.0, 99.9, 100.0] {
+            assert_eq!(
+                selected_percentile(&mut x, q).to_bits(),
+                percentile(&sorted, q).to_bits(),
+                "q = {q}"
+            );
+        }
+        assert_eq!(selected_percentile(&mut [4.0], 95.0), 4.0);
+    }
 
     #[test]
     fn percentile_interpolates_between_ranks_as_numpy_does() {
