@@ -75,12 +75,49 @@ def test_a_cell_that_keeps_failing_is_reported_with_its_inputs_and_nothing_is_wr
     assert not (tmp_path / "dask").exists()
 
 
+@pytest.mark.parametrize("per_task", ["2", "3", "6"])
+def test_cells_batched_into_tasks_give_drill_sims_map_and_a_failing_cell_alone_is_retried(tmp_path, per_task):
+    """2: a task per setpoint; 3: setpoints split, settled in a task of their own; 6: every cell
+    in one task, beside the two that fail."""
+    cli = cli_map(tmp_path / "cli", *FIELD_GRID)
+    marker = tmp_path / "crashed"
+    r = study(*FIELD_GRID, "--cells-per-task", per_task, "--out", str(tmp_path / "dask"),
+              env={"DRILL_STUDY_CRASH_ONCE": str(marker)})
+    assert marker.exists() and r.returncode == 0, r.stderr
+    assert (tmp_path / "dask" / cli.name).read_bytes() == cli.read_bytes()
+    r = study(*FIELD_GRID, "--cells-per-task", per_task, "--retries", "2", "--out", str(tmp_path / "bad"),
+              env={"DRILL_STUDY_FAIL_SETPOINT": "8"})
+    assert r.returncode == 1 and "2 of 6 cells failed; no map written" in r.stderr
+    assert sorted(line.split(" failed after")[0] for line in r.stderr.splitlines() if line.startswith("study: cell ")) \
+        == [f"study: cell setpoint 8.0 rad/s, mu {mu}, wob 97347.0 N, brake 0.0 N" for mu in (0.2, 0.4)]
+
+
+def test_map_tasks_hold_every_cell_once_in_map_order_and_split_only_setpoints_too_big():
+    from drill_experiments.study import map_tasks
+
+    cells = [(i, float(i), mu, 1.0, 0.0) for mu in (0.1, 0.2, 0.3) for i in range(5)]
+    for workers in (1, 2, 7):
+        for per_task in (None, 1, 2, 3, 4, 6, 100):
+            tasks, split = map_tasks(cells, workers, per_task)
+            flat = [c for t in tasks for _, g in t for c in g]
+            assert sorted(flat) == sorted(cells) and len(flat) == len(cells)
+            size = per_task or -(-len(cells) // (8 * workers))
+            assert all(sum(len(g) for _, g in t) <= size for t in tasks)
+            assert split == ({i for i in range(5)} if size < 3 else set())
+            for t in tasks:
+                for i, g in t:
+                    assert all(c[0] == i for c in g) and g == sorted(g, key=cells.index)
+    assert len(map_tasks(cells, 1, 6)[0]) == 3  # two whole setpoints a task
+
+
 def test_bad_input_is_the_parameters_error_before_any_cluster_starts(tmp_path):
     r = study("--params", FIELD, "-p", "bit.radiu=0.2", "--setpoints", "6", "--out", str(tmp_path))
     assert r.returncode == 2
     assert "study: error: --param: unknown parameter 'bit.radiu'" in r.stderr
     r = study("--params", FIELD, "--setpoints", "6", "--mu=-0.1", "--out", str(tmp_path))
     assert r.returncode == 2 and "study: error: --mu: '-0.1' must be a finite number, not negative" in r.stderr
+    r = study("--params", FIELD, "--setpoints", "6", "--cells-per-task", "0", "--out", str(tmp_path))
+    assert r.returncode == 2 and "study: error: --cells-per-task must be at least 1" in r.stderr
 
 
 # Two speeds of the rig, each with no brake, a sudden and a ramped one: 6 runs of 25 s.

@@ -9,8 +9,15 @@ is reported with its inputs and nothing is written (exit status 1), so no result
 dropped silently. Every task is the core's own evaluation, so the output does not depend on
 how many workers computed it.
 
-map: one task per cell; each setpoint's unloaded start-up settles once, as in drill_sim map,
-and its cells depend on it. The CSV is `drill_sim map --no-png`'s.
+map: the cells go out in tasks of several cells (--cells-per-task; by default enough tasks for
+about eight per worker), because a Dask task costs its scheduler, client and nanny some
+milliseconds of CPU, a third of what a field cell costs to simulate. A task holds whole
+setpoints where it can and settles each setpoint's unloaded start-up itself, once, as drill_sim
+map does; a setpoint whose cells fill more than one task settles in a task of its own that those
+tasks wait for. A cell that raises is kept apart from the rest of its task: the others' rows
+stand, and the cell alone goes out again, as a task of its own, up to --retries times. A task
+whose worker dies is rescheduled by Dask, so a lost worker costs the cells of the tasks it was
+running, which run again. The CSV is `drill_sim map --no-png`'s.
 
 sweep: one task per run (speed x brake mode); the CSV is `drill_sim sweep`'s.
 
@@ -32,6 +39,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import os
 import sys
 import time
@@ -123,21 +131,23 @@ def _cluster(a: argparse.Namespace):
                 cluster.close()
 
 
-def _collect(futures: list, inputs: list, bar) -> tuple[list, list]:
-    """Every future's result in the order of `inputs`, and the (input, exception) of each that
-    failed, as they finish."""
+def _collect(futures: list, inputs: list, bar, size=lambda _: 1) -> tuple[list, list]:
+    """Every future's result in the order of `inputs` (a failed one's exception in its place),
+    and the (input, exception) of each that failed, as they finish; the bar moves by `size` of
+    each input."""
     from dask.distributed import as_completed
 
     index = {f.key: k for k, f in enumerate(futures)}
-    results = [None] * len(futures)
+    results: list = [None] * len(futures)
     failed = []
     for f in as_completed(futures):
         k = index[f.key]
         if f.status == "finished":
             results[k] = f.result()
         else:
-            failed.append((inputs[k], f.exception()))
-        bar.update()
+            results[k] = f.exception()
+            failed.append((inputs[k], results[k]))
+        bar.update(size(inputs[k]))
     return results, failed
 
 
@@ -168,12 +178,52 @@ def _settle(common: dict, setpoint: float) -> tuple[bool, float]:
     return drill_core.map_settle(params_file, setpoint=setpoint, **c)
 
 
-def _cell(common: dict, cell: tuple, settle: tuple[bool, float]) -> str:
-    _, sp, mu, wob, brake = cell
-    _faults([sp], "cell")
+def _cells(common: dict, items: list[tuple]) -> list:
+    """One map task: for each (setpoint, its cells, its settle or None), the setpoint settled
+    here if no settle came with it, then each cell's row, or the exception that cell raised."""
+    _faults([], "task")
     c = dict(common)
     params_file = c.pop("params_file")
-    return drill_core.map_cell(params_file, setpoint=sp, mu=mu, wob=wob, brake_force=brake, settle=settle, **c)["row"]
+    out = []
+    for setpoint, cells, settle in items:
+        try:
+            settle = settle if settle is not None else _settle(common, setpoint)
+        except Exception as e:  # each of its cells reports the settle's error
+            out += [e] * len(cells)
+            continue
+        for _, sp, mu, wob, brake in cells:
+            try:
+                _faults([sp], "cell")
+                out.append(drill_core.map_cell(params_file, setpoint=sp, mu=mu, wob=wob, brake_force=brake,
+                                               settle=settle, **c)["row"])
+            except Exception as e:
+                out.append(e)
+    return out
+
+
+def map_tasks(cells: list[tuple], workers: int, per_task: int | None) -> tuple[list[list[tuple]], set[int]]:
+    """The cells cut into tasks of at most `per_task` cells (default: about eight tasks per
+    worker): each task a list of (setpoint index, its cells in map order), whole setpoints merged,
+    a setpoint with more cells than a task holds split; and the setpoints that were split, which
+    settle in a task of their own."""
+    by_setpoint: dict[int, list[tuple]] = {}
+    for c in cells:
+        by_setpoint.setdefault(c[0], []).append(c)
+    size = per_task or max(1, math.ceil(len(cells) / (8 * max(1, workers))))
+    tasks, split, current, filled = [], set(), [], 0
+    for i, group in by_setpoint.items():
+        if len(group) > size:
+            split.add(i)
+            tasks += [[(i, group[k:k + size])] for k in range(0, len(group), size)]
+            continue
+        if current and filled + len(group) > size:
+            tasks.append(current)
+            current, filled = [], 0
+        current.append((i, group))
+        filled += len(group)
+    if current:
+        tasks.append(current)
+    return tasks, split
 
 
 def map_cmd(a: argparse.Namespace) -> int:
@@ -187,16 +237,44 @@ def map_cmd(a: argparse.Namespace) -> int:
     except ValueError as e:  # the parameters' own error, with the flag or file and line
         print(f"study: error: {e}", file=sys.stderr)
         return 2
-    cells = plan["cells"]
-
-    def submit(client):
-        settles = {i: client.submit(_settle, common, sp, retries=a.retries, pure=False)
-                   for i, sp in enumerate(a.setpoints)}
-        return [client.submit(_cell, common, c, settles[c[0]], retries=a.retries, pure=False) for c in cells]
+    if a.cells_per_task is not None and a.cells_per_task < 1:
+        print("study: error: --cells-per-task must be at least 1", file=sys.stderr)
+        return 2
+    cells = [tuple(c) for c in plan["cells"]]
     name = f"map_{_stem(a)}_{plan['controller']}{'_rest' if a.start == 'rest' else ''}.csv"
-    return _csv_study(a, "map", "cell", cells, submit,
-                      lambda c: f"cell setpoint {c[1]} rad/s, mu {c[2]}, wob {c[3]} N, brake {c[4]} N",
-                      name, plan["comments"], drill_core.MAP_COLUMNS)
+    with _cluster(a) as (client, where, up):
+        t0 = time.perf_counter()
+        tasks, split = map_tasks(cells, _workers(client), a.cells_per_task)
+        setpoint = {c[0]: c[1] for c in cells}
+        settles = {i: client.submit(_settle, common, setpoint[i], retries=a.retries, pure=False)
+                   for i in sorted(split)}
+        futures = [client.submit(_cells, common, [(setpoint[i], group, settles.get(i)) for i, group in task],
+                                 pure=False) for task in tasks]
+        got: dict[tuple, object] = {}
+        with _bar(a, len(cells), "cell") as bar:
+            outs, _ = _collect(futures, tasks, bar, size=lambda t: sum(len(g) for _, g in t))
+            for task, out in zip(tasks, outs):
+                group = [c for _, g in task for c in g]
+                # A task that failed whole (its worker kept dying) hands each cell its error.
+                got.update(zip(group, out if isinstance(out, list) else [out] * len(group)))
+            again = [c for c in cells if not isinstance(got[c], str)]
+            if again and a.retries > 0:
+                bar.total += len(again)
+                retry = [client.submit(_cells, common, [(c[1], [c], settles.get(c[0]))], retries=a.retries - 1,
+                                       pure=False) for c in again]
+                outs, _ = _collect(retry, again, bar)
+                got.update((c, out[0] if isinstance(out, list) else out) for c, out in zip(again, outs))
+        wall = time.perf_counter() - t0
+        workers = _workers(client)
+    failed = [(c, got[c]) for c in cells if not isinstance(got[c], str)]
+    if failed:
+        _report(failed, lambda c: f"cell setpoint {c[1]} rad/s, mu {c[2]}, wob {c[3]} N, brake {c[4]} N", a.retries)
+        print(f"study: {len(failed)} of {len(cells)} cells failed; no map written", file=sys.stderr)
+        return 1
+    _write(a.out / name, plan["comments"], drill_core.MAP_COLUMNS, [got[c] for c in cells])
+    print(f"study map {name}: {len(cells)} cells in {wall:.2f} s on {where} ({workers} at the end), "
+          f"{len(cells) / wall:.1f} cells/s, {len(tasks)} tasks; cluster up in {up:.2f} s")
+    return 0
 
 
 def _csv_study(a: argparse.Namespace, kind: str, unit: str, items: list, submit, describe,
@@ -345,6 +423,8 @@ def _map_parser(m: argparse.ArgumentParser) -> None:
     m.add_argument("--window", type=float, default=40.0)
     m.add_argument("--settle-horizon", type=float, default=60.0)
     m.add_argument("--out", type=Path, default=Path("bags/maps"))
+    m.add_argument("--cells-per-task", type=int, metavar="N",
+                   help="cells per Dask task (default: about eight tasks per worker)")
     _cluster_args(m)
 
 
