@@ -21,11 +21,12 @@ docs/results/bench.md when written to the default --out).
 4. The distributed string's whole run (Well B, and a 3,000 m string at 10 m cells) in simulated
    seconds per wall second, and its cost per cell-step.
 5. Criterion estimates of the hot paths (drill_core/benches/hot_paths.rs).
+6. The Fig. 3.13 run from Python through the bindings (`drill_core.simulate`) against the
+   in-process time `drill_sim run --timing` gives for the same settings, timed in alternation.
 7. A map of 200 cells on a Dask LocalCluster (`drill_experiments.study map`) of 1 and 2
    workers against `drill_sim map --jobs 1` and `--jobs 2`: cells per second once the cluster
    is up, its start-up apart.
-6. The Fig. 3.13 run from Python through the bindings (`drill_core.simulate`) against the
-   in-process time `drill_sim run --timing` gives for the same settings, timed in alternation.
+8. The default Fig. 3.13 `drill_sim run` as a whole process, over its simulation's own time.
 
 Every figure is measured in this run; ratios compare figures of this run. Times are the best
 of a few repeats (a busy machine only ever slows a run down).
@@ -445,31 +446,69 @@ def python_bindings() -> tuple[list[list[str]], list[str]]:
     return rows, [sh(cmd)]
 
 
+def whole_process(processes: int = 10) -> tuple[list[list[str]], list[str]]:
+    """The default Fig. 3.13 `drill_sim run` as a process: its wall time from fork to exit, over
+    the simulation's own wall time that its `--timing` line gives, both from the same process;
+    the fastest process of `processes` is kept. The line's summary time and the remainder
+    (start-up, the params file, exit) say where the rest goes."""
+    cmd = [str(DRILL_SIM), "run", *FIG_ARGS, "--timing"]
+    best = None
+    for _ in range(processes):
+        started = time.perf_counter()
+        r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True)
+        wall = time.perf_counter() - started
+        line = next(ln for ln in r.stderr.splitlines() if ln.startswith("timing: "))
+        f = dict(kv.split("=") for kv in line.removeprefix("timing: ").split())
+        sim, summary = float(f["simulate_wall_s"]), float(f["summary_wall_s"])
+        if best is None or wall < best[0]:
+            best = (wall, sim, summary)
+    wall, sim, summary = best
+    rest = wall - sim - summary
+    rows = [["Fig. 3.13 drill_sim run as a whole process over its simulation (rk4, dt 1 ms, 100 s)",
+             f"{wall / sim:.2f}x", "<= 1.2x",
+             f"process {wall * 1e3:.1f} ms from fork to exit = simulation {sim * 1e3:.1f} ms + summary "
+             f"{summary * 1e3:.1f} ms + the rest {rest * 1e3:.1f} ms (start-up, params file, output, exit); "
+             f"fastest of {processes} processes, each figure from that process. What limits it: the summary's "
+             f"two Hann spectra of the 88,001-sample metrics window (12-100 s inclusive), a prime length, "
+             f"which rustfft transforms by Rader's algorithm and plans once per process"]]
+    return rows, [sh(cmd)]
+
+
 # 25 setpoints x 4 mu x 2 WOB = 200 cells.
 STUDY_GRID = ["--setpoints", "3:15:25", "--mu", "0.09,0.2,0.3,0.4", "--wob", "60000,97347"]
 
 
-def dask_map() -> tuple[list[list[str]], list[str]]:
+def dask_map(rounds: int = 3) -> tuple[list[list[str]], list[str]]:
     """The same 200-cell map by drill_sim map and by the Dask study, each with 1 and 2 workers,
-    from the lines each prints; the two CSVs must be the same file."""
+    from the lines each prints; the two CSVs must be the same file. The two commands alternate,
+    `rounds` times each, and each keeps its fastest: the machine's drift over a minute moves a
+    single map's time by a third here, more than the difference being measured."""
     out = ROOT / "bags" / "bench" / "study"
     rows, cmds, rate = [], [], {}
     for n in (1, 2):
         cli = [str(DRILL_SIM), "map", "--params", FIELD, *STUDY_GRID, "--no-png", "--jobs", str(n),
                "--out", str(out / "cli")]
-        head = subprocess.run(cli, cwd=ROOT, capture_output=True, text=True, check=True).stdout.splitlines()[0]
-        cells = int(head.split(": ", 1)[1].split(" cells")[0])
-        rate["cli", n] = cells / float(head.split(" cells in ")[1].split(" s wall")[0])
         study = [sys.executable, "-m", "drill_experiments.study", "map", "--params", FIELD, *STUDY_GRID,
                  "--workers", str(n), "--no-progress", "--out", str(out / "dask")]
-        line = subprocess.run(study, cwd=ROOT, capture_output=True, text=True, check=True).stdout.splitlines()[-1]
-        rate["dask", n] = float(line.split(" cells/s")[0].rsplit(" ", 1)[1])
-        up = float(line.split("cluster up in ")[1].split(" s")[0])
+        walls: dict[str, list[float]] = {"cli": [], "dask": []}
+        ups, tasks = [], ""
+        for _ in range(rounds):
+            head = subprocess.run(cli, cwd=ROOT, capture_output=True, text=True, check=True).stdout.splitlines()[0]
+            cells = int(head.split(": ", 1)[1].split(" cells")[0])
+            walls["cli"].append(float(head.split(" cells in ")[1].split(" s wall")[0]))
+            line = subprocess.run(study, cwd=ROOT, capture_output=True, text=True, check=True).stdout.splitlines()[-1]
+            walls["dask"].append(float(line.split(" cells in ")[1].split(" s on ")[0]))
+            ups.append(float(line.split("cluster up in ")[1].split(" s")[0]))
+            tasks = line.split(" cells/s, ")[1].split(" tasks")[0]
+        for k in walls:
+            rate[k, n] = cells / min(walls[k])
         same = all((out / "cli" / f.name).read_bytes() == f.read_bytes() for f in (out / "dask").glob("*.csv"))
+        spread = ", ".join(f"{k} {min(w):.2f}-{max(w):.2f} s" for k, w in walls.items())
         rows.append([f"Map of {cells} cells on a Dask LocalCluster of {n} worker(s) vs drill_sim map --jobs {n}",
                      f"{rate['dask', n] / rate['cli', n]:.2f}x", ">= 0.8x (within 20 %)",
-                     f"{rate['dask', n]:.1f} cells/s once the cluster is up (start-up {up:.2f} s) against "
-                     f"{rate['cli', n]:.1f} cells/s; the same CSV: {'yes' if same else 'NO'}"])
+                     f"{rate['dask', n]:.1f} cells/s once the cluster is up ({tasks} tasks; start-up "
+                     f"{min(ups):.2f}-{max(ups):.2f} s) against {rate['cli', n]:.1f} cells/s; fastest of {rounds}, "
+                     f"alternated ({spread}); the same CSV: {'yes' if same else 'NO'}"])
         cmds += [sh(cli), sh(study)]
     rows.append(["Map scaling on Dask, 2 workers over 1", f"{rate['dask', 2] / rate['dask', 1]:.2f}x", "2x on 2 cores",
                  f"drill_sim map: {rate['cli', 2] / rate['cli', 1]:.2f}x"])
@@ -522,15 +561,16 @@ def main() -> int:
     dist_rows, dist_cmds = distributed(a.repeats)
     print("bench: drill_bag info on a 2 GB bag ...", file=sys.stderr)
     bag_rows, bag_cmds = big_bag()
-    print("bench: the Python bindings ...", file=sys.stderr)
+    print("bench: the Python bindings and drill_sim run's whole process ...", file=sys.stderr)
     py_rows, py_cmds = python_bindings()
+    proc_rows, proc_cmds = whole_process()
     print("bench: a map on Dask ...", file=sys.stderr)
     dask_rows, dask_cmds = dask_map()
     crit_rows, crit_cmds = ([], [])
     if not a.no_criterion:
         print("bench: criterion (cargo bench) ...", file=sys.stderr)
         crit_rows, crit_cmds = criterion()
-    rows += prog_rows + map_rows + dist_rows + bag_rows + py_rows + dask_rows + crit_rows
+    rows += prog_rows + map_rows + dist_rows + bag_rows + proc_rows + py_rows + dask_rows + crit_rows
     rel = lambda s: s.replace(str(ROOT) + "/", "")  # noqa: E731
     lines = [
         "# drill_sim benchmarks",
@@ -545,6 +585,7 @@ def main() -> int:
         f"rel/abs tol {REF_TOL:g}.  ",
         "Programme, maps, distributed string: "
         + "; ".join(f"`{rel(c)}`" for c in prog_cmds + map_cmds + dist_cmds + bag_cmds) + ".  ",
+        f"Whole process: `{rel(proc_cmds[0])}`, timed from fork to exit.  ",
         f"Python bindings: `drill_core.simulate` of the simulation-speed case against `{rel(py_cmds[0])}`.  ",
         "Dask: " + "; ".join(f"`{rel(c)}`" for c in dask_cmds) + ".  ",
         *(["Criterion: " + "; ".join(f"`{c}`" for c in crit_cmds) + "."] if crit_cmds else []),
