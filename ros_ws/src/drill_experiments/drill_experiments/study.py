@@ -16,8 +16,9 @@ setpoints where it can and settles each setpoint's unloaded start-up itself, onc
 map does; a setpoint whose cells fill more than one task settles in a task of its own that those
 tasks wait for. A cell that raises is kept apart from the rest of its task: the others' rows
 stand, and the cell alone goes out again, as a task of its own, up to --retries times. A task
-whose worker dies is rescheduled by Dask, so a lost worker costs the cells of the tasks it was
-running, which run again. The CSV is `drill_sim map --no-png`'s.
+whose worker dies is rescheduled by Dask, so a lost worker costs the cells of the task it was
+running, which run again (with --cells-per-task 1, only its cell). The CSV is
+`drill_sim map --no-png`'s.
 
 sweep: one task per run (speed x brake mode); the CSV is `drill_sim sweep`'s.
 
