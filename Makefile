@@ -204,12 +204,13 @@ test-graph:
 # target/release (nothing compiles, cargo re-links its fresh artifacts).
 SEC_TARGET := target/security
 # The operator station (drill_bridge) is not built secured: it has no enclave in the keystore
-# and its tests run on the default build.
+# and its tests run on the default build. Without drill_nodes's `bridge` feature its library is
+# not compiled a second time against the secured stack either.
 SEC_BINS := $(filter-out drill_bridge,$(basename $(notdir $(wildcard drill_nodes/src/bin/*.rs))))
 # Phony: `keystore` is also the directory it makes, which must not make it "up to date".
 .PHONY: security-build keystore
 security-build:
-	cargo build --release --features security $(addprefix --bin ,$(SEC_BINS)) --example drill_probe --quiet
+	cargo build --release -p drill_nodes --no-default-features --features security $(addprefix --bin ,$(SEC_BINS)) --example drill_probe --quiet
 	@mkdir -p $(SEC_TARGET)/release/examples
 	cp -f $(addprefix target/release/,$(SEC_BINS)) $(SEC_TARGET)/release/
 	cp -f target/release/examples/drill_probe $(SEC_TARGET)/release/examples/

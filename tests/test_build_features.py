@@ -44,6 +44,8 @@ def workspace() -> dict[str, set[str]]:
     ("maturin's build of drill_py",
      ("-p", "drill_py", "--features", "drill_py/extension-module", "-e", "normal,build")),
     ("cargo test --workspace", ("--workspace", "-e", "normal,build,dev")),
+    ("make security-build", ("-p", "drill_nodes", "--no-default-features", "--features", "security", "-e",
+                             "normal,build")),
 ])
 def test_a_dependency_resolves_as_in_the_workspace_build(workspace, command, args):
     differ = {package: sorted(sets - workspace[package])
@@ -51,6 +53,8 @@ def test_a_dependency_resolves_as_in_the_workspace_build(workspace, command, arg
               if package in workspace and sets - workspace[package]}
     # pyo3's own crates take extension-module only in maturin's build; nothing else depends on them.
     differ = {p: f for p, f in differ.items() if not p.startswith("pyo3")}
+    if command == "make security-build":  # the feature itself, and the OID names its certificates use
+        differ = {p: f for p, f in differ.items() if p.split()[0] not in ("rustdds", "ros2-client", "const-oid")}
     assert not differ, (
         f"{command} resolves these crates with features the workspace build does not; add them "
         f"to workspace_hack/Cargo.toml: {differ} (workspace: "
