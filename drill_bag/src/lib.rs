@@ -6,10 +6,12 @@ pub mod format;
 pub mod metadata;
 pub mod reader;
 pub mod reindex;
+pub mod stream;
 pub mod writer;
 
 pub use reader::{info, read_mcap, BagInfo, StoredMessage};
 pub use reindex::{reindex, Reindexed};
+pub use stream::{messages, messages_from, BagMessages};
 pub use writer::{BagWriter, TopicInfo};
 
 /// A bag failure; the message names the file (or folder) it concerns.
@@ -35,5 +37,7 @@ impl BagError {
     }
 }
 
+#[cfg(test)]
+mod stream_tests;
 #[cfg(test)]
 mod tests;

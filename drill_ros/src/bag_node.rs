@@ -336,6 +336,10 @@ pub struct PlayOptions {
     pub clock: bool,
     /// Before the first message, wait (up to this long) until every topic has a subscriber.
     pub wait_for_subscribers: Option<Duration>,
+    /// Start this far (log time) into the bag.
+    pub start_offset: Duration,
+    /// Play only this much log time from the first message played.
+    pub playback_duration: Option<Duration>,
 }
 
 /// Replays the bag at `dir` with the recorded timing (log times) scaled by `rate`.
@@ -345,18 +349,29 @@ pub fn play(
     o: &PlayOptions,
 ) -> Result<(), StartError> {
     let info = drill_bag::info(dir).map_err(|e| StartError(e.to_string()))?;
-    let mut messages = Vec::new();
-    for (file, _) in &info.files {
-        let c = drill_bag::read_mcap(&dir.join(file)).map_err(|e| StartError(e.to_string()))?;
-        messages.extend(c.messages);
-    }
     if !o.topics.is_empty() {
         check_topics(&o.topics)?;
-        messages.retain(|m| o.topics.contains(&m.topic));
     }
-    messages.sort_by_key(|m| m.log_ns);
+    let files: Vec<std::path::PathBuf> = info.files.iter().map(|(f, _)| dir.join(f)).collect();
+    let from_ns = if o.start_offset.is_zero() {
+        0
+    } else {
+        info.start_ns
+            .saturating_add(o.start_offset.as_nanos() as u64)
+    };
+    let stream = || {
+        drill_bag::messages_from(&files, &o.topics, from_ns).map_err(|e| StartError(e.to_string()))
+    };
+    // Opened once before the node starts, so a bag that cannot be read fails the command.
+    let mut messages = stream()?.peekable();
+    let wanted: Vec<&drill_bag::reader::TopicSummary> = info
+        .topics
+        .iter()
+        .filter(|t| t.count > 0 && (o.topics.is_empty() || o.topics.contains(&t.name)))
+        .collect();
+    let count: u64 = wanted.iter().map(|t| t.count).sum();
     let mut n = RosNode::start(NODE_NAME, argv, ParamSet::new(&[]), &[])?;
-    let mut names: Vec<String> = messages.iter().map(|m| m.topic.clone()).collect();
+    let mut names: Vec<String> = wanted.iter().map(|t| t.name.clone()).collect();
     names.sort();
     names.dedup();
     let mut outlets = std::collections::BTreeMap::new();
@@ -380,22 +395,57 @@ pub fn play(
     n.log(
         LogLevel::Info,
         &format!(
-            "playing {} messages on {} topics from {} at {}x",
-            messages.len(),
+            "playing {} topics from {} at {}x ({count} messages in the bag{})",
             names.len(),
             dir.display(),
-            o.rate
+            o.rate,
+            match (o.start_offset.is_zero(), o.playback_duration) {
+                (true, None) => String::new(),
+                (_, d) => format!(
+                    "; from {} s{}",
+                    o.start_offset.as_secs_f64(),
+                    d.map(|d| format!(" for {} s", d.as_secs_f64()))
+                        .unwrap_or_default()
+                ),
+            }
         ),
     );
-    let Some(first) = messages.first().map(|m| m.log_ns) else {
-        n.log(LogLevel::Warn, "nothing to play");
-        return Ok(());
+    let first = match messages.peek() {
+        None => {
+            n.log(LogLevel::Warn, "nothing to play");
+            return Ok(());
+        }
+        Some(Err(e)) => return Err(StartError(e.to_string())),
+        Some(Ok(m)) => m.log_ns,
     };
     let mut played = 0u64;
+    let mut pass = 0u64;
+    let mut unlisted = std::collections::BTreeSet::new();
     'outer: loop {
+        if pass > 0 {
+            messages = stream()?.peekable();
+        }
+        pass += 1;
         let start = std::time::Instant::now();
-        for m in &messages {
-            let due = start + Duration::from_secs_f64((m.log_ns - first) as f64 * 1e-9 / o.rate);
+        for m in messages.by_ref() {
+            let m = match m {
+                Ok(m) => m,
+                // Everything before the damage has been played; the error ends the command.
+                Err(e) => {
+                    n.log(
+                        LogLevel::Error,
+                        &format!("played {played} messages, then: {e}"),
+                    );
+                    return Err(StartError(e.to_string()));
+                }
+            };
+            let since = m.log_ns.saturating_sub(first);
+            if o.playback_duration
+                .is_some_and(|d| u128::from(since) > d.as_nanos())
+            {
+                break;
+            }
+            let due = start + Duration::from_secs_f64(since as f64 * 1e-9 / o.rate);
             while std::time::Instant::now() < due {
                 if !n.running() {
                     break 'outer;
@@ -404,6 +454,14 @@ pub fn play(
                 let left = due.saturating_duration_since(std::time::Instant::now());
                 std::thread::sleep(left.min(Duration::from_millis(5)));
             }
+            let Some(outlet) = outlets.get(&m.topic) else {
+                if unlisted.insert(m.topic.clone()) {
+                    let why =
+                        "is in the files but not in the bag's metadata; its messages are skipped";
+                    n.log(LogLevel::Warn, &format!("{} {why}", m.topic));
+                }
+                continue;
+            };
             if let Some(c) = &clock {
                 let ns = m.publish_ns;
                 let cdr = drill_msgs::to_cdr(&Clock {
@@ -414,7 +472,7 @@ pub fn play(
                 });
                 (c.emit)(&cdr).map_err(StartError)?;
             }
-            if let Err(e) = (outlets[&m.topic].emit)(&m.data) {
+            if let Err(e) = (outlet.emit)(&m.data) {
                 n.log(LogLevel::Warn, &format!("{e}; skipped"));
                 continue;
             }

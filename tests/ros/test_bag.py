@@ -234,9 +234,41 @@ def test_play_replays_the_bag_into_the_spectrum_node_and_gives_the_same_spectra(
         assert list(again.magnitudes) == list(live.magnitudes)
 
 
+def test_play_from_an_offset_for_a_duration_publishes_that_window_of_log_time(graph, node, tmp_path):
+    """--start-offset and --playback-duration select by log time: what arrives is the bag's
+    joint states logged in [start + 1 s, first played + 1 s], up to the last of them."""
+    from rclpy.qos import QoSProfile
+    from sensor_msgs.msg import JointState
+    bag = tmp_path / "bag"
+    rec, mcap = record_from_plant(graph, node, bag, joint_states=2000)  # ~4 s of log time
+    assert graph.stop(rec, signal.SIGINT) == 0, graph.log(1)
+    graph.stop(graph.procs[0][1])
+    from mcap_ros2.reader import read_ros2_messages
+    logged = [(m.log_time_ns, stamp(m.ros_msg)) for m in read_ros2_messages(str(mcap))
+              if m.channel.topic == JOINT_STATES]
+    import yaml
+    start = yaml.safe_load((bag / "metadata.yaml").read_text())[
+        "rosbag2_bagfile_information"]["starting_time"]["nanoseconds_since_epoch"]
+    window = [(t, s) for t, s in logged if t >= start + 1_000_000_000]
+    want = {s for t, s in window if t - window[0][0] <= 1_000_000_000}
+    assert 200 < len(want) < len(logged) - 200, (len(want), len(logged))
+    got = set()
+    node.create_subscription(JointState, JOINT_STATES, lambda m: got.add(stamp(m)), QoSProfile(depth=5000))
+    player = graph.start_cmd("drill_bag", "play", str(bag), "--topics", JOINT_STATES, "--start-offset", "1",
+                             "--playback-duration", "1", "--wait-for-subscribers", "20")
+    assert spin_until(node, lambda: player.poll() is not None, 60), graph.log(len(graph.procs) - 1)
+    assert player.returncode == 0, graph.log(len(graph.procs) - 1)
+    spin_until(node, lambda: max(want) in got, 10)
+    assert got <= want, sorted(got - want)[:5]
+    # The first few can precede discovery on the rclpy side (see the spectra test above).
+    assert max(got) == max(want) and len(got) >= 0.9 * len(want), (len(got), len(want))
+
+
 def test_play_refuses_a_missing_bag_and_bad_options(tmp_path):
     for args, expect in [(["play", str(tmp_path / "nope")], "nope"),
-                         (["play", str(tmp_path), "--rate", "0"], "rate")]:
+                         (["play", str(tmp_path), "--rate", "0"], "rate"),
+                         (["play", str(tmp_path), "--start-offset", "-1"], "start-offset"),
+                         (["play", str(tmp_path), "--playback-duration", "1e300"], "playback-duration")]:
         r = subprocess.run([str(BIN / "drill_bag"), *args], capture_output=True, text=True, timeout=30)
         assert r.returncode == 2 and expect in r.stderr, (args, r.stderr)
 

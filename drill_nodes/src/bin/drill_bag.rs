@@ -60,6 +60,13 @@ enum Command {
         /// Before the first message, wait up to this many seconds for a subscriber on every topic.
         #[arg(long, value_name = "SECONDS", value_parser = positive_seconds)]
         wait_for_subscribers: Option<f64>,
+        /// Start this many seconds into the bag (its log time); earlier chunks are not read.
+        #[arg(long, value_name = "SECONDS", default_value_t = 0.0, allow_negative_numbers = true,
+              value_parser = non_negative_seconds)]
+        start_offset: f64,
+        /// Play only this many seconds of the bag from where playback starts.
+        #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = positive_seconds)]
+        playback_duration: Option<f64>,
     },
 }
 
@@ -96,6 +103,8 @@ fn main() -> ExitCode {
             topics,
             clock,
             wait_for_subscribers,
+            start_offset,
+            playback_duration,
         } => {
             let o = bag_node::PlayOptions {
                 rate,
@@ -103,6 +112,8 @@ fn main() -> ExitCode {
                 topics,
                 clock,
                 wait_for_subscribers: wait_for_subscribers.map(Duration::from_secs_f64),
+                start_offset: Duration::from_secs_f64(start_offset),
+                playback_duration: playback_duration.map(Duration::from_secs_f64),
             };
             bag_node::play(argv, &bag, &o).map_err(|e| e.to_string())
         }
@@ -127,10 +138,24 @@ fn main() -> ExitCode {
     }
 }
 
+/// Longer than any recording (about 31 years); also what a `Duration` can hold safely.
+const MAX_SECONDS: f64 = 1e9;
+
 fn positive_seconds(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("'{s}' is not a positive number of seconds")),
+        Ok(v) if v > 0.0 && v <= MAX_SECONDS => Ok(v),
+        _ => Err(format!(
+            "'{s}' is not a number of seconds in (0, {MAX_SECONDS:e}]"
+        )),
+    }
+}
+
+fn non_negative_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if (0.0..=MAX_SECONDS).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "'{s}' is not a number of seconds in [0, {MAX_SECONDS:e}]"
+        )),
     }
 }
 
