@@ -34,8 +34,7 @@ At the end (exit 1 if any check fails, each printed with its figures):
     slow down while another does not;
   - the smallest ratio at most 1.25: the whole graph slowing down. This part counts only
     when each window spans at least 5 minutes of wall time; over shorter ones it is reported
-    and not held. The 2 h run (53 min of wall time here, 5.3 min windows) had every node
-    within 1.5 % of its start.
+    and not held (a 2 h run takes 40-55 min of wall time here: windows of 4-5.5 min).
   The wall rate is reported beside it;
 - every spectrum's measured sample rate within 0.5 % of 1 kHz (a gap in what the spectrum
   node received would lower it);
