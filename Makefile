@@ -270,7 +270,7 @@ clean:
 # paths), then drill_experiments.bench.graph_bench (the live graph at 1 kHz on loopback: jitter,
 # latency, loss, CPU and memory per node, the recorder). Tables in bags/bench/ and docs/results/.
 bench: setup
-	cargo build --release --example drill_bag_synth --quiet
+	cargo build --release --example drill_bag_synth --example drill_bag_stream --quiet
 	$(PY) -m drill_experiments.bench.bench
 	scripts/loopback.sh $(PY) -m drill_experiments.bench.graph_bench
 

@@ -39,6 +39,7 @@ import io
 import json
 import os
 import platform
+import re
 import shlex
 import shutil
 import statistics
@@ -389,6 +390,9 @@ def distributed(repeats: int) -> tuple[list[list[str]], list[str]]:
 BIG_BAG_MB = 2000
 DRILL_BAG = DRILL_SIM.parent / "drill_bag"
 BAG_SYNTH = DRILL_SIM.parent / "examples" / "drill_bag_synth"
+BAG_STREAM = DRILL_SIM.parent / "examples" / "drill_bag_stream"
+# What `play` replays of the big bag: this much log time from its middle, this many times faster.
+PLAY_WINDOW_S, PLAY_RATE = 20.0, 20.0
 
 
 def drop_page_cache() -> bool:
@@ -402,10 +406,12 @@ def drop_page_cache() -> bool:
 
 
 def big_bag() -> tuple[list[list[str]], list[str]]:
-    """`drill_bag info` on a bag of BIG_BAG_MB megabytes, written by drill_bag's own writer
-    (examples/drill_bag_synth: 1 kHz joint states and torsion, a 4096-bin spectrum a second)."""
-    if not BAG_SYNTH.exists():
-        return [["drill_bag info, 2 GB bag", "n/a", "< 1 s", f"{BAG_SYNTH} is not built"]], []
+    """`drill_bag info`, the streaming reader and `drill_bag play` on a bag of BIG_BAG_MB
+    megabytes, written by drill_bag's own writer (examples/drill_bag_synth: 1 kHz joint states
+    and torsion, a 4096-bin spectrum a second)."""
+    missing = [str(p) for p in (BAG_SYNTH, BAG_STREAM) if not p.exists()]
+    if missing:
+        return [["drill_bag info, 2 GB bag", "n/a", "< 1 s", f"{', '.join(missing)} not built"]], []
     out = ROOT / "bags" / "bench" / "big_bag"
     shutil.rmtree(out, ignore_errors=True)
     started = time.perf_counter()
@@ -414,13 +420,31 @@ def big_bag() -> tuple[list[list[str]], list[str]]:
     size = sum(f.stat().st_size for f in out.glob("*.mcap"))
     cold = drop_page_cache()
     cmd = [str(DRILL_BAG), "info", str(out)]
-    _, wall, rss = run_with_rusage(cmd)
-    shutil.rmtree(out, ignore_errors=True)
-    rows = [[f"drill_bag info on a {size / 1e9:.2f} GB bag", f"{wall:.2f} s, peak RSS "
-             + ("n/a" if rss is None else f"{rss / 1024:.1f} MiB"), "< 1 s",
+    text, wall, rss = run_with_rusage(cmd)
+    mib = lambda kib: "n/a" if kib is None else f"{kib / 1024:.1f} MiB"  # noqa: E731
+    rows = [[f"drill_bag info on a {size / 1e9:.2f} GB bag", f"{wall:.2f} s, peak RSS {mib(rss)}", "< 1 s",
              f"{'cold page cache' if cold else 'warm page cache (not root: could not drop it)'}; "
              f"the file is mapped and only its summary section read; written in {written:.0f} s"]]
-    return rows, [sh(cmd)]
+    cmds = [sh(cmd)]
+    duration = float(re.search(r"Duration:\s+([0-9.]+)s", text)[1])
+    stream_cmd = [str(BAG_STREAM), str(out)]
+    counted, s_wall, s_rss = run_with_rusage(stream_cmd)
+    got = dict(kv.split("=") for kv in counted.split())
+    rows.append([f"Streaming reader of play over the whole {size / 1e9:.2f} GB bag", f"peak RSS {mib(s_rss)}",
+                 "<= 150 MB", f"{int(got['messages']):,} messages ({int(got['bytes']) / 1e9:.2f} GB of CDR, "
+                 f"{duration / 3600:.1f} h of log time) in log-time order in {s_wall:.1f} s, at most "
+                 f"{int(got['peak_buffered']):,} held at once (examples/drill_bag_stream: drill_bag::messages, "
+                 "no DDS)"])
+    cmds.append(sh(stream_cmd))
+    play_cmd = ["scripts/loopback.sh", str(DRILL_BAG), "play", str(out), "--start-offset", f"{duration / 2:.0f}",
+                "--playback-duration", f"{PLAY_WINDOW_S:g}", "--rate", f"{PLAY_RATE:g}"]
+    _, p_wall, p_rss = run_with_rusage(play_cmd)
+    rows.append([f"drill_bag play from the middle of the {size / 1e9:.2f} GB bag", f"peak RSS {mib(p_rss)}",
+                 "<= 150 MB", f"{PLAY_WINDOW_S:g} s of log time at {PLAY_RATE:g}x in {p_wall:.1f} s, DDS on loopback; "
+                 "the chunks before the offset are skipped by their index, unread"])
+    cmds.append(sh(play_cmd))
+    shutil.rmtree(out, ignore_errors=True)
+    return rows, cmds
 
 
 def python_bindings() -> tuple[list[list[str]], list[str]]:
