@@ -1,5 +1,8 @@
 //! `drill_bridge`: see [`drill_bridge`]. `drill_bridge --ros-args --params-file FILE ...`.
 
+#[cfg(not(feature = "bridge"))]
+compile_error!("drill_bridge needs drill_nodes' `bridge` feature (on by default)");
+
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
