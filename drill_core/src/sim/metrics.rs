@@ -176,12 +176,10 @@ pub fn brake_response(
     })
 }
 
-/// The `q`-th percentile of ascending `sorted` by linear interpolation between closest ranks
-/// (numpy's default), so that figures agree with the Python analysis.
-/// [`percentile`] of `values` in any order, found by selection rather than a sort (a run's
-/// window is some 10^5 samples, and sorting them cost more than the rest of the summary's
-/// statistics). Reorders `values`; the result is the sorted one's to the bit, since both read the
-/// same two order statistics.
+/// The `q`-th percentile of `values` (in any order) by linear interpolation between closest
+/// ranks (numpy's default), so that figures agree with the Python analysis. Found by selection
+/// rather than a sort (a run's window is some 10^5 samples, and sorting them cost more than the
+/// rest of the summary's statistics); reorders `values`.
 fn selected_percentile(values: &mut [f64], q: f64) -> f64 {
     let pos = q / 100.0 * (values.len() - 1) as f64;
     let (i, frac) = (pos.floor() as usize, pos.fract());
@@ -192,6 +190,8 @@ fn selected_percentile(values: &mut [f64], q: f64) -> f64 {
     }
 }
 
+/// The same percentile read off ascending `sorted`: what [`selected_percentile`] is held to, to
+/// the bit (both read the same two order statistics).
 #[cfg(test)]
 fn percentile(sorted: &[f64], q: f64) -> f64 {
     let pos = q / 100.0 * (sorted.len() - 1) as f64;
