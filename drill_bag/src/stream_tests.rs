@@ -3,7 +3,7 @@
 //! that comes before it.
 
 use super::*;
-use mcap::records::MessageHeader;
+use mcap::records::{ChunkIndex, MessageHeader};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -53,6 +53,19 @@ fn sorted_whole(files: &[PathBuf], topics: &[String]) -> Vec<StoredMessage> {
     all
 }
 
+/// The chunk indexes of a finished file's summary.
+fn chunk_indexes(path: &Path) -> Vec<ChunkIndex> {
+    let bytes = std::fs::read(path).unwrap();
+    mcap::Summary::read(&bytes).unwrap().unwrap().chunk_indexes
+}
+
+/// Flips a byte in the middle of the chunk's compressed data.
+fn damage(path: &Path, chunk: &ChunkIndex) {
+    let mut bytes = std::fs::read(path).unwrap();
+    bytes[(chunk.chunk_start_offset + chunk.chunk_length / 2) as usize] ^= 0x55;
+    std::fs::write(path, &bytes).unwrap();
+}
+
 fn two_overlapping_files(dir: &Path) -> Vec<PathBuf> {
     let files = vec![dir.join("b_0.mcap"), dir.join("b_1.mcap")];
     write_file(&files[0], 1_000_000_000, 3000, 7_000_000);
@@ -72,11 +85,7 @@ fn a_stream_is_the_stable_sort_of_every_file_in_bounded_memory() {
         assert_eq!(got.len(), want.len());
         assert!(got == want, "order differs from a stable sort by log time");
         // Each chunk of 2 KiB holds about 100 of these messages; the 10,000 never all at once.
-        let chunks = mcap::Summary::read(&std::fs::read(&files[0]).unwrap())
-            .unwrap()
-            .unwrap()
-            .chunk_indexes
-            .len();
+        let chunks = chunk_indexes(&files[0]).len();
         assert!(chunks > 20, "{chunks} chunks: the test needs many");
         assert!(
             s.peak_buffered() < 600,
@@ -91,13 +100,9 @@ fn a_stream_is_the_stable_sort_of_every_file_in_bounded_memory() {
 fn a_damaged_chunk_ends_the_stream_after_what_comes_before_it() {
     let tmp = tempfile::tempdir().unwrap();
     let files = two_overlapping_files(tmp.path());
-    let bytes = std::fs::read(&files[0]).unwrap();
-    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    let chunk = &summary.chunk_indexes[summary.chunk_indexes.len() / 2];
-    let mut bad = bytes.clone();
-    // A byte in the middle of the chunk's compressed data.
-    bad[(chunk.chunk_start_offset + chunk.chunk_length / 2) as usize] ^= 0x55;
-    std::fs::write(&files[0], &bad).unwrap();
+    let chunks = chunk_indexes(&files[0]);
+    let chunk = &chunks[chunks.len() / 2];
+    damage(&files[0], chunk);
 
     let mut got = Vec::new();
     let mut error = None;
@@ -130,8 +135,7 @@ fn an_index_past_the_end_of_the_file_is_refused_before_allocating() {
     let tmp = tempfile::tempdir().unwrap();
     let files = two_overlapping_files(tmp.path());
     let bytes = std::fs::read(&files[0]).unwrap();
-    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    let first = &summary.chunk_indexes[0];
+    let first = &chunk_indexes(&files[0])[0];
     // The chunk index record repeats the chunk's offset and length; make the length absurd.
     // Its layout: start time, end time, offset, length (little-endian u64s).
     let mut needle = Vec::new();
@@ -193,13 +197,9 @@ fn a_stream_from_a_time_skips_what_comes_before_it_unread() {
     // The chunks before `from` were not read: what was buffered never exceeded what follows it.
     assert!(s.peak_buffered() < 600, "{}", s.peak_buffered());
     // Damage before the start is never seen.
-    let bytes = std::fs::read(&files[0]).unwrap();
-    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    let early = &summary.chunk_indexes[1];
+    let early = &chunk_indexes(&files[0])[1];
     assert!(early.message_end_time < from);
-    let mut bad = bytes.clone();
-    bad[(early.chunk_start_offset + early.chunk_length / 2) as usize] ^= 0x55;
-    std::fs::write(&files[0], &bad).unwrap();
+    damage(&files[0], early);
     let again: Vec<StoredMessage> = messages_from(&files, &[], from)
         .unwrap()
         .map(Result::unwrap)
