@@ -243,8 +243,9 @@ def map_cmd(a: argparse.Namespace) -> int:
         return 2
     cells = [tuple(c) for c in plan["cells"]]
     name = f"map_{_stem(a)}_{plan['controller']}{'_rest' if a.start == 'rest' else ''}.csv"
-    with _cluster(a) as (client, where, up):
-        t0 = time.perf_counter()
+    describe = lambda c: f"cell setpoint {c[1]} rad/s, mu {c[2]}, wob {c[3]} N, brake {c[4]} N"  # noqa: E731
+
+    def gather(client, bar) -> tuple[list, list, str]:
         tasks, split = map_tasks(cells, _workers(client), a.cells_per_task)
         setpoint = {c[0]: c[1] for c in cells}
         settles = {i: client.submit(_settle, common, setpoint[i], retries=a.retries, pure=False)
@@ -252,42 +253,34 @@ def map_cmd(a: argparse.Namespace) -> int:
         futures = [client.submit(_cells, common, [(setpoint[i], group, settles.get(i)) for i, group in task],
                                  pure=False) for task in tasks]
         got: dict[tuple, object] = {}
-        with _bar(a, len(cells), "cell") as bar:
-            outs, _ = _collect(futures, tasks, bar, size=lambda t: sum(len(g) for _, g in t))
-            for task, out in zip(tasks, outs):
-                group = [c for _, g in task for c in g]
-                # A task that failed whole (its worker kept dying) hands each cell its error.
-                got.update(zip(group, out if isinstance(out, list) else [out] * len(group)))
-            again = [c for c in cells if not isinstance(got[c], str)]
-            if again and a.retries > 0:
-                bar.total += len(again)
-                retry = [client.submit(_cells, common, [(c[1], [c], settles.get(c[0]))], retries=a.retries - 1,
-                                       pure=False) for c in again]
-                outs, _ = _collect(retry, again, bar)
-                got.update((c, out[0] if isinstance(out, list) else out) for c, out in zip(again, outs))
-        wall = time.perf_counter() - t0
-        workers = _workers(client)
-    failed = [(c, got[c]) for c in cells if not isinstance(got[c], str)]
-    if failed:
-        _report(failed, lambda c: f"cell setpoint {c[1]} rad/s, mu {c[2]}, wob {c[3]} N, brake {c[4]} N", a.retries)
-        print(f"study: {len(failed)} of {len(cells)} cells failed; no map written", file=sys.stderr)
-        return 1
-    _write(a.out / name, plan["comments"], drill_core.MAP_COLUMNS, [got[c] for c in cells])
-    print(f"study map {name}: {len(cells)} cells in {wall:.2f} s on {where} ({workers} at the end), "
-          f"{len(cells) / wall:.1f} cells/s, {len(tasks)} tasks; cluster up in {up:.2f} s")
-    return 0
+        outs, _ = _collect(futures, tasks, bar, size=lambda t: sum(len(g) for _, g in t))
+        for task, out in zip(tasks, outs):
+            group = [c for _, g in task for c in g]
+            # A task that failed whole (its worker kept dying) hands each cell its error.
+            got.update(zip(group, out if isinstance(out, list) else [out] * len(group)))
+        again = [c for c in cells if not isinstance(got[c], str)]
+        if again and a.retries > 0:
+            bar.total += len(again)
+            retry = [client.submit(_cells, common, [(c[1], [c], settles.get(c[0]))], retries=a.retries - 1,
+                                   pure=False) for c in again]
+            outs, _ = _collect(retry, again, bar)
+            got.update((c, out[0] if isinstance(out, list) else out) for c, out in zip(again, outs))
+        failed = [(c, got[c]) for c in cells if not isinstance(got[c], str)]
+        return [got[c] for c in cells], failed, f", {len(tasks)} tasks"
+
+    return _csv_study(a, "map", "cell", cells, gather, describe, name, plan["comments"], drill_core.MAP_COLUMNS)
 
 
-def _csv_study(a: argparse.Namespace, kind: str, unit: str, items: list, submit, describe,
+def _csv_study(a: argparse.Namespace, kind: str, unit: str, items: list, gather, describe,
                name: str, comments: list[str], columns: list[str]) -> int:
-    """One task per item (`submit(client)` returns their futures, in the items' order) on the
-    cluster, collected with a progress bar into the CSV drill_sim writes, or, if a task still
-    failed, a report of each with its inputs and no CSV. Returns the exit status."""
+    """The items computed on the cluster, with a progress bar, into the CSV drill_sim writes, or,
+    if any still failed, a report of each with its inputs and no CSV. `gather(client, bar)`
+    submits them and returns (their rows in the items' order, the (item, exception) of each that
+    failed, a note for the summary line). Returns the exit status."""
     with _cluster(a) as (client, where, up):
         t0 = time.perf_counter()
-        futures = submit(client)
         with _bar(a, len(items), unit) as bar:
-            rows, failed = _collect(futures, items, bar)
+            rows, failed, note = gather(client, bar)
         wall = time.perf_counter() - t0
         workers = _workers(client)
     if failed:
@@ -296,7 +289,7 @@ def _csv_study(a: argparse.Namespace, kind: str, unit: str, items: list, submit,
         return 1
     _write(a.out / name, comments, columns, rows)
     print(f"study {kind} {name}: {len(items)} {unit}s in {wall:.2f} s on {where} ({workers} at the end), "
-          f"{len(items) / wall:.1f} {unit}s/s; cluster up in {up:.2f} s")
+          f"{len(items) / wall:.1f} {unit}s/s{note}; cluster up in {up:.2f} s")
     return 0
 
 
@@ -325,9 +318,11 @@ def sweep_cmd(a: argparse.Namespace) -> int:
         print(f"study: error: {e}", file=sys.stderr)
         return 2
     cases = plan["cases"]
-    return _csv_study(a, "sweep", "case", cases,
-                      lambda client: [client.submit(_sweep_case, files, opts, c, retries=a.retries, pure=False)
-                                      for c in cases],
+    def gather(client, bar) -> tuple[list, list, str]:
+        futures = [client.submit(_sweep_case, files, opts, c, retries=a.retries, pure=False) for c in cases]
+        return (*_collect(futures, cases, bar), "")
+
+    return _csv_study(a, "sweep", "case", cases, gather,
                       lambda c: f"case rpm {c[0]}, brake {c[1]}",
                       f"sweep_{_stem(a)}_{plan['controller']}.csv", plan["comments"], drill_core.SWEEP_COLUMNS)
 
