@@ -242,6 +242,8 @@ demo: setup
 	  --title "Open loop, μ = 0.4, load at 2 s (cf. thesis Fig. 3.13)" --max-motor-torque 12474 >/dev/null
 	@echo "== Thesis Table 3.2 in batch: the five scenarios, default controller (gain_scheduled) =="
 	$(BIN)/drill_sim scenario all --params params/field.yaml --out $(DEMO_DIR)/batch/scenarios
+	@echo "== Thesis section 4.12 on the rig as built, in batch: uncontrolled, the thesis's controller and ours =="
+	DRILL_SIM=$(BIN)/drill_sim $(PY) -m drill_experiments.batch.rig_targets --out $(DEMO_DIR)/rig >/dev/null
 	scripts/loopback.sh scripts/demo_graph.sh $(DEMO_DIR) $(DEMO_RTF)
 
 # Section 4.12's uncontrolled runs on params/lab_rig.yaml + params/lab_rig_as_built.yaml, beside

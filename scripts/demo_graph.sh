@@ -2,7 +2,7 @@
 # The graph half of `make demo` (run under scripts/loopback.sh): the field graph runs the five
 # Table 3.2 scenarios, the lab-rig graph the Table 4.4 sweep and the section 4.12 runs, each
 # driven by the product's rclpy scripts and recorded into one bag per run; then `analyze`
-# writes OUT/report.md. Each graph is started by the launcher (drill_launch), which waits for
+# writes OUT/report.md, with the rig as built's batch prediction from OUT/rig when it is there. Each graph is started by the launcher (drill_launch), which waits for
 # every node's ready line, runs the script, and stops the nodes by their PIDs when it ends.
 #   scripts/demo_graph.sh OUT [REAL_TIME_FACTOR]
 set -euo pipefail
@@ -23,4 +23,7 @@ graph params/field.yaml field run_scenario all --out "$out/scenarios" --params-f
 echo "== The ROS 2 graph (lab rig, ${rtf}x real time): speed_sweep (Table 4.4 and section 4.12) =="
 graph params/lab_rig.yaml lab_rig speed_sweep --out "$out/sweep" --params-file params/lab_rig.yaml
 echo "== analyze: spectra, Table 4.6, section 4.12, the report =="
-analyze "$out/scenarios" "$out/sweep" --out "$out"
+# make demo writes the rig as built's batch prediction into OUT/rig first; the report takes it in.
+prediction=()
+[[ -f "$out/rig/tables.md" ]] && prediction=(--rig-prediction "$out/rig")
+analyze "$out/scenarios" "$out/sweep" --out "$out" "${prediction[@]}"

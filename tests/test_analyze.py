@@ -248,6 +248,43 @@ def test_report_and_plots_for_a_run_directory(run_dir: Path, tmp_path: Path):
     assert any("sweep_spectra_100rpm" in f for f in figures) and any("rig_100" in f for f in figures)
 
 
+def test_rig_prediction_section_takes_in_make_rigs_tables_and_figure(run_dir: Path, tmp_path: Path):
+    """--rig-prediction DIR puts rig_targets' tables.md into the report under its own heading,
+    its headings one level down, and the figure it links copied beside the report's."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    pred = tmp_path / "rig"
+    pred.mkdir()
+    plt.imsave(pred / "section_4_12.png", np.zeros((4, 4)))
+    (pred / "tables.md").write_text("## Uncontrolled\n\n| rpm | amplitude |\n|---|---|\n| 100 | 0.024 |\n\n"
+                                    "![the runs](section_4_12.png)\n")
+    out = tmp_path / "out"
+    r = run_cli(str(run_dir / "rig_100rpm_uncontrolled"), "--out", str(out), "--no-plots",
+                "--rig-prediction", str(pred))
+    assert r.returncode == 0, r.stderr
+    text = (out / "report.md").read_text()
+    section = text[text.index(analyze.RIG_PREDICTION_TITLE):]
+    assert "### Uncontrolled" in section and "| 100 | 0.024 |" in section
+    assert "](figures/rig_as_built_section_4_12.png)" in section
+    assert (out / "figures" / "rig_as_built_section_4_12.png").read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize("broken", ["no_tables", "missing_figure"])
+def test_a_rig_prediction_without_its_files_is_refused_and_names_them(run_dir: Path, tmp_path: Path,
+                                                                     broken: str):
+    pred = tmp_path / "rig"
+    pred.mkdir()
+    if broken == "missing_figure":
+        (pred / "tables.md").write_text("## Uncontrolled\n\n![the runs](section_4_12.png)\n")
+    out = tmp_path / "out"
+    r = run_cli(str(run_dir / "rig_100rpm_uncontrolled"), "--out", str(out), "--no-plots",
+                "--rig-prediction", str(pred))
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert ("no tables.md" if broken == "no_tables" else "section_4_12.png") in r.stderr, r.stderr
+    assert not (out / "report.md").exists()
+
+
 def test_default_out_is_the_run_directory(run_dir: Path, tmp_path: Path):
     # Only a few bags, and --no-plots, so this stays quick.
     import shutil

@@ -96,9 +96,13 @@ def test_the_published_table_is_what_make_rig_writes(tmp_path):
     r = subprocess.run([sys.executable, "-m", "drill_experiments.batch.rig_targets", "--out", str(tmp_path)],
                        cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
-    fresh = (tmp_path / "tables.md").read_text().strip()
+    # The two differ only in where the figure's link points.
+    fresh = (tmp_path / "tables.md").read_text().strip().replace(
+        f"]({rig_targets.FIGURE})", f"](../{rig_targets.PUBLISHED_FIGURE.name})")
     published = (ROOT / "docs" / "results" / "lab_rig.md").read_text()
     assert fresh in published, "docs/results/lab_rig.md is stale: run `make rig`"
+    assert (tmp_path / rig_targets.FIGURE).read_bytes()[:4] == b"\x89PNG"
+    assert rig_targets.PUBLISHED_FIGURE.read_bytes()[:4] == b"\x89PNG"
 
 
 def test_a_failed_run_is_reported_with_its_command(monkeypatch, capsys):

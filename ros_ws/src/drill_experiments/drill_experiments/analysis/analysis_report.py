@@ -376,8 +376,9 @@ def _notes(results: list[BagResult], failures: list[Failure]) -> list[str]:
 
 def write_report(path: Path, results: list[BagResult], failures: list[Failure],
                  settings: Settings, figures: Figures, root: Path,
-                 mode: tuple[float, str] | None) -> Path:
-    """Writes report.md; figure paths in ``figures`` are relative to its folder."""
+                 mode: tuple[float, str] | None, rig_prediction: list[str] | None = None) -> Path:
+    """Writes report.md; figure paths in ``figures`` are relative to its folder.
+    ``rig_prediction``: the lines of the batch prediction's section, placed after the live rig's."""
     pairs = rig_pairs(results)
     lines = _header(results, failures, settings, root, mode[0] if mode else 22.0)
     lines += _all_bags(results)
@@ -385,6 +386,7 @@ def write_report(path: Path, results: list[BagResult], failures: list[Failure],
         lines += _sweep(results, figures, settings)
     if pairs:
         lines += _rig(pairs, figures)
+    lines += rig_prediction or []
     if any(r.bag.experiment.kind == "scenario" for r in results):
         lines += _scenarios(results, figures)
     other = [r for r in results if r.bag.experiment.kind not in ("sweep", "rig", "scenario")]

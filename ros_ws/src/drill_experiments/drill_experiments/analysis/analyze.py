@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
+import shutil
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,9 +45,11 @@ inputs:
 outputs (in --out, default the bags' common run directory):
   report.md    method, a table of all bags, the speed sweep against thesis Table 4.6, the
                rig's controlled vs uncontrolled change against section 4.12, scenario
-               metrics against Fig. 3.13, and the differences from the thesis
+               metrics against Fig. 3.13, and the differences from the thesis; with
+               --rig-prediction DIR also make rig's section 4.12 prediction on the rig as
+               built (DIR/tables.md)
   figures/     timeseries_<bag>.png (rig and scenario runs), sweep_spectra_<rpm>rpm.png,
-               peaks_vs_rpm.png
+               peaks_vs_rpm.png, rig_as_built_*.png (the figures tables.md links)
 
 methods:
   thesis    bit speed read at --fs-thesis (30 Hz, Appendix D) with no anti-alias filter, as
@@ -132,9 +136,40 @@ def draw_figures(results: list[BagResult], out: Path, settings: Settings,
     return figs
 
 
+RIG_PREDICTION_TITLE = ("## The rig as built, in batch (section 4.12, Figs. 4.30-4.32): the thesis beside "
+                        "our prediction")
+
+
+def rig_prediction_section(directory: Path, out: Path) -> list[str]:
+    """The report's section made of `make rig`'s output in ``directory`` (its tables.md and the
+    figure it links), the figure copied into ``out``/figures; a ValueError names what is
+    missing."""
+    tables = Path(directory) / "tables.md"
+    if not tables.is_file():
+        raise ValueError(f"--rig-prediction {directory}: no tables.md there "
+                         "(python -m drill_experiments.batch.rig_targets --out DIR writes it)")
+    text = tables.read_text()
+    fig_dir = out / "figures"
+    for name in re.findall(r"!\[[^\]]*\]\(([^)/]+\.png)\)", text):
+        src = Path(directory) / name
+        if not src.is_file():
+            raise ValueError(f"{tables}: links {name}, which is not in {directory}")
+        fig_dir.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(src, fig_dir / f"rig_as_built_{name}")
+        text = text.replace(f"]({name})", f"](figures/rig_as_built_{name})")
+    body = re.sub(r"^## ", "### ", text, flags=re.M).strip()
+    return [RIG_PREDICTION_TITLE, "",
+            "Written by `drill_experiments.batch.rig_targets` (`make rig`): `drill_sim run` on "
+            "params/lab_rig.yaml + params/lab_rig_as_built.yaml, brake `30:sudden:1`, 100 s, metrics "
+            "from 40 s on the chain-measured bit speed; nothing in it is fitted to section 4.12.", "",
+            body, ""]
+
+
 def run(paths: list[Path], out: Path | None = None, settings: Settings = Settings(),
-        plots: bool = True, progress: bool = True, traceback: bool = False) -> Outcome:
-    """Analyses the bags under ``paths`` and writes the report; errors go to stderr."""
+        plots: bool = True, progress: bool = True, traceback: bool = False,
+        rig_prediction: Path | None = None) -> Outcome:
+    """Analyses the bags under ``paths`` and writes the report, with `make rig`'s prediction in
+    ``rig_prediction`` as a section of it; errors go to stderr."""
     bags = find_bags(paths)
     outcome = Outcome(report=None)
     bar = tqdm(bags, desc="bags", unit="bag", file=sys.stderr,
@@ -158,8 +193,9 @@ def run(paths: list[Path], out: Path | None = None, settings: Settings = Setting
     mode = rig_mode(outcome.results)
     figs = draw_figures(outcome.results, out, settings, mode[0] if mode else None) if plots \
         else Figures()
+    extra = rig_prediction_section(rig_prediction, out) if rig_prediction is not None else []
     outcome.report = write_report(out / "report.md", outcome.results, outcome.failures, settings,
-                                  figs, default_out([r.bag.path for r in outcome.results]), mode)
+                                  figs, default_out([r.bag.path for r in outcome.results]), mode, extra)
     return outcome
 
 
@@ -194,6 +230,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "(default: 0.05)")
     ap.add_argument("--fmin", type=float, default=0.05, metavar="HZ",
                     help="peaks are searched above this frequency (default: 0.05)")
+    ap.add_argument("--rig-prediction", type=Path, metavar="DIR",
+                    help="add make rig's section 4.12 prediction (DIR/tables.md and its figure, from "
+                         "python -m drill_experiments.batch.rig_targets --out DIR) to the report")
     ap.add_argument("--no-plots", action="store_true", help="write the report without figures")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     ap.add_argument("--traceback", action="store_true",
@@ -210,8 +249,15 @@ def main(argv: list[str] | None = None) -> int:
     if a.fmin < 0:
         ap.error("--fmin must not be negative")
     settings = Settings(fs_thesis=a.fs_thesis, welch_resolution=a.welch_resolution, fmin=a.fmin)
-    outcome = run(a.bags, a.out, settings, plots=not a.no_plots, progress=not a.no_progress,
-                  traceback=a.traceback)
+    if a.rig_prediction is not None and not (a.rig_prediction / "tables.md").is_file():
+        ap.error(f"--rig-prediction {a.rig_prediction}: no tables.md there "
+                 "(python -m drill_experiments.batch.rig_targets --out DIR writes it)")
+    try:
+        outcome = run(a.bags, a.out, settings, plots=not a.no_plots, progress=not a.no_progress,
+                      traceback=a.traceback, rig_prediction=a.rig_prediction)
+    except ValueError as e:
+        print(f"{PROG}: error: {e}", file=sys.stderr)
+        return 2
     if outcome.report is None:
         print(f"{PROG}: error: no bag could be analysed", file=sys.stderr)
         return 1

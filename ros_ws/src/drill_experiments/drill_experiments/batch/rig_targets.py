@@ -12,6 +12,11 @@ from 40 s on the bit speed as the rig's measurement chain reports it (drill_sim'
 peak). Nothing here is tuned: the values come from the params files, and the band varies
 only what lab_rig_as_built.yaml calls chosen, over the ranges it states.
 
+The same runs, recorded, are drawn as Figs. 4.30-4.32 are laid out (one panel per speed, the
+chain-measured bit speed of each controller, the thesis's quoted figures beside them) into
+OUT/section_4_12.png, and the drive loop's mode, worked out from the params files, says what
+the model lacks where it misses.
+
     python -m drill_experiments.batch.rig_targets [--out bags/rig] [--no-band]
 """
 
@@ -21,21 +26,30 @@ import argparse
 import itertools
 import math
 import re
+import shutil
 import subprocess
 import sys
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+
+import yaml
 
 from .. import results
 from ..programme.definition import drill_sim
 from ..repo import ROOT
+from .timeseries import read_run
 
 PARAMS = ("params/lab_rig.yaml", "params/lab_rig_as_built.yaml")
 DEFAULT_OUT = ROOT / "bags" / "rig"
+# `make rig`'s figure, as docs/results/lab_rig.md shows it.
+PUBLISHED_FIGURE = ROOT / "docs" / "lab_rig_section_4_12.png"
 BRAKE = "30:sudden:1"
 DURATION = 100.0
 METRICS_FROM = 40.0
 STUCK = 0.1  # [rad/s] drill_sim's stick threshold
+# One encoder count per chain sample, 2 pi / 2048 rad in 1/30 s [rad/s]: the measured speed's step.
+ONE_COUNT = 2 * math.pi / 2048 * 30
 
 
 @dataclass(frozen=True)
@@ -54,6 +68,8 @@ CASES = (
     Case(100, "0.212 Hz, 6.58 rad/s (L1369-1379)", "0.16-0.27 Hz, 4.6-8.6 rad/s"),
     Case(150, "oscillates; the controller cuts it by 71 % (L1369-1379)", "-"),
 )
+
+CASE_BY_RPM = {c.rpm: c for c in CASES}
 
 # The chosen pad values' ranges, as params/lab_rig_as_built.yaml states them: kinetic torque at
 # 1 N of 40-64 mN m, static torque of 130-160 mN m, Stribeck velocity 0.3-3 rad/s. The drive
@@ -93,7 +109,8 @@ class Prediction:
 
 
 def command(case: Case, overrides: dict[str, float] | None = None, controller: str = "open_loop",
-            brake: str | None = BRAKE, duration: float = DURATION, metrics_from: float = METRICS_FROM) -> list[str]:
+            brake: str | None = BRAKE, duration: float = DURATION, metrics_from: float = METRICS_FROM,
+            csv: Path | None = None) -> list[str]:
     cmd = [drill_sim(), "run"]
     for p in PARAMS:
         cmd += ["--params", p]
@@ -103,6 +120,10 @@ def command(case: Case, overrides: dict[str, float] | None = None, controller: s
     cmd += ["--duration", f"{duration:g}", "--metrics-from", f"{metrics_from:g}"]
     for k, v in (overrides or {}).items():
         cmd += ["-p", f"{k}={v}"]
+    if csv is not None:
+        # 100 Hz rows are enough to draw a 30 Hz chain; the tables' runs record every period,
+        # because drill_sim's summary is computed on the recorded rows.
+        cmd += ["--csv", str(csv), "--record-every", "100"]
     return cmd
 
 
@@ -241,6 +262,132 @@ def table_4_6() -> str:
     return "\n".join(lines)
 
 
+def plant_params() -> dict:
+    """The plant's parameters as the params files set them, the later file overriding."""
+    merged: dict = {}
+    for f in PARAMS:
+        doc = yaml.safe_load((ROOT / f).read_text()) or {}
+        merged.update(doc.get("drill_plant", {}).get("ros__parameters", {}))
+    return merged
+
+
+@dataclass(frozen=True)
+class DriveMode:
+    """The drive's PI speed loop turning both discs as one body (the string's 11 Hz mode far
+    above it): J s^2 + (kp + c) s + ki = 0 with J = J1 + J2 and c = c1 + c2 above 70 rpm."""
+    frequency: float  # [Hz] undamped, sqrt(ki / J) / 2 pi
+    damping_ratio: float  # (kp + c) / (2 sqrt(ki J))
+    damping: float  # kp + c [N m s/rad]: the negative slope the pads would need to sustain it
+    pad_slope: float  # the pads' d(torque)/d(speed) at 100 rpm under 1 N [N m s/rad]
+
+
+def drive_mode(p: dict | None = None) -> DriveMode:
+    p = plant_params() if p is None else p
+    inertia = p["top_drive.inertia"] + p["bit.inertia"]
+    ki, kp = p["drive.speed_ki"], p["drive.speed_kp"]
+    damping = kp + p["top_drive.damping_high"] + p["bit.damping_high"]
+    # drill_core's Karnopp/Stribeck pads: Tc (1 + (r - 1) exp(-w / vs)), Tc = mu n r_eff F.
+    kinetic = p["brake.pad_friction"] * p["brake.contact_points"] * p["brake.effective_radius"] * 1.0
+    w, vs = 100 * 2 * math.pi / 60, p["brake.stribeck_velocity"]
+    slope = -kinetic * (p["brake.static_ratio"] - 1) * math.exp(-w / vs) / vs
+    return DriveMode(math.sqrt(ki / inertia) / (2 * math.pi), damping / (2 * math.sqrt(ki * inertia)),
+                     damping, slope)
+
+
+def differences() -> str:
+    """What still differs from section 4.12, and the mechanism each gap points to, in the
+    figures of this run."""
+    m = drive_mode()
+    free = {rpm: predict(CASE_BY_RPM[rpm]) for rpm in (100, 150)}
+    thesis_pid = predict(CASE_BY_RPM[100], controller="pid_pwm")
+    return "\n".join([
+        f"- **The frequency is there, the oscillation is not.** The drive's speed loop turning both "
+        f"discs has its mode at sqrt(ki / (J1 + J2)) / 2 pi = **{m.frequency:.3f} Hz** (the thesis's "
+        f"uncontrolled rig: 0.212 Hz), from values calibrated on the 50 rpm stall and Table 4.4 alone. "
+        f"It is damped (ratio {m.damping_ratio:.2f}), so after the brake it rings down: the uncontrolled "
+        f"150 rpm run's peak is {free[150].frequency:.3f} Hz, at {free[150].amplitude:.3f} rad/s.",
+        f"- **The missing mechanism: negative damping at the operating speed.** To sustain that mode "
+        f"the pads' torque would have to fall with speed by more than kp + c1 + c2 = "
+        f"{m.damping * 1e3:.2f} mN m per rad/s around 100 rpm. Ours falls over `brake.stribeck_velocity` "
+        f"and is flat there ({m.pad_slope * 1e3:.1e} mN m per rad/s), so the uncontrolled 100 rpm amplitude "
+        f"is {free[100].amplitude:.3f} rad/s against 6.58. The thesis says only that the resistance was "
+        f"higher at lower velocities (L1362). Two candidates, neither assumed nor tested here: pads that "
+        f"weaken across 50-150 rpm (the shape matters: ours stretched to a Stribeck velocity of 10 rad/s "
+        f"stalls the bit at 100 rpm instead), or LabVIEW's 30 Hz loop around the drive in the runs the thesis "
+        f"calls uncontrolled.",
+        f"- **An outer loop at 30 Hz reaches the mode.** With the thesis's own controller (`pid_pwm`, "
+        f"Table 4.2's gains as printed) the 100 rpm amplitude is {thesis_pid.amplitude:.3f} rad/s at "
+        f"{thesis_pid.frequency:.3f} Hz, {thesis_pid.amplitude / free[100].amplitude:.1f} times the "
+        f"uncontrolled run's, where the thesis's controller cut the amplitude by 58 %.",
+        f"- **So the changes of amplitude are not comparable.** The uncontrolled amplitudes "
+        f"({free[100].amplitude:.3f} and {free[150].amplitude:.3f} rad/s) are below one encoder count "
+        f"per sample ({ONE_COUNT:.3f} rad/s): there is nothing for a controller to cut, and the fall at "
+        f"the brake and the time back within 5 % are what separate the controllers here.",
+    ])
+
+
+FIGURE = "section_4_12.png"
+SLOT = "<figure>"  # where the figure's link goes: it differs between tables.md and docs/results
+# What section 4.12 (L1359-1379) reports of each run, beside our panel for it.
+THESIS_QUOTE = {
+    50: "thesis (Fig. 4.30): the uncontrolled bit slows and stalls",
+    100: "thesis (Fig. 4.31): uncontrolled 0.212 Hz, amplitude 6.58 rad/s; its controller -40 % / -58 %",
+    150: "thesis (Fig. 4.32): its controller -41 % / -71 %, back at the setpoint about 15 s after the brake",
+}
+TRACES = (("open_loop", "uncontrolled", "0.45"), ("pid_pwm", "thesis's controller (Table 4.2)", "tab:orange"),
+          ("gain_scheduled", "ours (tuned, 4.12 held out)", "tab:blue"))
+
+
+def figure(path: Path) -> Path:
+    """Figs. 4.30-4.32 as our model runs them: one panel per speed, the chain-measured bit speed
+    under each controller, the brake, the metrics window, and the thesis's quoted figures; at
+    100 rpm the thesis's uncontrolled amplitude is drawn as a band about our uncontrolled mean."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(CASES), 1, figsize=(10, 9), sharex=True)
+    for ax, case in zip(axes, CASES):
+        mean_free = None
+        for mode, label, colour in TRACES:
+            with tempfile.TemporaryDirectory() as tmp:
+                csv = Path(tmp) / "run.csv"
+                run(command(case, controller=mode, csv=csv))
+                r = read_run(csv)
+            t, w = r["t"], r["omega_bit_measured"]
+            keep = t >= 20.0
+            # The uncontrolled trace is drawn wide underneath, so that it shows where another
+            # controller's lies on it (both stall at 50 rpm).
+            wide = mode == "open_loop"
+            ax.plot(t[keep], w[keep], color=colour, lw=2.4 if wide else 0.9, alpha=0.6 if wide else 1.0,
+                    label=label, zorder=1 if wide else 2)
+            if mode == "open_loop":
+                mean_free = float(w[t >= METRICS_FROM].mean())
+        if case.rpm == 100 and mean_free is not None:
+            ax.axhspan(mean_free - 6.58, mean_free + 6.58, color="tab:red", alpha=0.08,
+                       label="thesis's uncontrolled amplitude, about our mean")
+        ax.axhline(case.setpoint, color="k", lw=0.7, ls="--", label="setpoint")
+        ax.axvline(30.0, color="tab:gray", lw=0.8, ls=":")
+        ax.axvspan(METRICS_FROM, DURATION, color="0.9", zorder=0)
+        ax.set_ylabel("bit speed [rad/s]")
+        ax.set_title(f"{case.rpm} rpm, 1 N brake at 30 s. {THESIS_QUOTE[case.rpm]}", fontsize=9, loc="left")
+    handles: dict = {}
+    for ax in axes:
+        for h, label in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(label, h)
+    axes[0].legend(handles.values(), handles.keys(), loc="lower left", bbox_to_anchor=(0.0, 1.12), ncol=3,
+                   fontsize=8, frameon=False)
+    axes[-1].set_xlabel("time [s] (shaded: the metrics window)")
+    fig.suptitle("Section 4.12 on the rig as built, as the rig's encoders, Δθ/Ts and FIR report it",
+                 fontsize=11)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 LEGEND = ("The uncontrolled rig of section 4.12 on `params/lab_rig.yaml` + `params/lab_rig_as_built.yaml`: "
           f"open loop, brake `{BRAKE}`, {DURATION:g} s, metrics from {METRICS_FROM:g} s on the "
           "chain-measured bit speed. What the values are and where they come from: "
@@ -252,23 +399,29 @@ LEGEND = ("The uncontrolled rig of section 4.12 on `params/lab_rig.yaml` + `para
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT,
-                    help=f"directory for tables.md (default {DEFAULT_OUT.relative_to(ROOT)}, which also "
-                         "publishes docs/results/lab_rig.md)")
+                    help=f"directory for tables.md and {FIGURE} (default {DEFAULT_OUT.relative_to(ROOT)}, which also "
+                         "publishes docs/results/lab_rig.md and docs/lab_rig_section_4_12.png)")
     ap.add_argument("--no-band", action="store_true",
                     help="only the three cases at the files' values (no band, no Table 4.6)")
     a = ap.parse_args(argv)
     try:
         text = ("## Uncontrolled, at the params files' values\n\n" + centre_table()
-                + "\n\n## Controlled: the thesis's controller and ours\n\n" + controlled_table())
+                + "\n\n## Controlled: the thesis's controller and ours\n\n" + controlled_table()
+                + "\n\n## Figs. 4.30-4.32: the thesis's figures beside ours\n\n" + SLOT
+                + "\n\n## What still differs, and why\n\n" + differences())
         if not a.no_band:
             text += "\n\n## 100 rpm over the chosen pad values' ranges\n\n" + band_table()
             text += ("\n\n## Table 4.6: once-per-revolution forcing (`bit.imbalance_torque`, `brake.runout`)\n\n"
                      + table_4_6())
-        print(text)
-        a.out.mkdir(parents=True, exist_ok=True)
-        (a.out / "tables.md").write_text(text + "\n")
-        if not a.no_band:
-            results.publish("lab_rig.md", "rig", __spec__.name, LEGEND + "\n\n" + text, a.out, DEFAULT_OUT)
+        fig = figure(a.out / FIGURE)
+        alt = "Chain-measured bit speed at 50, 100 and 150 rpm under the 1 N brake, each controller"
+        print(text.replace(SLOT, f"![{alt}]({fig})"))
+        (a.out / "tables.md").write_text(text.replace(SLOT, f"![{alt}]({FIGURE})") + "\n")
+        if not a.no_band and a.out.resolve() == DEFAULT_OUT.resolve():
+            shutil.copyfile(fig, PUBLISHED_FIGURE)
+            link = f"![{alt}](../{PUBLISHED_FIGURE.name})"
+            results.publish("lab_rig.md", "rig", __spec__.name, LEGEND + "\n\n" + text.replace(SLOT, link),
+                            a.out, DEFAULT_OUT)
     except (OSError, RuntimeError) as e:
         print(f"rig_targets: {e}", file=sys.stderr)
         return 2
