@@ -140,7 +140,9 @@ class Controller:
         self, sensors: Mapping[str, float], setpoint: float, wob_command: float, dt: float
     ) -> dict[str, float]:
         """One period; returns voltage, torque_command (NaN for a voltage command),
-        weight_on_bit, omega_bit_est and tob_est."""
+        weight_on_bit, brake_relief (how far WOB regulation eases the optional
+        ``sensors["brake_command"]`` [N], with ``wob_regulation.eases: brake``),
+        omega_bit_est and tob_est."""
 
 def spectrum(
     signal: npt.ArrayLike, sample_rate: float, window: Literal["hann", "rectangular"] = "hann"

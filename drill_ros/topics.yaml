@@ -18,9 +18,9 @@ topics:
     type: drill_msgs/msg/TorqueOnBit
     qos: stream
     publishers: [drill_plant]
-    subscribers: []
+    subscribers: [drill_controller]
     record: true
-    description: the whole contact torque on the bit (rock and, on the lab rig, the brake)
+    description: the whole contact torque on the bit (rock and, on the lab rig, the brake); on the rig also the brake force commanded and applied [N]
   - name: /drill/string_torsion
     type: drill_msgs/msg/StringTorsion
     qos: stream
@@ -63,13 +63,13 @@ topics:
     subscribers: [drill_controller]
     record: true
     description: weight-on-bit command [N]
-  - name: /drill/armature_voltage
+  - name: /drill/drive_command
     type: std_msgs/msg/Float64
     qos: stream
     publishers: [drill_controller]
     subscribers: [drill_plant]
     record: true
-    description: the controller's drive command, armature voltage [V]
+    description: the controller's drive command, by the plant's drive.kind; armature voltage [V] on dc_motor (the field), the speed loop's input V_in [V] on speed_loop (the rig)
   - name: /drill/wob_applied
     type: std_msgs/msg/Float64
     qos: stream
@@ -77,6 +77,13 @@ topics:
     subscribers: [drill_plant]
     record: true
     description: the WOB command after WOB regulation [N]
+  - name: /drill/brake_relief
+    type: std_msgs/msg/Float64
+    qos: stream
+    publishers: [drill_controller]
+    subscribers: [drill_plant]
+    record: true
+    description: how far WOB regulation eases the lab rig's brake [N] (wob_regulation.eases brake), sent when it changes; the plant presses with the commanded force less this, never below 0
   - name: /drill/active_schedule
     type: std_msgs/msg/String
     qos: latched

@@ -157,6 +157,7 @@ drill_controller:
     startup.ramp_rate: 0.5
     stiff_pi.ki_per_inertia: 5.0
     stiff_pi.kp_per_impedance: 50.0
+    wob_regulation.eases: weight_on_bit
     wob_regulation.cutoff_frequency: 0.5
     wob_regulation.min_fraction: 0.2
     wob_regulation.mode: auto

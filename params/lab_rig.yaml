@@ -154,6 +154,12 @@ drill_controller:
     startup.ramp_rate: 20.0
     stiff_pi.ki_per_inertia: 5.0
     stiff_pi.kp_per_impedance: 50.0
+    # Documented: the rig has no WOB, and there WOB regulation means easing the brake force
+    # (L1043), which the brake's load cell lets the program see. Chosen: no easing (0 N/s), as
+    # section 4.12 holds its 1 N for the whole run (L1359-1379). The linear actuator's own pace,
+    # 1 N over 7-10 s (Table 3.5), is 0.1-0.14 N/s: -p wob_regulation.reduce_rate=0.143
+    # -p wob_regulation.restore_rate=0.1 runs the rig with the easing (docs/lab-rig.md).
+    wob_regulation.eases: brake
     wob_regulation.cutoff_frequency: 0.5
     wob_regulation.min_fraction: 0.2
     wob_regulation.mode: auto

@@ -78,7 +78,8 @@ def write_bag(bag: Path, t: np.ndarray, omega_bit: np.ndarray, *, omega_top=None
             w.write(tor, log, ts.serialize_cdr(m, m.__msgtype__))
             m = T["drill_msgs/msg/TorqueOnBit"](header=header, torque_on_bit=bit_torque[i],
                                                 weight_on_bit=0.0,
-                                                friction_coefficient=0.0, bit_speed=omega_bit[i])
+                                                friction_coefficient=0.0, bit_speed=omega_bit[i],
+                                                brake_command=0.0, brake_force=0.0)
             w.write(tob, log, ts.serialize_cdr(m, m.__msgtype__))
             if i % 10 == 0:
                 m = T["std_msgs/msg/Float64"](data=setpoint)

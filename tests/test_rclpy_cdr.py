@@ -280,9 +280,9 @@ def test_padding_map_of_a_known_layout(ros):
     """The offsets masked above are alignment gaps and nothing else."""
     fixture = FIXTURES["messages"]["drill_msgs/msg/TorqueOnBit"]
     padding, length = padding_offsets(interface_class("drill_msgs/msg/TorqueOnBit"), fixture["sample"])
-    # header (stamp 8, frame_id 4 + 8 = 20 bytes) then four float64 at 8-byte boundaries
+    # header (stamp 8, frame_id 4 + 8 = 20 bytes) then six float64 at 8-byte boundaries
     assert padding == list(range(ENCAPSULATION + 20, ENCAPSULATION + 24))
-    assert length == ENCAPSULATION + 24 + 4 * 8
+    assert length == ENCAPSULATION + 24 + 6 * 8
 
 
 @pytest.mark.parametrize("typename", MESSAGE_TYPES)

@@ -57,6 +57,7 @@ fn plant_step(c: &mut Criterion) {
                 t1: 0.0,
                 from: 1.0,
                 to: 1.0,
+                relief: 0.0,
             },
         },
     };
@@ -75,6 +76,7 @@ fn control_step(c: &mut Criterion) {
         omega_bit: 5.5,
         motor_current: 8000.0,
         torque_on_bit: 900.0,
+        brake_command: 0.0,
     };
     // Observer, gain-scheduled PID, drive and WOB regulation: what a node runs each period.
     let mut g = c.benchmark_group("control_step");

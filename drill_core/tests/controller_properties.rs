@@ -51,6 +51,7 @@ proptest! {
                     omega_bit,
                     motor_current: current,
                     torque_on_bit: tob,
+                    brake_command: 0.0,
                 };
                 let a = stack.step(&s, setpoint, wob, dt);
                 prop_assert!(a.voltage.is_finite(), "{mode}: voltage {}", a.voltage);
@@ -163,6 +164,7 @@ proptest! {
                     omega_bit,
                     motor_current: current,
                     torque_on_bit: tob,
+                    brake_command: 0.0,
                 };
                 let a = stack.step(&s, setpoint, wob, dt);
                 prop_assert!(a.voltage.is_finite(), "{mode}: voltage {}", a.voltage);

@@ -4,9 +4,9 @@
 //! are reported, not asserted against the thesis: the fit predicts 259 and 329 rpm where the
 //! thesis measured 215 and 260 rpm.
 
-use drill_core::control::{ControlStack, ControllerMode};
+use drill_core::control::{ControlStack, ControllerMode, ControllerParams, WobRegulationTarget};
 use drill_core::identify::{fit_speed_table, TABLE_4_4};
-use drill_core::model::{DrillString, PlantParams};
+use drill_core::model::{BrakeCommand, DrillString, PlantParams};
 use drill_core::nodes::Model;
 use drill_core::sim::{simulate, window_metrics, RunSpec};
 use std::path::Path;
@@ -139,4 +139,45 @@ fn our_controller_holds_the_table_4_4_speeds_without_the_brake() {
         "the overlay's tuned schedule"
     );
     holds_the_table_4_4_speeds(ControllerMode::GainScheduled);
+}
+
+/// WOB regulation on the rig eases the brake (thesis L1043), the rig having no WOB: at the
+/// linear actuator's pace (1 N off in 7 s, back in 10 s) and 150 rpm under the 1 N brake, where
+/// the motor's steady torque is over the regulator's threshold, the pads press with less than
+/// the commanded force but never under the regulator's floor, and there is no WOB to touch.
+/// Told to ease the weight on bit instead, the regulator leaves the brake at 1 N.
+#[test]
+fn wob_regulation_eases_the_rig_brake() {
+    let (p, mut c) = rig_as_built();
+    c.mode = ControllerMode::GainScheduled;
+    assert_eq!(c.wob_regulation.eases, WobRegulationTarget::Brake);
+    c.wob_regulation.reduce_rate = 0.143;
+    c.wob_regulation.restore_rate = 0.1;
+    let plant = DrillString::new(&p);
+    let run = |c: &ControllerParams| {
+        let mut ctrl = ControlStack::new(c, &plant);
+        let mut spec = RunSpec::new(&p, 150.0 * std::f64::consts::PI / 30.0, 60.0);
+        spec.brake_events = vec![(30.0, BrakeCommand::Sudden { force: 1.0 })];
+        spec.record_every = 10;
+        simulate(&plant, &mut ctrl, &spec).unwrap().samples
+    };
+    let eased = run(&c);
+    let after = || eased.iter().filter(|s| s.t > 30.5);
+    let lowest = after().map(|s| s.brake_force).fold(f64::INFINITY, f64::min);
+    let floor = c.wob_regulation.min_fraction * 1.0;
+    assert!(
+        lowest < 0.9 && lowest >= floor - 1e-12,
+        "lowest brake force {lowest} N, floor {floor} N"
+    );
+    assert!(eased.iter().all(|s| s.wob == 0.0));
+    assert!(eased
+        .iter()
+        .filter(|s| s.t < 29.9)
+        .all(|s| s.brake_force == 0.0));
+    c.wob_regulation.eases = WobRegulationTarget::WeightOnBit;
+    let held = run(&c);
+    assert!(held
+        .iter()
+        .filter(|s| s.t > 30.1)
+        .all(|s| s.brake_force == 1.0));
 }

@@ -57,6 +57,7 @@ impl Loop {
                 omega_bit: s.omega_bit,
                 motor_current: s.current,
                 torque_on_bit: s.contact_torque(),
+                brake_command: 0.0,
             },
             SETPOINT,
             self.wob,

@@ -236,6 +236,7 @@ fn brake_ramp_at_100_rpm(pl: &DrillString) -> Inputs {
             t1: 3.0,
             from: 0.0,
             to: 1.5,
+            relief: 0.0,
         },
     }
 }
@@ -409,6 +410,7 @@ fn jacobian_cases() -> Vec<(&'static str, &'static str, DrillString, Inputs)> {
                 t1: 2.0,
                 from: 0.0,
                 to: 2.0,
+                relief: 0.0,
             },
         };
         (file, law, plant, u)

@@ -13,7 +13,8 @@ uint8 state
 string state_name
 # Why the state was entered; empty when normal.
 string reason
-# [s] time since the last armature-voltage command, in the plant's clock; -1 before the first.
+# [s] time since the last drive command, in the plant's clock; -1 before the first.
 float64 command_age
-# [V] armature voltage applied now, after the watchdog's ramp or a trip.
-float64 armature_voltage
+# [V] drive command applied now (armature voltage on the dc_motor drive, V_in on the rig's
+# speed_loop drive), after the watchdog's ramp or a trip.
+float64 drive_command

@@ -11,3 +11,7 @@ float64 weight_on_bit
 float64 friction_coefficient
 # [rad/s] bit angular velocity.
 float64 bit_speed
+# [N] the lab rig's brake, which stands in for the rock there: the normal force commanded
+# (trigger_brake) and the one applied after WOB regulation eased it; 0 without a brake.
+float64 brake_command
+float64 brake_force

@@ -178,7 +178,7 @@ fn std_types_have_the_jazzy_hashes_of_rosbags_builtin_store() {
 fn recipe_matches_hand_built_sample() {
     let fx = fixtures();
     // Counter order: header.stamp.sec, header.stamp.nanosec, header.frame_id,
-    // torque_on_bit, weight_on_bit, friction_coefficient, bit_speed.
+    // torque_on_bit, weight_on_bit, friction_coefficient, bit_speed, brake_command, brake_force.
     let by_hand = msg::TorqueOnBit {
         header: Header {
             stamp: Time {
@@ -191,6 +191,8 @@ fn recipe_matches_hand_built_sample() {
         weight_on_bit: 5.5,
         friction_coefficient: -6.5,
         bit_speed: 7.5,
+        brake_command: -8.5,
+        brake_force: 9.5,
     };
     let from_json: msg::TorqueOnBit =
         serde_json::from_value(fx["messages"][msg::TorqueOnBit::TYPE_NAME]["sample"].clone())

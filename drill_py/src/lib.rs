@@ -669,7 +669,8 @@ impl Controller {
     }
 
     /// One control period: `sensors` as `Plant.sensors()` gives them. Returns voltage,
-    /// torque_command (NaN for a voltage command), weight_on_bit, omega_bit_est and tob_est.
+    /// torque_command (NaN for a voltage command), weight_on_bit, brake_relief (how far WOB
+    /// regulation eases a brake_command given in `sensors`), omega_bit_est and tob_est.
     #[pyo3(signature = (sensors, setpoint, wob_command, dt))]
     fn step<'py>(
         &mut self,
@@ -685,6 +686,11 @@ impl Controller {
             omega_bit: sensor(sensors, "omega_bit")?,
             motor_current: sensor(sensors, "motor_current")?,
             torque_on_bit: sensor(sensors, "torque_on_bit")?,
+            // Only the lab rig's brake has a command; without the key there is none.
+            brake_command: match sensors.get_item("brake_command")? {
+                Some(_) => sensor(sensors, "brake_command")?,
+                None => 0.0,
+            },
         };
         let a = self.stack().step(
             &s,
@@ -696,6 +702,7 @@ impl Controller {
         d.set_item("voltage", a.voltage)?;
         d.set_item("torque_command", a.torque_command.unwrap_or(f64::NAN))?;
         d.set_item("weight_on_bit", a.weight_on_bit)?;
+        d.set_item("brake_relief", a.brake_relief)?;
         d.set_item("omega_bit_est", a.estimate.omega_bit)?;
         d.set_item("tob_est", a.estimate.torque_on_bit)?;
         Ok(d)

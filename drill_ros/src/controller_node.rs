@@ -7,8 +7,10 @@
 //! | sub | `joint_states` | sensor_msgs/JointState (`top_drive_joint`, `bit_joint`) |
 //! | sub | `drill/speed_setpoint` | std_msgs/Float64 [rad/s] |
 //! | sub | `drill/wob_command` | std_msgs/Float64 [N] |
-//! | pub | `drill/armature_voltage` | std_msgs/Float64 [V] |
+//! | sub | `drill/torque_on_bit` | drill_msgs/TorqueOnBit: the rig's brake command, which WOB regulation eases there |
+//! | pub | `drill/drive_command` | std_msgs/Float64 [V]: armature voltage, or the rig's V_in |
 //! | pub | `drill/wob_applied` | std_msgs/Float64 [N], the command after WOB regulation |
+//! | pub | `drill/brake_relief` | std_msgs/Float64 [N], how far WOB regulation eases the rig's brake; sent when it changes |
 //! | pub | `drill/active_schedule` | std_msgs/String, latched: the controller and its gains, YAML |
 //!
 //! Parameters: every `drill_controller` declaration (`drill_sim params`), live. The plant model
@@ -30,6 +32,7 @@ use drill_core::nodes::controller::{param_set, ControllerNodeParams, NODE_NAME, 
 use drill_core::params::apply_file;
 use drill_core::safety::{check_setpoint, check_wob, Limits};
 use drill_core::sim::Measurement;
+use drill_msgs::msg::TorqueOnBit;
 use drill_msgs::sensor_msgs::msg::JointState;
 use drill_msgs::std_msgs::msg::{Float64, String as RosString};
 use ros2_client::log::LogLevel;
@@ -91,6 +94,7 @@ pub fn sensors(js: &JointState, kt: f64) -> Result<Sensors, String> {
         omega_bit: get("bit_joint", "velocity")?,
         motor_current: get("top_drive_joint", "effort")? / kt,
         torque_on_bit: get("bit_joint", "effort")?,
+        brake_command: 0.0,
     })
 }
 
@@ -135,11 +139,18 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
         n.subscription::<Float64>(topics::DRILL_SPEED_SETPOINT.relative(), &s)?;
     let mut wob_in: Subscription<Float64> =
         n.subscription::<Float64>(topics::DRILL_WOB_COMMAND.relative(), &s)?;
+    // The rig's brake command, which WOB regulation eases there (`wob_regulation.eases`).
+    let tob_in: Subscription<TorqueOnBit> =
+        n.subscription::<TorqueOnBit>(topics::DRILL_TORQUE_ON_BIT.relative(), &s)?;
+    let mut brake_command = 0.0;
     let mut wake = n.wake_on(&mut [&mut joint_states, &mut setpoint_in, &mut wob_in])?;
     let voltage_out: Publisher<Float64> =
-        n.publisher::<Float64>(topics::DRILL_ARMATURE_VOLTAGE.relative(), &s)?;
+        n.publisher::<Float64>(topics::DRILL_DRIVE_COMMAND.relative(), &s)?;
     let wob_out: Publisher<Float64> =
         n.publisher::<Float64>(topics::DRILL_WOB_APPLIED.relative(), &s)?;
+    let relief_out: Publisher<Float64> =
+        n.publisher::<Float64>(topics::DRILL_BRAKE_RELIEF.relative(), &s)?;
+    let mut relief_sent = 0.0;
     let schedule_out: Publisher<RosString> =
         n.publisher(topics::DRILL_ACTIVE_SCHEDULE.relative(), &qos::latched())?;
     let _ = schedule_out.publish(RosString {
@@ -202,11 +213,16 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
                 ),
             }
         }
+        while let Ok(Some((m, _))) = tob_in.take() {
+            if m.brake_command.is_finite() {
+                brake_command = m.brake_command;
+            }
+        }
         let mut got = false;
         while let Ok(Some((js, _))) = joint_states.take() {
             got = true;
             let s = match sensors(&js, plant.kt) {
-                Ok(s) => s,
+                Ok(s) => Sensors { brake_command, ..s },
                 Err(e) => {
                     n.log(LogLevel::Warn, &format!("{e}; message ignored"));
                     continue;
@@ -261,6 +277,14 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
                     }
                 }
             };
+            // Ahead of the drive command, which a lockstep plant waits for: the easing is
+            // then in place for the step it belongs to. Sent only when it changes.
+            if act.brake_relief != relief_sent {
+                relief_sent = act.brake_relief;
+                let _ = relief_out.publish(Float64 {
+                    data: act.brake_relief,
+                });
+            }
             let _ = voltage_out.publish(Float64 { data: act.voltage });
             let _ = wob_out.publish(Float64 {
                 data: act.weight_on_bit,

@@ -4,18 +4,19 @@
 //! | direction | name | type |
 //! |---|---|---|
 //! | pub | `joint_states` | sensor_msgs/JointState: `top_drive_joint`, `bit_joint`; effort = motor torque, TOB |
-//!
-//! TOB here is the whole contact torque on the bit: rock and, on the lab rig, the brake that
-//! emulates it (the batch runner gives its controllers the same).
 //! | pub | `drill/torque_on_bit` | drill_msgs/TorqueOnBit |
 //! | pub | `drill/string_torsion` | drill_msgs/StringTorsion |
 //! | pub | `drill/weight_on_bit` | std_msgs/Float64, the WOB acting at the bit [N] |
 //! | pub | `/clock` | rosgraph_msgs/Clock, when `node.publish_clock` |
-//! | sub | `drill/armature_voltage` | std_msgs/Float64 [V], from the controller |
+//! | sub | `drill/drive_command` | std_msgs/Float64 [V], from the controller: armature voltage or the rig's V_in |
 //! | sub | `drill/wob_applied` | std_msgs/Float64 [N], from the controller (after WOB regulation) |
+//! | sub | `drill/brake_relief` | std_msgs/Float64 [N], from the controller: how far its WOB regulation eases the rig's brake |
 //! | srv | `drill/trigger_brake` | drill_msgs/TriggerBrake |
 //! | pub | `drill/safety` | drill_msgs/SafetyState, latched: normal, watchdog or tripped, and why |
 //! | srv | `drill/reset_trip` | drill_msgs/ResetTrip: clears a latched trip once its cause has gone |
+//!
+//! TOB here is the whole contact torque on the bit: rock and, on the lab rig, the brake that
+//! emulates it (the batch runner gives its controllers the same).
 //!
 //! Every step passes the [`Supervisor`]: the machine limits (`limits.*`) trip the drive, and a
 //! controller silent for `watchdog.timeout` has its last voltage ramped to 0.
@@ -47,6 +48,7 @@ struct Io {
     clock: Option<Publisher<Clock>>,
     voltage: Subscription<Float64>,
     wob_in: Subscription<Float64>,
+    relief_in: Subscription<Float64>,
     brake: ros2_client::Server<TriggerBrakeRequest, TriggerBrakeResponse>,
     safety: Publisher<SafetyState>,
     reset: ros2_client::Server<ResetTripRequest, ResetTripResponse>,
@@ -63,8 +65,9 @@ fn open(n: &mut RosNode, clock: bool) -> Result<Io, StartError> {
     } else {
         None
     };
-    let voltage = n.subscription::<Float64>(topics::DRILL_ARMATURE_VOLTAGE.relative(), &s)?;
+    let voltage = n.subscription::<Float64>(topics::DRILL_DRIVE_COMMAND.relative(), &s)?;
     let wob_in = n.subscription::<Float64>(topics::DRILL_WOB_APPLIED.relative(), &s)?;
+    let relief_in = n.subscription::<Float64>(topics::DRILL_BRAKE_RELIEF.relative(), &s)?;
     let srv = n.resolve(topics::DRILL_TRIGGER_BRAKE.relative());
     let brake = n
         .node
@@ -96,6 +99,7 @@ fn open(n: &mut RosNode, clock: bool) -> Result<Io, StartError> {
         clock,
         voltage,
         wob_in,
+        relief_in,
         brake,
         safety,
         reset,
@@ -120,8 +124,26 @@ fn publish_safety(io: &Io, sup: &Supervisor, t: f64, voltage: f64) {
         state_name: sup.state().name().into(),
         reason,
         command_age: sup.command_age(t).unwrap_or(-1.0),
-        armature_voltage: voltage,
+        drive_command: voltage,
     });
+}
+
+/// The brake easing the controller's WOB regulation asks for [N]: not finite or negative is
+/// refused, and the plant keeps the easing it had.
+fn take_relief(n: &RosNode, io: &mut Io, live: &mut LivePlant) {
+    while let Ok(Some((m, _))) = io.relief_in.take() {
+        if m.data.is_finite() && m.data >= 0.0 {
+            live.ease_brake(m.data);
+        } else {
+            n.log(
+                LogLevel::Warn,
+                &format!(
+                    "brake relief {} N refused: not a finite force >= 0; keeping the brake as it is",
+                    m.data
+                ),
+            );
+        }
+    }
 }
 
 fn err<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> StartError {
@@ -179,6 +201,8 @@ fn publish(io: &Io, s: &Snapshot) -> usize {
                 weight_on_bit: s.weight_on_bit,
                 friction_coefficient: s.friction_coefficient,
                 bit_speed: s.omega_bit,
+                brake_command: s.brake_command,
+                brake_force: s.outputs.brake_force,
             })
             .is_err(),
         io.torsion
@@ -215,7 +239,7 @@ fn on_voltage(n: &RosNode, io: &Io, sup: &mut Supervisor, commanded: &mut f64, t
     } else {
         n.log(
             LogLevel::Warn,
-            &format!("armature voltage {v} refused: not finite; keeping {commanded}"),
+            &format!("drive command {v} refused: not finite; keeping {commanded}"),
         );
     }
 }
@@ -232,6 +256,7 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     let mut wake = n.wake_on(&mut [
         &mut io.voltage,
         &mut io.wob_in,
+        &mut io.relief_in,
         &mut io.reset,
         &mut io.brake,
     ])?;
@@ -295,6 +320,7 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
                     ),
                 }
             }
+            take_relief(&n, &mut io, &mut live);
             while let Ok(Some((id, req))) = io.reset.receive_request() {
                 let (omega_top, string_torque) = live.protected_state();
                 let t = live.time();
@@ -370,6 +396,8 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
                 loop {
                     if let Ok(Some((m, _))) = io.voltage.take() {
                         on_voltage(&n, &io, &mut sup, &mut commanded, live.time(), m.data);
+                        // The controller sends its easing of the brake just before.
+                        take_relief(&n, &mut io, &mut live);
                         break;
                     }
                     if !n.running() {
@@ -380,7 +408,7 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
                         n.log(
                             LogLevel::Warn,
                             &format!(
-                                "lockstep: no armature voltage within {LOCKSTEP_PATIENCE:?} of \
+                                "lockstep: no drive command within {LOCKSTEP_PATIENCE:?} of \
                                  the sample at t = {:.3} s; running free until the controller \
                                  answers (the watchdog judges its silence)",
                                 live.time()

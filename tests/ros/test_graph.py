@@ -9,7 +9,7 @@ import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from conftest import ROOT, call, deadline, spin_for, spin_until
-from drill_experiments.live.topics import (ACTIVE_SCHEDULE, ARMATURE_VOLTAGE, CLOCK, JOINT_STATES,
+from drill_experiments.live.topics import (ACTIVE_SCHEDULE, BRAKE_RELIEF, DRIVE_COMMAND, CLOCK, JOINT_STATES,
                                           SPECTRUM_BIT_SPEED, SPEED_SETPOINT, TORQUE_ON_BIT,
                                           TRIGGER_BRAKE, WOB_COMMAND)
 
@@ -225,7 +225,7 @@ def test_the_rig_as_built_runs_in_the_graph_from_two_params_files(graph, node):
     assert call(node, get, GetParameters.Request(names=["controller.mode"])).values[0].string_value == "open_loop"
     assert call(node, setp, mode("pid_pwm")).results[0].successful
     from std_msgs.msg import Float64
-    volts = latest(node, Float64, ARMATURE_VOLTAGE)
+    volts = latest(node, Float64, DRIVE_COMMAND)
     assert call(node, setp, mode("gain_scheduled")).results[0].successful
     switched = stamp(js["msgs"][-1])
     assert spin_until(node, lambda: stamp(js["msgs"][-1]) > switched + 15.0, 30), graph.log(1)
@@ -241,6 +241,37 @@ def test_the_rig_as_built_runs_in_the_graph_from_two_params_files(graph, node):
     bad = graph.start("drill_controller", *both, "-p", "controller.mode:=stiff_pi", "-r",
                       "__node:=drill_controller_bad")
     assert bad.wait(deadline(10)) == 2 and "cannot command drive.kind" in graph.log(2), graph.log(2)
+
+
+def test_wob_regulation_eases_the_rig_brake_in_the_graph(graph, node):
+    """On the rig WOB regulation eases the brake (thesis L1043): at the linear actuator's pace
+    and 150 rpm under a 1 N brake, where the motor's steady torque is over the regulator's
+    threshold, the controller sends /drill/brake_relief and the plant's TorqueOnBit shows the
+    brake commanded at 1 N pressing with less, never under the regulator's 20 % floor."""
+    from drill_msgs.msg import TorqueOnBit
+    from drill_msgs.srv import TriggerBrake
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    both = ("--params-file", LAB, "--params-file", AS_BUILT)
+    graph.start("drill_plant", *both, "-p", "node.real_time_factor:=5.0", "-p", "node.lockstep:=true")
+    graph.start("drill_controller", *both, "-p", "controller.mode:=gain_scheduled",
+                "-p", "node.initial_setpoint:=15.708", "-p", "wob_regulation.reduce_rate:=0.143",
+                "-p", "wob_regulation.restore_rate:=0.1")
+    js = latest(node, JointState, JOINT_STATES)
+    tob = latest(node, TorqueOnBit, TORQUE_ON_BIT, 1000)
+    relief = latest(node, Float64, BRAKE_RELIEF, 1000)
+    assert spin_until(node, lambda: js["msgs"] and stamp(js["msgs"][-1]) > 20.0, 30), graph.log(0) + graph.log(1)
+    assert not relief["msgs"], "eased before any brake"
+    r = call(node, node.create_client(TriggerBrake, TRIGGER_BRAKE),
+             TriggerBrake.Request(mode=TriggerBrake.Request.MODE_SUDDEN, force=1.0))
+    assert r.success, r.message
+    t0 = stamp(js["msgs"][-1])
+    assert spin_until(node, lambda: stamp(js["msgs"][-1]) > t0 + 8.0, 30), graph.log(0) + graph.log(1)
+    braked = [m for m in tob["msgs"] if stamp(m) > t0 + 1.0]
+    assert braked and all(m.brake_command == 1.0 for m in braked), braked[-3:]
+    lowest = min(m.brake_force for m in braked)
+    assert 0.2 - 1e-9 <= lowest < 0.9, lowest
+    assert relief["msgs"] and max(m.data for m in relief["msgs"]) > 0.1, relief["msgs"][-3:]
 
 
 def test_a_brake_trigger_raises_tob_and_slows_the_bit(graph, node):
@@ -281,7 +312,7 @@ def test_gain_schedule_parameters_change_the_loop_live_and_bumplessly(graph, nod
                 "-p", "node.publish_rate:=200.0")
     graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
     js = latest(node, JointState, JOINT_STATES)
-    volts = latest(node, Float64, ARMATURE_VOLTAGE)
+    volts = latest(node, Float64, DRIVE_COMMAND)
     wob = node.create_publisher(Float64, WOB_COMMAND, 10)
     assert spin_until(node, lambda: js["msgs"] and stamp(js["msgs"][-1]) > 30.0, 40), graph.log(1)
     assert abs(js["msgs"][-1].velocity[1] - 6.0) < 0.12

@@ -182,7 +182,7 @@ def test_respawn_brings_back_a_killed_controller_and_a_killed_plant(tmp_path):
             # one's participant no longer announces itself).
             n = w2.node
             assert w2.spin_until(lambda: "drill_controller" in n.get_node_names()
-                                 and n.count_publishers("/drill/armature_voltage") >= 1
+                                 and n.count_publishers("/drill/drive_command") >= 1
                                  and n.count_subscribers("/drill/speed_setpoint") >= 1, 20), \
                 (n.get_node_names(), logs(g))
 

@@ -12,7 +12,7 @@ import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from conftest import ROOT, call, spin_until
-from drill_experiments.live.topics import (ARMATURE_VOLTAGE, JOINT_STATES, RESET_TRIP, SAFETY,
+from drill_experiments.live.topics import (DRIVE_COMMAND, JOINT_STATES, RESET_TRIP, SAFETY,
                                           SPECTRUM_BIT_SPEED, SPEED_SETPOINT, TRIGGER_BRAKE,
                                           WOB_COMMAND)
 
@@ -95,7 +95,7 @@ def test_overspeed_trips_the_rig_and_a_reset_is_refused_until_the_cause_has_gone
 
     assert set_params(node, "drill_plant", limits__max_top_drive_speed=5.0) == [True]
     assert spin_until(node, lambda: safety[-1].state == SafetyState.STATE_TRIPPED, 10), graph.log(0)
-    assert "max_top_drive_speed" in safety[-1].reason and safety[-1].armature_voltage == 0.0
+    assert "max_top_drive_speed" in safety[-1].reason and safety[-1].drive_command == 0.0
     # Refused while a cause is there. With the limit at its 1e-9 rad/s minimum the top drive,
     # cut and swinging on the braked string, stays beyond it for some ten seconds of decay
     # (time constant about 0.4 s from 10 rad/s), against the milliseconds this call takes.
@@ -132,7 +132,7 @@ def test_bad_setpoints_and_wob_commands_are_refused_and_the_loop_keeps_its_value
     graph.start("drill_plant", "--params-file", FIELD, "-p", "node.real_time_factor:=5.0")
     graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
     js = subscribe(node, JointState, JOINT_STATES)
-    volts = subscribe(node, Float64, ARMATURE_VOLTAGE)
+    volts = subscribe(node, Float64, DRIVE_COMMAND)
     sp = node.create_publisher(Float64, SPEED_SETPOINT, 10)
     wob = node.create_publisher(Float64, WOB_COMMAND, 10)
     assert spin_until(node, lambda: js and stamp(js[-1]) > 25.0 and sp.get_subscription_count()
@@ -174,7 +174,7 @@ def test_out_of_order_and_non_finite_joint_states_are_ignored_by_the_controller(
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64
     graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
-    volts = subscribe(node, Float64, ARMATURE_VOLTAGE)
+    volts = subscribe(node, Float64, DRIVE_COMMAND)
     js = node.create_publisher(JointState, JOINT_STATES, 10)
     assert spin_until(node, lambda: js.get_subscription_count() > 0, 20), graph.log(0)
 
@@ -199,7 +199,7 @@ def test_a_non_finite_voltage_is_refused_by_the_plant(graph, node):
     from std_msgs.msg import Float64
     graph.start("drill_plant", "--params-file", FIELD)
     js = subscribe(node, JointState, JOINT_STATES)
-    va = node.create_publisher(Float64, ARMATURE_VOLTAGE, 10)
+    va = node.create_publisher(Float64, DRIVE_COMMAND, 10)
     assert spin_until(node, lambda: js and va.get_subscription_count() > 0, 20), graph.log(0)
     for v in (math.nan, math.inf):
         va.publish(Float64(data=v))
@@ -249,9 +249,9 @@ def test_plant_killed_and_restarted_the_others_carry_on_and_the_bag_keeps_both_r
     ctrl = graph.start("drill_controller", "--params-file", FIELD, "-p", "node.initial_setpoint:=6.0")
     spec = graph.start("drill_spectrum", "-p", "spectrum.window_length:=256", "-p", "spectrum.period:=1.0")
     rec = graph.start_cmd("drill_bag", "record", "-o", str(bag), JOINT_STATES,
-                          ARMATURE_VOLTAGE, SPECTRUM_BIT_SPEED)
+                          DRIVE_COMMAND, SPECTRUM_BIT_SPEED)
     js = subscribe(node, JointState, JOINT_STATES)
-    volts = subscribe(node, Float64, ARMATURE_VOLTAGE, 1000)
+    volts = subscribe(node, Float64, DRIVE_COMMAND, 1000)
     spectra = subscribe(node, Spectrum, SPECTRUM_BIT_SPEED)
     safety = subscribe(node, SafetyState, SAFETY, LATCHED)
     # A gain changed live before the fault must survive it: only the plant restarts.

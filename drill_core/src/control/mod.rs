@@ -25,7 +25,7 @@ pub use observer::{BitObserver, Estimate};
 pub use open_loop::OpenLoop;
 pub use params::{
     schedule_is_consistent, BitSpeedSource, ControllerMode, ControllerParams, Interpolation,
-    ScheduleParams, WobRegulationMode, CONTROLLER_NAMES,
+    ScheduleParams, WobRegulationMode, WobRegulationTarget, CONTROLLER_NAMES,
 };
 pub use pid::{Pid, PidGains, PidTerms};
 pub use pwm_pid::PwmPid;
@@ -147,6 +147,9 @@ pub struct Sensors {
     pub motor_current: f64,
     /// Downhole (or simulated) torque on bit; ignored when the observer supplies it.
     pub torque_on_bit: f64,
+    /// The brake force the operator commanded [N] (the lab rig's; 0 without a brake): what
+    /// WOB regulation eases when `wob_regulation.eases` is brake.
+    pub brake_command: f64,
 }
 
 /// What the loop commands each period.
@@ -158,6 +161,8 @@ pub struct Actuation {
     pub torque_command: Option<f64>,
     /// Weight on bit to apply [N], after WOB regulation.
     pub weight_on_bit: f64,
+    /// How far WOB regulation eases the brake [N]: 0 unless `wob_regulation.eases` is brake.
+    pub brake_relief: f64,
     /// The observer's estimate this period.
     pub estimate: Estimate,
 }
@@ -169,6 +174,7 @@ pub struct ControlStack {
     observer: BitObserver,
     use_observer: bool,
     wob: Option<WobRegulator>,
+    wob_eases: WobRegulationTarget,
     kt: f64,
     setpoint: SlewLimiter,
     setpoint_filter: filters::SetpointFilter,
@@ -189,6 +195,7 @@ impl ControlStack {
             observer: BitObserver::new(plant, p.observer_pole_scale),
             use_observer: p.bit_speed_source == BitSpeedSource::Observer,
             wob: wob_on.then(|| WobRegulator::new(p.wob_regulation.config(plant.max_torque))),
+            wob_eases: p.wob_regulation.eases,
             kt: plant.kt,
             setpoint: SlewLimiter::new(p.setpoint_rate),
             setpoint_filter: filters::SetpointFilter::new(p.setpoint_time_constant),
@@ -233,6 +240,7 @@ impl ControlStack {
         self.setpoint.rate = p.setpoint_rate;
         self.setpoint_filter.time_constant = p.setpoint_time_constant;
         self.drive = fresh.drive;
+        self.wob_eases = fresh.wob_eases;
         // The WOB regulator keeps its filter state unless it was switched on or off.
         match (&mut self.wob, fresh.wob) {
             (Some(w), Some(f)) => w.reconfigure(f.config),
@@ -277,14 +285,21 @@ impl ControlStack {
             Command::Voltage(_) | Command::MotorSpeed(_) => None,
         };
         let voltage = self.drive.voltage(cmd, s.motor_current, s.omega_top, dt);
-        let weight_on_bit = match self.wob.as_mut() {
-            Some(w) => w.update(wob_command, motor_torque, dt),
-            None => wob_command,
+        let (weight_on_bit, brake_relief) = match (self.wob.as_mut(), self.wob_eases) {
+            (None, _) => (wob_command, 0.0),
+            (Some(w), WobRegulationTarget::WeightOnBit) => {
+                (w.update(wob_command, motor_torque, dt), 0.0)
+            }
+            (Some(w), WobRegulationTarget::Brake) => {
+                let eased = w.update(s.brake_command, motor_torque, dt);
+                (wob_command, s.brake_command.max(0.0) - eased)
+            }
         };
         Actuation {
             voltage,
             torque_command,
             weight_on_bit,
+            brake_relief,
             estimate,
         }
     }

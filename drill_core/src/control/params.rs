@@ -90,6 +90,17 @@ param_enum! {
     }
 }
 
+param_enum! {
+    /// What WOB regulation eases when the motor nears its torque limit.
+    pub enum WobRegulationTarget {
+        /// The weight on bit, as on the field.
+        WeightOnBit = "weight_on_bit",
+        /// The brake force: the lab rig's bit-rock contact is its brake, and there WOB
+        /// regulation means easing the brake (thesis L1043).
+        Brake = "brake",
+    }
+}
+
 declare_params! {
     /// pid_motor: a PID on top-drive speed.
     pub struct PidMotorParams {
@@ -164,10 +175,12 @@ declare_params! {
 }
 
 declare_params! {
-    /// WOB regulation: easing the weight on bit when the motor torque nears its limit.
+    /// WOB regulation: easing the weight on bit (or the rig's brake) when the motor torque nears its limit.
     pub struct WobRegulationParams {
         /// WOB regulation: auto (on for gain_scheduled only, as in the thesis), on or off.
         mode: WobRegulationMode = "wob_regulation.mode", default WobRegulationMode::Auto, unit "-", range Range::OneOf(WobRegulationMode::NAMES);
+        /// What WOB regulation eases: weight_on_bit (the field) or brake (the lab rig, whose bit-rock contact is its brake: the brake force the operator commanded is eased, thesis L1043).
+        eases: WobRegulationTarget = "wob_regulation.eases", default WobRegulationTarget::WeightOnBit, unit "-", range Range::OneOf(WobRegulationTarget::NAMES);
         /// Cut-off of the Butterworth low-pass on motor torque.
         cutoff: f64 = "wob_regulation.cutoff_frequency", default 0.5, unit "Hz", range POSITIVE;
         /// Filtered motor torque, as a fraction of the maximum, at which WOB is reduced.

@@ -29,7 +29,8 @@ impl fmt::Display for BrakeError {
 
 impl std::error::Error for BrakeError {}
 
-/// The brake force as a piecewise-linear function of time: `from` at `t0`, `to` at `t1`.
+/// The brake force as a piecewise-linear function of time: `from` at `t0`, `to` at `t1`,
+/// less `relief`, the easing that WOB regulation asks of the rig's brake (thesis L1043).
 ///
 /// The plant evaluates it inside every integrator stage, so a ramp is integrated exactly
 /// rather than held over a control period.
@@ -39,6 +40,8 @@ pub struct ForceProfile {
     pub t1: f64,
     pub from: f64,
     pub to: f64,
+    /// [N] taken off the commanded force, held between control updates; never below 0 N.
+    pub relief: f64,
 }
 
 impl ForceProfile {
@@ -47,11 +50,22 @@ impl ForceProfile {
         t1: 0.0,
         from: 0.0,
         to: 0.0,
+        relief: 0.0,
     };
 
-    /// Normal force [N] at time `t`.
+    /// Normal force [N] at time `t`: the command eased by `relief`.
     #[inline]
     pub fn force_at(&self, t: f64) -> f64 {
+        if self.relief == 0.0 {
+            self.commanded_at(t)
+        } else {
+            (self.commanded_at(t) - self.relief).max(0.0)
+        }
+    }
+
+    /// The commanded normal force [N] at time `t`, before any easing.
+    #[inline]
+    pub fn commanded_at(&self, t: f64) -> f64 {
         if t >= self.t1 {
             self.to
         } else if t <= self.t0 {
@@ -65,7 +79,7 @@ impl ForceProfile {
     /// integrator's time derivative of the right-hand side).
     #[inline]
     pub fn rate_at(&self, t: f64) -> f64 {
-        if t > self.t0 && t < self.t1 {
+        if t > self.t0 && t < self.t1 && self.commanded_at(t) > self.relief {
             (self.to - self.from) / (self.t1 - self.t0)
         } else {
             0.0
@@ -97,9 +111,27 @@ impl BrakeActuator {
         self.profile.force_at(t)
     }
 
+    /// The force commanded at `t` [N], before WOB regulation eases it: what the rig's
+    /// controller knows it asked of the actuator.
+    pub fn commanded_at(&self, t: f64) -> f64 {
+        self.profile.commanded_at(t)
+    }
+
+    /// Eases the brake by `relief` [N] until the next call (WOB regulation on the rig); a
+    /// value that is not finite or is negative counts as no easing.
+    pub fn ease(&mut self, relief: f64) {
+        self.profile.relief = if relief.is_finite() {
+            relief.max(0.0)
+        } else {
+            0.0
+        };
+    }
+
     /// Applies a command issued at time `t`; a refused command leaves the brake as it was.
+    /// The easing stays as it was: it is the regulator's, not the operator's.
     pub fn command(&mut self, cmd: BrakeCommand, t: f64) -> Result<(), BrakeError> {
-        let now = self.force_at(t);
+        let now = self.commanded_at(t);
+        let relief = self.profile.relief;
         let check_force = |force: f64| {
             if !force.is_finite() || force < 0.0 || force > self.max_force {
                 Err(BrakeError(format!(
@@ -118,6 +150,7 @@ impl BrakeActuator {
                     t1: t,
                     from: force,
                     to: force,
+                    relief,
                 }
             }
             BrakeCommand::Ramp { force, ramp_time } => {
@@ -132,6 +165,7 @@ impl BrakeActuator {
                     t1: t + ramp_time,
                     from: now,
                     to: force,
+                    relief,
                 }
             }
             BrakeCommand::Release => ForceProfile {
@@ -139,6 +173,7 @@ impl BrakeActuator {
                 t1: t,
                 from: 0.0,
                 to: 0.0,
+                relief,
             },
         };
         Ok(())
@@ -167,6 +202,34 @@ mod tests {
         assert_eq!(b.force_at(100.0), 5.0);
         b.command(BrakeCommand::Release, 4.0).unwrap();
         assert_eq!(b.force_at(4.0), 0.0);
+    }
+
+    #[test]
+    fn easing_takes_off_the_command_and_outlives_new_commands() {
+        let mut b = BrakeActuator::new(10.0);
+        b.command(BrakeCommand::Sudden { force: 1.0 }, 0.0).unwrap();
+        b.ease(0.25);
+        assert_eq!(b.force_at(1.0), 0.75);
+        assert_eq!(b.commanded_at(1.0), 1.0);
+        // A ramp continues from the command, not from the eased force, and stays eased.
+        b.command(
+            BrakeCommand::Ramp {
+                force: 3.0,
+                ramp_time: 2.0,
+            },
+            1.0,
+        )
+        .unwrap();
+        assert_eq!(b.force_at(2.0), 1.75);
+        assert_eq!(b.profile().rate_at(2.0), 1.0);
+        // More easing than command leaves no force and no slope, never a pull.
+        b.ease(5.0);
+        assert_eq!(b.force_at(2.0), 0.0);
+        assert_eq!(b.profile().rate_at(2.0), 0.0);
+        for bad in [f64::NAN, -1.0, f64::INFINITY] {
+            b.ease(bad);
+            assert_eq!(b.force_at(10.0), 3.0, "easing {bad}");
+        }
     }
 
     #[test]

@@ -27,11 +27,11 @@ declare_params! {
         max_string_torque: f64 = "limits.max_string_torque", default 60000.0, unit "N m", range POSITIVE;
         /// Largest weight on bit a command may ask for; larger commands are refused.
         max_weight_on_bit: f64 = "limits.max_weight_on_bit", default 300000.0, unit "N", range Range::Float { min: 0.0, max: 1e9 };
-        /// On a trip: cut_drive (armature voltage 0) or brake (cut the drive and apply the brake at brake.max_force).
+        /// On a trip: cut_drive (drive command 0) or brake (cut the drive and apply the brake at brake.max_force).
         trip_action: TripAction = "limits.trip_action", default TripAction::CutDrive, unit "-", range Range::OneOf(TripAction::NAMES);
-        /// Controller silence (no armature-voltage command) after which the plant ramps the drive down; 0 = off.
+        /// Controller silence (no drive command) after which the plant ramps the drive down; 0 = off.
         watchdog_timeout: f64 = "watchdog.timeout", default 0.2, unit "s", range Range::Float { min: 0.0, max: 3600.0 };
-        /// Time over which the watchdog ramps the armature voltage from its last command to 0.
+        /// Time over which the watchdog ramps the drive command from its last value to 0.
         watchdog_ramp_time: f64 = "watchdog.ramp_time", default 5.0, unit "s", range POSITIVE;
     }
 }

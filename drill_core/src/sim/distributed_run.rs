@@ -97,6 +97,7 @@ pub fn simulate_distributed(
             omega_bit,
             motor_current: motor_torque / plant.kt,
             torque_on_bit: s.bit_torque(),
+            brake_command: 0.0,
         };
         let act = ctrl.step(&sensors, spec.setpoint, wob_command, spec.dt);
         let wob = act.weight_on_bit;

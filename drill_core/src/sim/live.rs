@@ -36,6 +36,9 @@ pub struct Snapshot {
     pub outputs: Outputs,
     pub weight_on_bit: f64,
     pub friction_coefficient: f64,
+    /// The brake force commanded [N], before WOB regulation eased it (`outputs.brake_force`
+    /// is what the pads press with).
+    pub brake_command: f64,
 }
 
 impl Snapshot {
@@ -91,6 +94,17 @@ impl LivePlant {
         self.brake.command(cmd, self.t).map_err(|e| e.0)
     }
 
+    /// Eases the brake by `relief` [N], as the controller's WOB regulation asks on the rig;
+    /// held until the next call.
+    pub fn ease_brake(&mut self, relief: f64) {
+        self.brake.ease(relief);
+    }
+
+    /// The brake force commanded now [N], before any easing.
+    pub fn brake_command(&self) -> f64 {
+        self.brake.commanded_at(self.t)
+    }
+
     fn inputs(&self) -> Inputs {
         Inputs {
             drive_command: self.drive_command,
@@ -140,6 +154,7 @@ impl LivePlant {
             outputs: o,
             weight_on_bit: self.weight_on_bit,
             friction_coefficient: self.friction_coefficient,
+            brake_command: self.brake_command(),
         }
     }
 }
@@ -188,10 +203,12 @@ mod tests {
                 omega_bit: snap.omega_bit,
                 motor_current: snap.current,
                 torque_on_bit: snap.contact_torque(),
+                brake_command: live.brake_command(),
             };
             let act = stack.step(&sensors, 6.0, 0.0, p.sim_dt);
             live.drive_command = act.voltage;
             live.weight_on_bit = act.weight_on_bit;
+            live.ease_brake(act.brake_relief);
             live.step(p.sim_dt).unwrap();
         }
     }

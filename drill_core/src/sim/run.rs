@@ -147,6 +147,7 @@ pub fn simulate(
         voltage: 0.0,
         torque_command: None,
         weight_on_bit: 0.0,
+        brake_relief: 0.0,
         estimate: Default::default(),
     };
     let mut last_wob = 0.0;
@@ -188,6 +189,7 @@ pub fn simulate(
                 omega_bit: measured.omega_bit,
                 motor_current: plant.motor_current(&x, applied.voltage),
                 torque_on_bit: contact.torque_on_bit + contact.brake_torque,
+                brake_command: brake.commanded_at(t),
             };
             let act = ctrl.step(&sensors, spec.setpoint, wob_command, control_dt);
             in_flight.push_back((n + latency_steps, act));
@@ -196,8 +198,11 @@ pub fn simulate(
             applied = in_flight.pop_front().map(|(_, a)| a).unwrap_or(applied);
         }
         let (va, wob) = (applied.voltage, applied.weight_on_bit);
-        // The outputs do not depend on the voltage: unless the WOB changed, they are `contact`.
-        let wob_changed = wob != last_wob;
+        // The outputs do not depend on the voltage: unless the WOB or the brake's easing
+        // changed, they are `contact`.
+        let eased = applied.brake_relief != brake.profile().relief;
+        brake.ease(applied.brake_relief);
+        let wob_changed = wob != last_wob || eased;
         last_wob = wob;
         let inputs = Inputs {
             drive_command: va,

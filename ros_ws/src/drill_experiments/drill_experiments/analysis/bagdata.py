@@ -34,7 +34,7 @@ _BRAKE_ALIASES = {"": "none", "off": "none", "no": "none", "ramped": "ramp",
 JOINT_TOP = "top_drive_joint"
 JOINT_BIT = "bit_joint"
 TOPICS = (topics.JOINT_STATES, topics.STRING_TORSION, topics.TORQUE_ON_BIT,
-          topics.WEIGHT_ON_BIT, topics.SPEED_SETPOINT, topics.ARMATURE_VOLTAGE)
+          topics.WEIGHT_ON_BIT, topics.SPEED_SETPOINT, topics.DRIVE_COMMAND)
 
 
 class BagError(Exception):

@@ -262,13 +262,23 @@ def table_4_6() -> str:
     return "\n".join(lines)
 
 
-def plant_params() -> dict:
-    """The plant's parameters as the params files set them, the later file overriding."""
+def node_params(node: str) -> dict:
+    """One node's parameters as the params files set them, the later file overriding."""
     merged: dict = {}
     for f in PARAMS:
         doc = yaml.safe_load((ROOT / f).read_text()) or {}
-        merged.update(doc.get("drill_plant", {}).get("ros__parameters", {}))
+        merged.update(doc.get(node, {}).get("ros__parameters", {}))
     return merged
+
+
+def plant_params() -> dict:
+    return node_params("drill_plant")
+
+
+# WOB regulation easing the brake (L1043) at the linear actuator's pace: 1 N over 7 s to ease,
+# over 10 s to restore (Table 3.5's ramp of 7-10 s); the params files ease nothing, as section
+# 4.12 holds its 1 N.
+EASING = {"wob_regulation.reduce_rate": 0.143, "wob_regulation.restore_rate": 0.1}
 
 
 @dataclass(frozen=True)
@@ -323,7 +333,33 @@ def differences() -> str:
         f"({free[100].amplitude:.3f} and {free[150].amplitude:.3f} rad/s) are below one encoder count "
         f"per sample ({ONE_COUNT:.3f} rad/s): there is nothing for a controller to cut, and the fall at "
         f"the brake and the time back within 5 % are what separate the controllers here.",
+        easing(),
     ])
+
+
+def easing() -> str:
+    """What WOB regulation does on the rig, where it eases the brake, at the actuator's pace."""
+    p, c = plant_params(), node_params("drill_controller")
+    w = CASE_BY_RPM[150].setpoint
+    kinetic = p["brake.pad_friction"] * p["brake.contact_points"] * p["brake.effective_radius"] * 1.0
+    steady = (p["top_drive.damping_high"] + p["bit.damping_high"]) * w + kinetic
+    t_max = p["motor.max_torque"]
+    on, off = c["wob_regulation.threshold"] * t_max, c["wob_regulation.release"] * t_max
+    ours = {rpm: predict(CASE_BY_RPM[rpm], controller="gain_scheduled") for rpm in (100, 150)}
+    eased = {rpm: predict(CASE_BY_RPM[rpm], EASING, controller="gain_scheduled") for rpm in (100, 150)}
+    return (
+        f"- **WOB regulation, which on the rig eases the brake (L1043), does not help our controller.** "
+        f"At the linear actuator's pace (1 N off in 7 s, back in 10 s: Table 3.5's ramp; `-p "
+        f"wob_regulation.reduce_rate={EASING['wob_regulation.reduce_rate']} -p "
+        f"wob_regulation.restore_rate={EASING['wob_regulation.restore_rate']}`) the 100 rpm amplitude "
+        f"becomes {eased[100].amplitude:.3f} rad/s ({ours[100].amplitude:.3f} without easing) and the "
+        f"150 rpm one {eased[150].amplitude:.3f} rad/s at {eased[150].frequency:.3f} Hz "
+        f"({ours[150].amplitude:.3f}); its time back within 5 % of the setpoint: "
+        f"{eased[150].recovery_text()} ({ours[150].recovery_text()}). The motor's steady torque at 150 rpm under 1 N, "
+        f"{steady * 1e3:.0f} mN m, is over the regulator's threshold ({on * 1e3:.0f} mN m) and the "
+        f"eased brake puts it under the release ({off * 1e3:.0f} mN m): it eases and restores in turn, "
+        f"a slow cycle with the speed loop. Section 4.12 holds its 1 N, so the params files ease nothing."
+    )
 
 
 FIGURE = "section_4_12.png"

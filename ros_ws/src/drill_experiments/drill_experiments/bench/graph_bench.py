@@ -28,7 +28,7 @@ A. The 1 kHz graph for --duration seconds: drill_plant on params/field.yaml with
 B. Latency, in a graph of plant (1 kHz), drill_controller in open_loop (its armature voltage is
    a fixed function of the setpoint, so it changes on the first control step after a new one)
    and drill_spectrum: rclpy publishes /drill/speed_setpoint alternating two values; controller
-   latency = publish -> receipt of the first /drill/armature_voltage with a changed value;
+   latency = publish -> receipt of the first /drill/drive_command with a changed value;
    end-to-end = publish -> receipt of the first /joint_states whose effort[0] (motor torque)
    jumps by more than 4x the largest step-to-step change of the 100 messages before it; and the
    same sample by its stamp mapped to the receive clock (stamp + the run's smallest receipt -
@@ -510,8 +510,8 @@ def graph_a(out: Path, logdir: Path, duration: float) -> dict:
         ros.spin_until({
             "plant's /joint_states writer": lambda: n.count_publishers("/joint_states") >= 1,
             "4 /joint_states readers": lambda: n.count_subscribers("/joint_states") >= 4,
-            "controller's voltage writer": lambda: n.count_publishers("/drill/armature_voltage") >= 1,
-            "plant's and recorder's voltage readers": lambda: n.count_subscribers("/drill/armature_voltage") >= 2,
+            "controller's voltage writer": lambda: n.count_publishers("/drill/drive_command") >= 1,
+            "plant's and recorder's voltage readers": lambda: n.count_subscribers("/drill/drive_command") >= 2,
             "spectrum's writer": lambda: n.count_publishers("/drill/spectrum/bit_speed") >= 1,
             "100 samples here": lambda: len(js.recv) >= 100}, 60, g, "graph A discovery")
         usage = Usage({k: p.pid for k, p in g.procs.items()} | {"rclpy receiver (this script)": os.getpid()})
@@ -573,7 +573,7 @@ def graph_b(logdir: Path, reps: int) -> dict:
             v.append(m.data)
         # Created first: rclpy's executor takes ready subscriptions in creation order, so a
         # voltage waiting beside a joint_states sample is timed first.
-        vsub = ros.node.create_subscription(Float64, "/drill/armature_voltage", vcb, stream_qos())
+        vsub = ros.node.create_subscription(Float64, "/drill/drive_command", vcb, stream_qos())
         js = JointStateLog(ros, keep_effort=True)
         sp = ros.node.create_publisher(Float64, "/drill/speed_setpoint", stream_qos())
         ros.spin_until({"controller's setpoint reader": lambda: sp.get_subscription_count() >= 1,
@@ -851,7 +851,7 @@ def rows_b(L: dict) -> list[list[str]]:
     U = L["usage"]
     me = "rclpy (this script)"
     return [
-        ["latency: setpoint published (rclpy) -> first changed /drill/armature_voltage received",
+        ["latency: setpoint published (rclpy) -> first changed /drill/drive_command received",
          spread(L["ctrl"]), f"rclpy; controller open_loop, plant 1 kHz; {note}"],
         ["latency: setpoint published (rclpy) -> first /joint_states with the motor torque's jump received",
          spread(L["e2e"]),
