@@ -11,17 +11,20 @@ rtf=${2:-20}
 mkdir -p "$out/logs"
 # Only the plant declares node.real_time_factor; the others refuse an unknown -p, so it is set
 # on the plant alone. Node output goes to OUT/logs/LABEL-NODE.log.
-graph() {  # PARAMS LABEL COMMAND...
-  local params=$1 label=$2
+graph() {  # "PARAMS..." LABEL COMMAND...   (several params files: space-separated, in order)
+  local label=$2 params=()
+  read -ra params <<< "$1"
   shift 2
-  drill_launch --params "$params" --no-echo \
+  drill_launch "${params[@]/#/--params=}" --no-echo \
     --log-dir "$out/logs" --log-prefix "$label" \
     -p "plant:node.real_time_factor=$rtf" -p plant:node.lockstep=true -- "$@"
 }
 echo "== The ROS 2 graph (field set, ${rtf}x real time): run_scenario all =="
 graph params/field.yaml field run_scenario all --out "$out/scenarios" --params-file params/field.yaml
-echo "== The ROS 2 graph (lab rig, ${rtf}x real time): speed_sweep (Table 4.4 and section 4.12) =="
-graph params/lab_rig.yaml lab_rig speed_sweep --out "$out/sweep" --params-file params/lab_rig.yaml
+# The rig as built: lab_rig.yaml, then lab_rig_as_built.yaml over it (its drive, string and chain).
+echo "== The ROS 2 graph (lab rig as built, ${rtf}x real time): speed_sweep (Table 4.4 and section 4.12) =="
+graph "params/lab_rig.yaml params/lab_rig_as_built.yaml" lab_rig speed_sweep --out "$out/sweep" \
+  --params-file params/lab_rig.yaml --params-file params/lab_rig_as_built.yaml
 echo "== analyze: spectra, Table 4.6, section 4.12, the report =="
 # make demo writes the rig as built's batch prediction into OUT/rig first; the report takes it in.
 prediction=()

@@ -386,3 +386,24 @@ def test_find_bags_and_help(run_dir: Path):
     r = run_cli(str(run_dir / "nonexistent"))
     assert r.returncode == 1 and "nonexistent" in r.stderr and "Traceback" not in r.stderr
     assert callable(analyze.main)
+
+
+def test_a_bag_of_several_params_files_takes_the_mode_of_them_all(tmp_path):
+    """experiment.yaml names the files the graph was started with, in order: the rig as built's
+    11.06 Hz mode is that of lab_rig.yaml with lab_rig_as_built.yaml over it (GJ/L), not
+    lab_rig.yaml's 22.17 Hz; a params_file that is neither a name nor a list is refused."""
+    from drill_experiments.analysis.bag_analysis import params_torsional_mode
+    from drill_experiments.analysis.bagdata import BagError, read_experiment
+    bag = tmp_path / "rig_100rpm"
+    bag.mkdir()
+    files = ["params/lab_rig.yaml", "params/lab_rig_as_built.yaml"]
+    (bag / "experiment.yaml").write_text(f"experiment: rig\nparams_file: [{files[0]}, {files[1]}]\n")
+    e = read_experiment(bag)
+    assert e.params_files == tuple(files) and e.params_file == " + ".join(files)
+    hz, where = params_torsional_mode(e.params_files, bag)
+    assert abs(hz - 11.0588) < 1e-3, hz
+    assert abs(params_torsional_mode(files[:1], bag)[0] - 22.17) < 0.01
+    assert params_torsional_mode([files[0], "params/missing.yaml"], bag) is None
+    (bag / "experiment.yaml").write_text("experiment: rig\nparams_file: {a: 1}\n")
+    with pytest.raises(BagError, match="params_file must be"):
+        read_experiment(bag)

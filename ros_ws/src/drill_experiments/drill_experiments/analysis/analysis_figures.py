@@ -215,9 +215,10 @@ def plot_peaks_vs_rpm(rows: list[SweepRow], results: dict[str, BagResult], path:
     if mode_hz:
         ax.axhline(mode_hz, color="0.4", lw=0.8, ls=":",
                    label=f"torsional mode {mode_hz:.1f} Hz (Welch sees it here)")
-        ax.axhline(alias_frequency(mode_hz, fs_thesis), color="0.4", lw=0.8, ls="-.",
-                   label=f"its alias at {fs_thesis:g} Hz sampling, "
-                         f"{alias_frequency(mode_hz, fs_thesis):.2f} Hz")
+        if mode_hz > fs_thesis / 2:
+            ax.axhline(alias_frequency(mode_hz, fs_thesis), color="0.4", lw=0.8, ls="-.",
+                       label=f"its alias at {fs_thesis:g} Hz sampling, "
+                             f"{alias_frequency(mode_hz, fs_thesis):.2f} Hz")
     ax.set_xlabel("set speed [rpm]")
     ax.set_ylabel("peak frequency of bit speed [Hz]")
     ax.set_xlim(0, rpms.max() * 1.08)

@@ -128,9 +128,11 @@ def _header(results: list[BagResult], failures: list[Failure], settings: Setting
         f"multiple of {settings.fs_thesis:g} Hz, otherwise the value at each tick on the line "
         "between the two recorded samples around it); mean removed so the DC bin does not "
         "dominate; single-sided |FFT| magnitude 2|X_k|/N, rectangular window, one FFT over the "
-        f"whole window. Everything above {settings.fs_thesis / 2:g} Hz folds back: the rig's "
-        f"{mode_hz:.1f} Hz torsional mode appears at "
-        f"{alias_frequency(mode_hz, settings.fs_thesis):.2f} Hz.",
+        f"whole window. Everything above {settings.fs_thesis / 2:g} Hz folds back: "
+        + (f"the rig's {mode_hz:.1f} Hz torsional mode appears at "
+           f"{alias_frequency(mode_hz, settings.fs_thesis):.2f} Hz."
+           if mode_hz > settings.fs_thesis / 2 else
+           f"the rig's {mode_hz:.1f} Hz torsional mode lies below that and appears where it is."),
         f"- **Welch**: `scipy.signal.welch` on the full-rate samples, Hann window, 50 % overlap, "
         f"segments for {settings.welch_resolution:g} Hz resolution or the whole window if shorter "
         "(bins: " + ", ".join(f"{x:g} Hz" for x in res) + "); as a single-sided amplitude in "
@@ -302,15 +304,21 @@ def _differences(results: list[BagResult], pairs: list[RigPair], settings: Setti
             f"as a torsional model at constant speed with no brake must be) and {edge} are "
             f"dominated by the slow settling after the brake (↓). Of the {len(lines_th)} with a "
             f"spectral line (thesis method), {agree} lie within 0.25 Hz of the published value, "
-            f"{near_rot} within 0.25 Hz of rpm/60 and {near_alias} at the torsional mode's alias "
-            f"({alias:.2f} Hz at {settings.fs_thesis:g} Hz sampling); {near_mode} of "
+            f"{near_rot} within 0.25 Hz of rpm/60 and {near_alias} at the torsional mode"
+            + (f"'s alias ({alias:.2f} Hz at {settings.fs_thesis:g} Hz sampling)"
+               if mode_hz > settings.fs_thesis / 2 else f" ({alias:.2f} Hz)")
+            + f"; {near_mode} of "
             f"{len(lines_we)} Welch lines are the mode itself ({mode_hz:.1f} Hz).")
+    if mode_hz > settings.fs_thesis / 2:
+        sampling = (f"the {mode_hz:.1f} Hz mode folds to {alias:.2f} Hz; a peak there in the thesis "
+                    "method is the string's vibration seen through the DAQ, not a vibration at that "
+                    "frequency. The Welch spectra show it where it is.")
+    else:
+        sampling = (f"only what lies above {settings.fs_thesis / 2:g} Hz folds back; the "
+                    f"{mode_hz:.1f} Hz mode lies below, so both methods see it where it is.")
     lines.append(
-        f"- **Sampling.** At {settings.fs_thesis:g} Hz with no anti-alias filter, the {mode_hz:.1f} Hz "
-        f"mode folds to {alias:.2f} Hz; a peak there in the thesis method is the string's "
-        "vibration seen through the DAQ, not a vibration at that frequency. The Welch spectra "
-        "show it where it is. The thesis's published peaks carry whatever such folding its DAQ "
-        "did.")
+        f"- **Sampling.** At {settings.fs_thesis:g} Hz with no anti-alias filter, {sampling} The "
+        "thesis's published peaks carry whatever such folding its DAQ did.")
     for p in pairs:
         pub = p.published_uncontrolled
         ch = p.published_change_pct

@@ -53,7 +53,7 @@ outputs (in --out, default the bags' common run directory):
 
 methods:
   thesis    bit speed read at --fs-thesis (30 Hz, Appendix D) with no anti-alias filter, as
-            the rig's DAQ did (the 22 Hz torsional mode aliases to 8 Hz), mean removed,
+            the rig's DAQ did (a mode above 15 Hz folds back: Table 4.5's 22 Hz to 8 Hz), mean removed,
             single-sided |FFT| magnitude of the whole window, rectangular window
   Welch     scipy.signal.welch on the full-rate samples, Hann window, 50 % overlap, segments
             for --welch-resolution Hz bins (or the whole window if shorter)
@@ -207,7 +207,7 @@ def rig_mode(results: list[BagResult]) -> tuple[float, str] | None:
     """
     for r in results:
         if r.bag.experiment.kind in ("sweep", "rig"):
-            found = params_torsional_mode(r.bag.experiment.params_file, r.bag.path)
+            found = params_torsional_mode(r.bag.experiment.params_files, r.bag.path)
             if found is not None:
                 return found[0], f"`{found[1]}`"
     return None

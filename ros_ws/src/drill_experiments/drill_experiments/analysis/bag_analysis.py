@@ -240,21 +240,28 @@ def scenario_metrics(r: BagResult) -> dict[str, float]:
 
 # --- the model's own torsional mode, for the report --------------------------------------------
 
-def params_torsional_mode(params_file: str | None, bag_dir: Path) -> tuple[float, str] | None:
-    """(mode [Hz], path) from a bag's params file, searched from the working directory and from
-    the bag's folder upwards; None if it cannot be found or lacks the three values."""
-    if not params_file:
+def params_torsional_mode(params_files: tuple[str, ...] | list[str], bag_dir: Path) -> tuple[float, str] | None:
+    """(mode [Hz], paths) from a bag's params files, applied in order as the graph did, each
+    searched from the working directory and from the bag's folder upwards; None if one cannot be
+    found or together they lack the three values."""
+    if not params_files:
         return None
     from ruamel.yaml import YAML
-    candidates = [Path(params_file)] + [d / params_file for d in [bag_dir, *bag_dir.resolve().parents]]
-    for c in candidates:
-        if not c.is_file():
-            continue
+    merged: dict = {}
+    found = []
+    for name in params_files:
+        candidates = [Path(name)] + [d / name for d in [bag_dir, *bag_dir.resolve().parents]]
+        path = next((c for c in candidates if c.is_file()), None)
+        if path is None:
+            return None
         try:
-            doc = YAML(typ="safe", pure=True).load(c.read_text())
-            p = doc["drill_plant"]["ros__parameters"]
-            return torsional_mode_hz(float(p["top_drive.inertia"]), float(p["bit.inertia"]),
-                                     float(p["string.stiffness"])), str(c)
+            doc = YAML(typ="safe", pure=True).load(path.read_text())
+            merged.update(doc["drill_plant"]["ros__parameters"])
         except Exception:  # a params file of another shape: fall back to the thesis's values
             return None
-    return None
+        found.append(str(path))
+    try:
+        return torsional_mode_hz(float(merged["top_drive.inertia"]), float(merged["bit.inertia"]),
+                                 float(merged["string.stiffness"])), " + ".join(found)
+    except (KeyError, TypeError, ValueError):
+        return None

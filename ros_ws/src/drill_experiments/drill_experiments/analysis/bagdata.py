@@ -47,7 +47,8 @@ class Experiment:
 
     kind: str                      # sweep | rig | scenario | unknown
     name: str
-    params_file: str | None = None
+    params_file: str | None = None  # the params files, as "a.yaml + b.yaml"
+    params_files: tuple[str, ...] = ()  # the same, one per file, in the order applied
     controller: str | None = None
     controlled: bool | None = None
     setpoint: float | None = None  # [rad/s]
@@ -157,11 +158,21 @@ def read_experiment(bag_dir: Path) -> Experiment:
         window = (_float(window[0]), _float(window[1]))
         if not window[1] > window[0]:
             raise BagError(f"experiment.yaml: empty window {list(window)}")
+    given = doc.get("params_file")
+    if given is None:
+        files: tuple[str, ...] = ()
+    elif isinstance(given, str):
+        files = (given,)
+    elif isinstance(given, list) and all(isinstance(x, str) for x in given):
+        files = tuple(given)
+    else:
+        raise BagError(f"experiment.yaml: params_file must be a file name or a list of them, got {given!r}")
     controlled = doc.get("controlled")
     return Experiment(
         kind=str(doc.get("experiment", "unknown")),
         name=str(doc.get("name", bag_dir.name)),
-        params_file=doc.get("params_file"),
+        params_file=" + ".join(files) or None,
+        params_files=files,
         controller=doc.get("controller"),
         controlled=None if controlled is None else bool(controlled),
         setpoint=_float(doc.get("setpoint")),

@@ -6,7 +6,7 @@
   recording interpolated to a common multiple of the two rates (see ``daq_samples``). The mean is removed so
   the DC bin does not dominate, then the single-sided |FFT| magnitude (rectangular window,
   2|X_k|/N, the form of MATLAB's ``fft`` example) is taken over the whole window. Anything
-  above 15 Hz folds back: the rig's 22 Hz torsional mode appears near 8 Hz.
+  above 15 Hz folds back: a 22 Hz torsional mode (Table 4.5's stiffness) appears near 8 Hz.
 * ``welch_spectrum``: Welch's averaged periodogram with a Hann window on the full-rate
   samples (``scipy.signal.welch``), 50 % overlap, segments as long as the wanted resolution
   needs (or the whole window if it is shorter), expressed as a single-sided amplitude in the

@@ -128,7 +128,7 @@ def rig_cases(rpms=RIG_RPM, force=None, window=40.0,
     return out
 
 
-def run_case(g: DrillGraph, case: Case, out: Path, params_file: str | None = None,
+def run_case(g: DrillGraph, case: Case, out: Path, params_file: str | list[str] | None = None,
              settle_horizon: float | None = None) -> dict:
     """Runs `case` on the graph and records it into the bag directory `out`; returns (and
     writes as out/experiment.yaml) what happened, in the plant's clock. Settling is Table
@@ -189,7 +189,9 @@ def run_case(g: DrillGraph, case: Case, out: Path, params_file: str | None = Non
     record = {
         **{k: v for k, v in asdict(case).items()
            if k not in ("extra_params", "brake_mode", "brake_force", "ramp_time")},
-        "params_file": params_file,
+        # One file as a string; several, applied in order, as a list.
+        "params_file": params_file[0] if isinstance(params_file, list) and len(params_file) == 1
+        else params_file or None,
         "settled": settled,
         "settled_at": t_settled,
         "brake": brake,

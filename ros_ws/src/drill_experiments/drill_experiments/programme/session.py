@@ -27,9 +27,10 @@ def add_common_options(p: argparse.ArgumentParser, default_out: str) -> None:
                    help="set the plant's node.lockstep: it waits for the controller's answer to "
                         "each sample, so a run faster than real time gives the same physics "
                         "whatever the machine's load")
-    p.add_argument("--params-file", default=None, metavar="FILE",
+    p.add_argument("--params-file", action="append", default=None, metavar="FILE",
                    help="the params file the graph was started with, noted in each "
-                        "experiment.yaml (the plant's live parameters are recorded anyway)")
+                        "experiment.yaml (the plant's live parameters are recorded anyway); "
+                        "repeat it for several, in the order the graph applied them")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 

@@ -1,5 +1,5 @@
-"""`speed_sweep`: the lab rig's experiments against a running drill graph on params/lab_rig.yaml,
-one bag per run: the resonance sweep of thesis Table 4.4 (47-340 rpm, each with no brake, a
+"""`speed_sweep`: the lab rig's experiments against a running drill graph on the lab rig
+(params/lab_rig.yaml, and params/lab_rig_as_built.yaml over it for the rig as built), one bag per run: the resonance sweep of thesis Table 4.4 (47-340 rpm, each with no brake, a
 sudden brake and a ramp brake, uncontrolled) and the rig experiment of section 4.12
 (50/100/150 rpm, a 1 N brake once the speed has settled, uncontrolled and controlled).
 """
