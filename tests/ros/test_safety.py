@@ -12,7 +12,7 @@ import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from conftest import ROOT, call, spin_until
-from drill_experiments.live.topics import (DRIVE_COMMAND, JOINT_STATES, RESET_TRIP, SAFETY,
+from drill_experiments.live.topics import (BRAKE_RELIEF, DRIVE_COMMAND, JOINT_STATES, RESET_TRIP, SAFETY,
                                           SPECTRUM_BIT_SPEED, SPEED_SETPOINT, TRIGGER_BRAKE,
                                           WOB_COMMAND)
 
@@ -195,15 +195,21 @@ def test_out_of_order_and_non_finite_joint_states_are_ignored_by_the_controller(
 
 
 def test_a_non_finite_voltage_is_refused_by_the_plant(graph, node):
+    """And so is a brake easing that is not a finite force >= 0 (the rig's WOB regulation)."""
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64
     graph.start("drill_plant", "--params-file", FIELD)
     js = subscribe(node, JointState, JOINT_STATES)
     va = node.create_publisher(Float64, DRIVE_COMMAND, 10)
-    assert spin_until(node, lambda: js and va.get_subscription_count() > 0, 20), graph.log(0)
+    relief = node.create_publisher(Float64, BRAKE_RELIEF, 10)
+    assert spin_until(node, lambda: js and va.get_subscription_count() > 0
+                      and relief.get_subscription_count() > 0, 20), graph.log(0)
     for v in (math.nan, math.inf):
         va.publish(Float64(data=v))
-    assert spin_until(node, lambda: graph.log(0).count("refused: not finite") == 2, 10), graph.log(0)
+    for v in (math.nan, -0.5):
+        relief.publish(Float64(data=v))
+    assert spin_until(node, lambda: graph.log(0).count("refused: not finite;") == 2
+                      and graph.log(0).count("refused: not a finite force >= 0") == 2, 10), graph.log(0)
     n0 = len(js)
     assert spin_until(node, lambda: len(js) > n0 + 50, 10)
     assert all(math.isfinite(x) for m in js for x in (*m.velocity, *m.effort))

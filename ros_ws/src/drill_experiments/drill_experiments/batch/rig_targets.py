@@ -25,11 +25,13 @@ from __future__ import annotations
 import argparse
 import itertools
 import math
+import os
 import re
 import shutil
 import subprocess
 import sys
 import tempfile
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -439,17 +441,30 @@ def main(argv: list[str] | None = None) -> int:
                          "publishes docs/results/lab_rig.md and docs/lab_rig_section_4_12.png)")
     ap.add_argument("--no-band", action="store_true",
                     help="only the three cases at the files' values (no band, no Table 4.6)")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                    help="drill_sim runs at once (default: the machine's cores); the output does not depend on it")
     a = ap.parse_args(argv)
+    if a.jobs < 1:
+        ap.error("--jobs must be at least 1")
     try:
-        text = ("## Uncontrolled, at the params files' values\n\n" + centre_table()
-                + "\n\n## Controlled: the thesis's controller and ours\n\n" + controlled_table()
-                + "\n\n## Figs. 4.30-4.32: the thesis's figures beside ours\n\n" + SLOT
-                + "\n\n## What still differs, and why\n\n" + differences())
+        # Each section's runs are independent processes: the pool keeps the cores busy while the
+        # figure (matplotlib, this thread only) draws its own runs.
+        sections = [centre_table, controlled_table, differences]
         if not a.no_band:
-            text += "\n\n## 100 rpm over the chosen pad values' ranges\n\n" + band_table()
+            sections += [band_table, table_4_6]
+        with ThreadPoolExecutor(max_workers=a.jobs) as pool:
+            done = [pool.submit(s) for s in sections]
+            fig = figure(a.out / FIGURE)
+            centre, controlled, differ, *rest = [d.result() for d in done]
+        text = ("## Uncontrolled, at the params files' values\n\n" + centre
+                + "\n\n## Controlled: the thesis's controller and ours\n\n" + controlled
+                + "\n\n## Figs. 4.30-4.32: the thesis's figures beside ours\n\n" + SLOT
+                + "\n\n## What still differs, and why\n\n" + differ)
+        if rest:
+            band, table = rest
+            text += "\n\n## 100 rpm over the chosen pad values' ranges\n\n" + band
             text += ("\n\n## Table 4.6: once-per-revolution forcing (`bit.imbalance_torque`, `brake.runout`)\n\n"
-                     + table_4_6())
-        fig = figure(a.out / FIGURE)
+                     + table)
         alt = "Chain-measured bit speed at 50, 100 and 150 rpm under the 1 N brake, each controller"
         print(text.replace(SLOT, f"![{alt}]({fig})"))
         (a.out / "tables.md").write_text(text.replace(SLOT, f"![{alt}]({FIGURE})") + "\n")
