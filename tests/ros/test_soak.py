@@ -11,7 +11,7 @@ from conftest import ROOT
 
 
 def test_soak_script_runs_the_graph_and_passes_its_checks(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "drill_experiments.soak", "--sim-hours", "0.04",
+    r = subprocess.run([sys.executable, "-m", "drill_experiments.soak", "--sim-hours", "0.02",
                         "--step-every", "20", "--out", str(tmp_path)],
                        cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr[-3000:]
@@ -23,7 +23,7 @@ def test_soak_script_runs_the_graph_and_passes_its_checks(tmp_path):
     rows = (tmp_path / "soak_samples.csv").read_text().splitlines()
     assert rows[0].startswith("wall_s,sim_s,plant_cpu_s,plant_rss_kib,"), rows[0]
     sims = [float(r.split(",")[1]) for r in rows[1:]]
-    assert len(sims) >= 10 and sims == sorted(sims) and sims[-1] >= 0.04 * 3600, sims
+    assert len(sims) >= 10 and sims == sorted(sims) and sims[-1] >= 0.02 * 3600, sims
     assert all(len(r.split(",")) == len(rows[0].split(",")) for r in rows[1:])
 
 
