@@ -15,6 +15,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/StringTorsion.msg"
   "msg/Spectrum.msg"
   "msg/SafetyState.msg"
+  "msg/StringProfile.msg"
   "srv/TriggerBrake.srv"
   "srv/ResetTrip.srv"
   DEPENDENCIES std_msgs builtin_interfaces

@@ -35,6 +35,13 @@ topics:
     subscribers: []
     record: true
     description: the WOB acting at the bit [N]
+  - name: /drill/string_profile
+    type: drill_msgs/msg/StringProfile
+    qos: spectra
+    publishers: [drill_plant]
+    subscribers: []
+    record: true
+    description: on a distributed string (string.model distributed) only, at node.profile_rate; angular speed, torque and stuck cells against measured depth
   - name: /drill/spectrum/bit_speed
     type: drill_msgs/msg/Spectrum
     qos: spectra
@@ -69,7 +76,7 @@ topics:
     publishers: [drill_controller]
     subscribers: [drill_plant]
     record: true
-    description: the controller's drive command, by the plant's drive.kind; armature voltage [V] on dc_motor (the field), the speed loop's input V_in [V] on speed_loop (the rig)
+    description: the controller's drive command, by the plant's drive.kind; armature voltage [V] on dc_motor (the field), the speed loop's input V_in [V] on speed_loop (the rig), the motor torque [N m] on torque_source (the distributed string)
   - name: /drill/wob_applied
     type: std_msgs/msg/Float64
     qos: stream

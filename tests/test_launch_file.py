@@ -106,7 +106,7 @@ while true; do sleep 0.05; done
 def bin_dir(tmp_path: Path) -> Path:
     d = tmp_path / "bin"
     d.mkdir()
-    lines = {"drill_plant": "plant: natural frequency 0.42 Hz",
+    lines = {"drill_plant": "plant ready: natural frequency 0.42 Hz",
              "drill_controller": "controller gain_scheduled ready (setpoint 6 rad/s)",
              "drill_spectrum": "spectrum ready: window 4096 samples"}
     for exe, line in lines.items():
@@ -226,7 +226,7 @@ def test_drill_launch_runs_a_command_against_the_ready_graph_and_stops_it(tmp_pa
     assert r.returncode == 3, r.stdout + r.stderr
     out = r.stdout
     assert out.index("every node is ready") < out.index("running sh -c 'exit 3'") < out.index("sh exited with status 3")
-    assert "[plant] plant: natural frequency" in out and "-p node.real_time_factor:=10" in out
+    assert "[plant] plant ready: natural frequency" in out and "-p node.real_time_factor:=10" in out
     assert out.count("shutting down") == 3
     assert "stopped; plant status 0, controller status 0, spectrum status 0" in out
     assert sorted(p.name for p in tmp_path.glob("*.log")) == ["controller.log", "plant.log", "spectrum.log"]

@@ -70,6 +70,7 @@ DRILL_TYPES = [
     "drill_msgs/msg/StringTorsion",
     "drill_msgs/msg/Spectrum",
     "drill_msgs/msg/SafetyState",
+    "drill_msgs/msg/StringProfile",
     "drill_msgs/srv/TriggerBrake_Request",
     "drill_msgs/srv/TriggerBrake_Response",
     "drill_msgs/srv/ResetTrip_Request",

@@ -149,16 +149,19 @@ def test_make_demo_writes_what_the_readme_shows(tmp_path: Path):
     quoted = re.search(r"```text\n(linear natural frequency.*?)```", THESIS, re.S).group(1)
     for line in quoted.strip().splitlines():
         assert line in summary, f"docs/thesis.md quotes a line the demo does not print:\n{line}\n---\n{summary}"
-    # One bag per run: 5 scenarios, 18 sweep runs, 6 section 4.12 runs, each readable by rosbags.
+    # One bag per run: 5 scenarios, 18 sweep runs, 6 section 4.12 runs and the distributed
+    # string's well run, each readable by rosbags.
     bags = sorted(p.parent for p in out.glob("*/*/metadata.yaml"))
-    assert len(bags) == 29, bags
+    assert len(bags) == 30, bags
     assert all((b / "experiment.yaml").is_file() for b in bags)
     text = report.read_text()
     for heading in ("## Speed sweep against Table 4.6", "## Rig experiment (section 4.12)",
-                    "## Scenarios against Fig. 3.13", "## Differences from the thesis"):
+                    "## Scenarios against Fig. 3.13", "## The distributed string, live",
+                    "## Differences from the thesis"):
         assert heading in text, heading
     figures = re.findall(r"!\[[^\]]*\]\((figures/[^)]+\.png)\)", text)
     assert len(figures) >= 15 and all((out / f).read_bytes()[:4] == b"\x89PNG" for f in figures)
+    assert "figures/depth_time_well_b_stiff_pi.png" in figures, figures
     # The README shows this report first, and docs/thesis.md's sweep table has the report's
     # Table 4.6 rows.
     assert "## What `make demo` shows" in README and "bags/demo/report.md" in README

@@ -10,7 +10,7 @@ use drill_bag::metadata::Qos;
 use drill_bag::{BagWriter, TopicInfo};
 use drill_core::params::Value;
 use drill_core::safety::{check_setpoint, check_wob, Limits};
-use drill_msgs::msg::{SafetyState, Spectrum, StringTorsion, TorqueOnBit};
+use drill_msgs::msg::{SafetyState, Spectrum, StringProfile, StringTorsion, TorqueOnBit};
 use drill_msgs::rosgraph_msgs::msg::Clock;
 use drill_msgs::sensor_msgs::msg::JointState;
 use drill_msgs::srv::{
@@ -114,6 +114,8 @@ impl Shown for StringTorsion {
         live.on_string_torque(self.string_torque);
     }
 }
+// The panel draws no depth view; the profile reaches Foxglove's clients as it is.
+impl Shown for StringProfile {}
 impl Shown for Spectrum {
     fn show(&self, _: &str, live: &mut Live) {
         if self.signal != Spectrum::SIGNAL_BIT_SPEED {
@@ -218,6 +220,7 @@ fn open_tap(n: &mut RosNode, index: usize) -> Result<Tap, StartError> {
         "sensor_msgs/msg/JointState" => tap::<JointState>(n, index),
         "drill_msgs/msg/TorqueOnBit" => tap::<TorqueOnBit>(n, index),
         "drill_msgs/msg/StringTorsion" => tap::<StringTorsion>(n, index),
+        "drill_msgs/msg/StringProfile" => tap::<StringProfile>(n, index),
         "drill_msgs/msg/Spectrum" => tap::<Spectrum>(n, index),
         "drill_msgs/msg/SafetyState" => tap::<SafetyState>(n, index),
         "std_msgs/msg/Float64" => tap::<Float64>(n, index),

@@ -247,3 +247,78 @@ fn on_bottom_the_recorded_bit_torque_is_the_thesis_law_at_the_weight_on_bit() {
     assert!(turning > 100);
     assert!(worst < 1e-6 * scale, "{worst}");
 }
+
+/// What the plant node runs: the live plant on the distributed string, stepped from outside by
+/// the same control stack, follows `drill_sim run` sample for sample, and its profile is the
+/// string's cells top to bottom.
+#[test]
+fn the_live_plant_runs_the_distributed_string_as_the_batch_run_does() {
+    use drill_core::control::Sensors;
+    use drill_core::model::BrakeCommand;
+    use drill_core::sim::live::LivePlant;
+
+    let model = Model::load_files(&[well_b_file()], &[], "--param").unwrap();
+    let (plant, mut ctrl) = model.build_distributed().unwrap();
+    let p = model.plant_params();
+    let spec = RunSpec::new(&p, 4.18879, 20.0);
+    let batch = simulate_distributed(&plant, &mut ctrl, &spec)
+        .unwrap()
+        .samples;
+
+    let mut live = LivePlant::with_string(&p, &model.string_params()).unwrap();
+    assert!(
+        live.describe().contains("1000 cells"),
+        "{}",
+        live.describe()
+    );
+    assert_eq!(
+        live.substeps(p.sim_dt).unwrap(),
+        plant.substeps(p.sim_dt).ok()
+    );
+    let (_, mut ctrl) = model.build_distributed().unwrap();
+    ctrl.reset();
+    for s in &batch[..batch.len() - 1] {
+        let snap = live.snapshot();
+        assert_eq!(snap.t, s.t);
+        // The same arithmetic in the same order: equal to the bit.
+        // (string_torque in StringTorsion's sign, k φ: minus drill_sim's surface torque.)
+        assert_eq!(
+            (snap.omega_top, snap.omega_bit, -snap.outputs.string_torque),
+            (s.omega_top, s.omega_bit, s.string_torque),
+            "t {}",
+            s.t
+        );
+        let sensors = Sensors {
+            t: snap.t,
+            omega_top: snap.omega_top,
+            omega_bit: snap.omega_bit,
+            motor_current: snap.current,
+            torque_on_bit: snap.contact_torque(),
+            brake_command: live.brake_command(),
+        };
+        let act = ctrl.step(&sensors, spec.setpoint, 0.0, p.sim_dt);
+        live.drive_command = act.torque_command.unwrap();
+        live.step(p.sim_dt).unwrap();
+        assert_eq!(live.snapshot().outputs.motor_torque, live.drive_command);
+    }
+    let profile = live.profile().unwrap();
+    assert_eq!(profile.measured_depth.len(), 1000);
+    assert!(profile.measured_depth.windows(2).all(|w| w[0] < w[1]));
+    assert!(profile.measured_depth[0] > 0.0 && profile.measured_depth[999] < 2500.0);
+    assert_eq!(profile.angular_speed.len(), 1000);
+    assert_eq!(profile.torque.len(), 1000);
+    assert_eq!(profile.stuck.len(), 1000);
+    // Where the string is held by the wall it does not turn.
+    for (w, &held) in profile.angular_speed.iter().zip(profile.stuck) {
+        assert!(!held || *w == 0.0);
+    }
+    // A brake the string does not have is refused, and nothing changes.
+    let before = live.snapshot();
+    let e = live.brake(BrakeCommand::Sudden { force: 1.0 }).unwrap_err();
+    assert!(e.contains("no brake"), "{e}");
+    assert_eq!(live.snapshot(), before);
+    // The motor delivers at most its rating.
+    live.drive_command = 1e9;
+    live.step(p.sim_dt).unwrap();
+    assert_eq!(live.snapshot().outputs.motor_torque, p.motor_max_torque);
+}

@@ -81,6 +81,7 @@ fn every_type_matches_rosbags_bytes_and_hash() {
         check::<msg::StringTorsion>(&fx),
         check::<msg::Spectrum>(&fx),
         check::<msg::SafetyState>(&fx),
+        check::<msg::StringProfile>(&fx),
         check::<srv::TriggerBrakeRequest>(&fx),
         check::<srv::TriggerBrakeResponse>(&fx),
         check::<srv::ResetTripRequest>(&fx),

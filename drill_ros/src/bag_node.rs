@@ -9,7 +9,7 @@ use super::wake::Wake;
 use drill_bag::metadata::Qos;
 use drill_bag::{BagWriter, TopicInfo};
 use drill_core::params::ParamSet;
-use drill_msgs::msg::{SafetyState, Spectrum, StringTorsion, TorqueOnBit};
+use drill_msgs::msg::{SafetyState, Spectrum, StringProfile, StringTorsion, TorqueOnBit};
 use drill_msgs::rosgraph_msgs::msg::Clock;
 use drill_msgs::sensor_msgs::msg::JointState;
 use drill_msgs::std_msgs::msg::{Float64, String as RosString};
@@ -26,6 +26,7 @@ enum Kind {
     JointState,
     TorqueOnBit,
     StringTorsion,
+    StringProfile,
     Spectrum,
     SafetyState,
     Float64,
@@ -40,6 +41,7 @@ impl Kind {
             "sensor_msgs/msg/JointState" => Kind::JointState,
             "drill_msgs/msg/TorqueOnBit" => Kind::TorqueOnBit,
             "drill_msgs/msg/StringTorsion" => Kind::StringTorsion,
+            "drill_msgs/msg/StringProfile" => Kind::StringProfile,
             "drill_msgs/msg/Spectrum" => Kind::Spectrum,
             "drill_msgs/msg/SafetyState" => Kind::SafetyState,
             "std_msgs/msg/Float64" => Kind::Float64,
@@ -55,6 +57,12 @@ impl Kind {
 fn known(name: &str) -> Option<(Kind, bool)> {
     let t = topics::find(name)?;
     Some((Kind::of(t.type_name)?, t.qos == topics::QosKind::Latched))
+}
+
+/// Whether the table gives `name` the spectra profile (few, large messages: spectra and the
+/// string's profile), which the recorder and player match instead of the streams' depth.
+fn spectra_qos(name: &str) -> bool {
+    topics::find(name).is_some_and(|t| t.qos == topics::QosKind::Spectra)
 }
 
 /// What `drill_bag record` records without topic arguments: the table's `record` topics (the
@@ -81,6 +89,11 @@ impl Recorded for TorqueOnBit {
     }
 }
 impl Recorded for StringTorsion {
+    fn stamp_ns(&self) -> Option<u64> {
+        Some(self.header.stamp.as_nanos())
+    }
+}
+impl Recorded for StringProfile {
     fn stamp_ns(&self) -> Option<u64> {
         Some(self.header.stamp.as_nanos())
     }
@@ -123,7 +136,7 @@ fn tap<T: Recorded>(
     // compressed) still gets every sample of a reliable writer.
     let profile = if latched {
         qos::latched()
-    } else if T::TYPE_NAME == Spectrum::TYPE_NAME {
+    } else if spectra_qos(name) {
         qos::spectra()
     } else {
         qos::stream()
@@ -169,6 +182,7 @@ fn open_tap(
         Kind::JointState => tap::<JointState>(n, bag, wake, name, latched),
         Kind::TorqueOnBit => tap::<TorqueOnBit>(n, bag, wake, name, latched),
         Kind::StringTorsion => tap::<StringTorsion>(n, bag, wake, name, latched),
+        Kind::StringProfile => tap::<StringProfile>(n, bag, wake, name, latched),
         Kind::Spectrum => tap::<Spectrum>(n, bag, wake, name, latched),
         Kind::SafetyState => tap::<SafetyState>(n, bag, wake, name, latched),
         Kind::Float64 => tap::<Float64>(n, bag, wake, name, latched),
@@ -283,7 +297,7 @@ where
     // samples again once it has; they must still be there to resend.
     let profile = if latched {
         qos::latched()
-    } else if T::TYPE_NAME == Spectrum::TYPE_NAME {
+    } else if spectra_qos(name) {
         qos::spectra()
     } else {
         qos::stream().history(ros2_client::qos::History::KeepLast { depth: 10_000 })
@@ -316,6 +330,7 @@ fn open_outlet(n: &mut RosNode, name: &str) -> Result<Outlet, StartError> {
         Kind::JointState => outlet::<JointState>(n, name, latched),
         Kind::TorqueOnBit => outlet::<TorqueOnBit>(n, name, latched),
         Kind::StringTorsion => outlet::<StringTorsion>(n, name, latched),
+        Kind::StringProfile => outlet::<StringProfile>(n, name, latched),
         Kind::Spectrum => outlet::<Spectrum>(n, name, latched),
         Kind::SafetyState => outlet::<SafetyState>(n, name, latched),
         Kind::Float64 => outlet::<Float64>(n, name, latched),

@@ -8,7 +8,7 @@
 //! | sub | `drill/speed_setpoint` | std_msgs/Float64 [rad/s] |
 //! | sub | `drill/wob_command` | std_msgs/Float64 [N] |
 //! | sub | `drill/torque_on_bit` | drill_msgs/TorqueOnBit: the rig's brake command, which WOB regulation eases there |
-//! | pub | `drill/drive_command` | std_msgs/Float64 [V]: armature voltage, or the rig's V_in |
+//! | pub | `drill/drive_command` | std_msgs/Float64: armature voltage [V], the rig's V_in [V], or a torque source's motor torque [N m] |
 //! | pub | `drill/wob_applied` | std_msgs/Float64 [N], the command after WOB regulation |
 //! | pub | `drill/brake_relief` | std_msgs/Float64 [N], how far WOB regulation eases the rig's brake; sent when it changes |
 //! | pub | `drill/active_schedule` | std_msgs/String, latched: the controller and its gains, YAML |
@@ -285,7 +285,9 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
                     data: act.brake_relief,
                 });
             }
-            let _ = voltage_out.publish(Float64 { data: act.voltage });
+            let _ = voltage_out.publish(Float64 {
+                data: act.drive_command(drive),
+            });
             let _ = wob_out.publish(Float64 {
                 data: act.weight_on_bit,
             });

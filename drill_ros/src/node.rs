@@ -47,7 +47,7 @@ impl RosNode {
         default_name: &str,
         argv: impl IntoIterator<Item = String>,
         mut params: ParamSet,
-        read_only: &'static [&'static str],
+        read_only: &[&'static str],
     ) -> Result<Self, StartError> {
         let args = RosArgs::parse(argv).map_err(StartError)?;
         let env = RosEnv::from_env().map_err(StartError)?;

@@ -30,7 +30,7 @@ pub struct ParamServer {
     describe: Srv<DescribeParametersRequest, DescribeParametersResponse>,
     events: Publisher<raw::ParameterEvent>,
     /// Names that may not change while the node runs (e.g. the physics step).
-    read_only: &'static [&'static str],
+    read_only: Vec<&'static str>,
 }
 
 fn server<Req, Resp>(
@@ -66,7 +66,7 @@ impl ParamServer {
         wake.register(&mut self.describe)
     }
 
-    pub fn new(node: &mut Node, read_only: &'static [&'static str]) -> Result<Self, String> {
+    pub fn new(node: &mut Node, read_only: &[&'static str]) -> Result<Self, String> {
         let fqn = node.fully_qualified_name();
         let events_topic = node
             .create_topic(
@@ -92,7 +92,7 @@ impl ParamServer {
             describe: server(node, &fqn, "describe_parameters", "DescribeParameters")?,
             events,
             node_fqn: fqn,
-            read_only,
+            read_only: read_only.to_vec(),
         })
     }
 
@@ -147,7 +147,7 @@ impl ParamServer {
             let values = req
                 .names
                 .iter()
-                .map(|n| describe(set.spec(n), n, self.read_only))
+                .map(|n| describe(set.spec(n), n, &self.read_only))
                 .collect();
             let _ = self
                 .describe

@@ -7,8 +7,9 @@
 //! | pub | `drill/torque_on_bit` | drill_msgs/TorqueOnBit |
 //! | pub | `drill/string_torsion` | drill_msgs/StringTorsion |
 //! | pub | `drill/weight_on_bit` | std_msgs/Float64, the WOB acting at the bit [N] |
+//! | pub | `drill/string_profile` | drill_msgs/StringProfile, on a distributed string at `node.profile_rate` |
 //! | pub | `/clock` | rosgraph_msgs/Clock, when `node.publish_clock` |
-//! | sub | `drill/drive_command` | std_msgs/Float64 [V], from the controller: armature voltage or the rig's V_in |
+//! | sub | `drill/drive_command` | std_msgs/Float64, from the controller: armature voltage [V], the rig's V_in [V] or the torque source's motor torque [N m] |
 //! | sub | `drill/wob_applied` | std_msgs/Float64 [N], from the controller (after WOB regulation) |
 //! | sub | `drill/brake_relief` | std_msgs/Float64 [N], from the controller: how far its WOB regulation eases the rig's brake |
 //! | srv | `drill/trigger_brake` | drill_msgs/TriggerBrake |
@@ -24,12 +25,12 @@
 use super::node::{RosNode, StartError};
 use super::qos;
 use super::topics;
-use drill_core::model::{BrakeCommand, PlantParams};
-use drill_core::nodes::plant::{node_can_run, param_set, PlantNodeParams, NODE_NAME, READ_ONLY};
+use drill_core::model::{BrakeCommand, PlantParams, StringParams};
+use drill_core::nodes::plant::{param_set, read_only, PlantNodeParams, NODE_NAME};
 use drill_core::safety::{check_wob, Limits, Protection, Supervisor};
-use drill_core::sim::live::{LivePlant, Snapshot};
+use drill_core::sim::live::{LivePlant, Profile, Snapshot};
 use drill_msgs::builtin_interfaces::msg::Time;
-use drill_msgs::msg::{SafetyState, StringTorsion, TorqueOnBit};
+use drill_msgs::msg::{SafetyState, StringProfile, StringTorsion, TorqueOnBit};
 use drill_msgs::rosgraph_msgs::msg::Clock;
 use drill_msgs::sensor_msgs::msg::JointState;
 use drill_msgs::srv::{
@@ -45,6 +46,7 @@ struct Io {
     tob: Publisher<TorqueOnBit>,
     torsion: Publisher<StringTorsion>,
     wob: Publisher<Float64>,
+    profile: Option<Publisher<StringProfile>>,
     clock: Option<Publisher<Clock>>,
     voltage: Subscription<Float64>,
     wob_in: Subscription<Float64>,
@@ -54,12 +56,19 @@ struct Io {
     reset: ros2_client::Server<ResetTripRequest, ResetTripResponse>,
 }
 
-fn open(n: &mut RosNode, clock: bool) -> Result<Io, StartError> {
+fn open(n: &mut RosNode, clock: bool, profile: bool) -> Result<Io, StartError> {
     let s = qos::stream();
     let joint_states = n.publisher::<JointState>(topics::JOINT_STATES.relative(), &s)?;
     let tob = n.publisher::<TorqueOnBit>(topics::DRILL_TORQUE_ON_BIT.relative(), &s)?;
     let torsion = n.publisher::<StringTorsion>(topics::DRILL_STRING_TORSION.relative(), &s)?;
     let wob = n.publisher::<Float64>(topics::DRILL_WEIGHT_ON_BIT.relative(), &s)?;
+    let profile = if profile {
+        Some(
+            n.publisher::<StringProfile>(topics::DRILL_STRING_PROFILE.relative(), &qos::spectra())?,
+        )
+    } else {
+        None
+    };
     let clock = if clock {
         Some(n.publisher::<Clock>(topics::CLOCK.name, &qos::clock())?)
     } else {
@@ -96,6 +105,7 @@ fn open(n: &mut RosNode, clock: bool) -> Result<Io, StartError> {
         tob,
         torsion,
         wob,
+        profile,
         clock,
         voltage,
         wob_in,
@@ -225,6 +235,19 @@ fn publish(io: &Io, s: &Snapshot) -> usize {
     failed.iter().filter(|&&f| f).count() + usize::from(clock == Some(true))
 }
 
+/// The distributed string cell by cell at `t`.
+fn publish_profile(publisher: &Publisher<StringProfile>, t: f64, p: Profile<'_>) -> bool {
+    publisher
+        .publish(StringProfile {
+            header: header(t),
+            measured_depth: p.measured_depth.to_vec(),
+            angular_speed: p.angular_speed.to_vec(),
+            torque: p.torque.to_vec(),
+            stuck: p.stuck.to_vec(),
+        })
+        .is_err()
+}
+
 /// Wall time a lockstep plant waits for the controller's answer before it runs free.
 const LOCKSTEP_PATIENCE: Duration = Duration::from_millis(500);
 
@@ -246,11 +269,12 @@ fn on_voltage(n: &RosNode, io: &Io, sup: &mut Supervisor, commanded: &mut f64, t
 
 /// Runs the node until SIGINT/SIGTERM. Returns the process exit code.
 pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
-    let mut n = RosNode::start(NODE_NAME, argv, param_set(), READ_ONLY)?;
-    node_can_run(&n.params).map_err(StartError)?;
+    let mut n = RosNode::start(NODE_NAME, argv, param_set(), &read_only())?;
     let mut p = PlantParams::from_set(&n.params);
     let mut np = PlantNodeParams::from_set(&n.params);
-    let mut io = open(&mut n, np.publish_clock)?;
+    let mut live =
+        LivePlant::with_string(&p, &StringParams::from_set(&n.params)).map_err(StartError)?;
+    let mut io = open(&mut n, np.publish_clock, live.profile().is_some())?;
     // The inputs are drained only once one of their readers signals, not on every physics step;
     // in lockstep the plant also waits on the voltage reader for each answer.
     let mut wake = n.wake_on(&mut [
@@ -260,9 +284,11 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
         &mut io.reset,
         &mut io.brake,
     ])?;
-    let mut live = LivePlant::new(&p);
     let dt = p.sim_dt;
-    let mut publish_every = ((1.0 / np.publish_rate) / dt).round().max(1.0) as u64;
+    let substeps = live.substeps(dt).map_err(|e| StartError(e.to_string()))?;
+    let every = |rate: f64| ((1.0 / rate) / dt).round().max(1.0) as u64;
+    let mut publish_every = every(np.publish_rate);
+    let mut profile_every = (np.profile_rate > 0.0).then(|| every(np.profile_rate));
     let mut step: u64 = 0;
     let started = Instant::now();
     let mut wall_origin = started;
@@ -278,8 +304,11 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
     n.log(
         LogLevel::Info,
         &format!(
-            "plant: natural frequency {:.4} Hz, dt {dt} s, publishing at {} Hz, {}x real time",
-            live.plant().natural_frequency_hz(),
+            "plant ready: {}, dt {dt} s{}, publishing at {} Hz, {}x real time",
+            live.describe(),
+            substeps.map_or(String::new(), |(k, h)| format!(
+                " in {k} sub-steps of {h:.3e} s"
+            )),
             np.publish_rate,
             np.real_time_factor
         ),
@@ -292,9 +321,15 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
                 p = PlantParams::from_set(&n.params);
                 let old_rtf = np.real_time_factor;
                 np = PlantNodeParams::from_set(&n.params);
-                live.reconfigure(&p);
+                if let Err(e) = live.reconfigure(&p, &StringParams::from_set(&n.params)) {
+                    n.log(
+                        LogLevel::Error,
+                        &format!("string not rebuilt, kept as it was: {e}"),
+                    );
+                }
                 sup.reconfigure(Limits::from_set(&n.params), p.brake_max_force);
-                publish_every = ((1.0 / np.publish_rate) / dt).round().max(1.0) as u64;
+                publish_every = every(np.publish_rate);
+                profile_every = (np.profile_rate > 0.0).then(|| every(np.profile_rate));
                 if np.real_time_factor != old_rtf {
                     wall_origin = Instant::now();
                     sim_origin = live.time();
@@ -388,6 +423,11 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
             continue;
         }
         step += 1;
+        if let (Some(k), Some(out), Some(profile)) = (profile_every, &io.profile, live.profile()) {
+            if step % k == 0 {
+                unpublished += usize::from(publish_profile(out, live.time(), profile));
+            }
+        }
         if step % publish_every == 0 {
             unpublished += publish(&io, &live.snapshot());
             if np.lockstep && sup.command_age(live.time()).is_some() && !free_running {

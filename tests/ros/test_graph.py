@@ -10,12 +10,13 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from conftest import ROOT, call, deadline, spin_for, spin_until
 from drill_experiments.live.topics import (ACTIVE_SCHEDULE, BRAKE_RELIEF, DRIVE_COMMAND, CLOCK, JOINT_STATES,
-                                          SPECTRUM_BIT_SPEED, SPEED_SETPOINT, TORQUE_ON_BIT,
-                                          TRIGGER_BRAKE, WOB_COMMAND)
+                                          SPECTRUM_BIT_SPEED, SPEED_SETPOINT, STRING_PROFILE,
+                                          TORQUE_ON_BIT, TRIGGER_BRAKE, WOB_COMMAND)
 
 FIELD = str(ROOT / "params/field.yaml")
 LAB = str(ROOT / "params/lab_rig.yaml")
 AS_BUILT = str(ROOT / "params/lab_rig_as_built.yaml")
+WELL_B = str(ROOT / "params/aarsnes_shor_well_b.yaml")
 
 
 def latest(node, msg_type, topic, qos=10):
@@ -147,9 +148,9 @@ def test_nodes_exit_cleanly_on_sigint_and_sigterm(graph):
         p = graph.start("drill_plant", "--params-file", FIELD)
         i = len(graph.procs) - 1
         end = time.monotonic() + deadline(15)
-        while "plant: natural frequency" not in graph.log(i) and time.monotonic() < end:
+        while "plant ready:" not in graph.log(i) and time.monotonic() < end:
             time.sleep(0.05)  # polling the log for the running state, not waiting it out
-        assert "plant: natural frequency" in graph.log(i), graph.log(i)
+        assert "plant ready:" in graph.log(i), graph.log(i)
         assert graph.stop(p, sig) == 0, graph.log(i)
         assert "shutting down" in graph.log(i)
 
@@ -272,6 +273,93 @@ def test_wob_regulation_eases_the_rig_brake_in_the_graph(graph, node):
     lowest = min(m.brake_force for m in braked)
     assert 0.2 - 1e-9 <= lowest < 0.9, lowest
     assert relief["msgs"] and max(m.data for m in relief["msgs"]) > 0.1, relief["msgs"][-3:]
+
+
+def _slip_period(t, w, level, after):
+    """Mean time between up-crossings of `level` after `after` [s], interpolated."""
+    ups = [t[i] + (level - w[i]) / (w[i + 1] - w[i]) * (t[i + 1] - t[i])
+           for i in range(len(w) - 1) if w[i] < level <= w[i + 1]]
+    ups = [u for u in ups if u > after]
+    assert len(ups) >= 3, ups
+    return (ups[-1] - ups[0]) / (len(ups) - 1)
+
+
+def test_the_plant_runs_the_distributed_string_live(graph, node, tmp_path):
+    """The Aarsnes-Shor Well B file in the graph: the plant integrates the distributed string
+    in its CFL sub-steps, the controller sends the torque source its torque, the string sticks
+    and slips off bottom at the period drill_sim run gives the same file, and
+    /drill/string_profile carries the string cell by cell. A brake it does not have is refused
+    with a reason, and its grid is read-only while it runs."""
+    import csv
+    import subprocess
+    from drill_msgs.msg import StringProfile
+    from drill_msgs.srv import TriggerBrake
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    setpoint, until = 4.18879, 45.0
+    graph.start("drill_plant", "--params-file", WELL_B, "-p", "node.real_time_factor:=20.0",
+                "-p", "node.lockstep:=true")
+    graph.start("drill_controller", "--params-file", WELL_B,
+                "-p", f"node.initial_setpoint:={setpoint}")
+    js = latest(node, JointState, JOINT_STATES, 1000)
+    profiles = latest(node, StringProfile, STRING_PROFILE, 1000)
+    drive = latest(node, Float64, DRIVE_COMMAND, 1000)
+    assert spin_until(node, lambda: js["msgs"] and stamp(js["msgs"][-1]) > until, 60), \
+        graph.log(0) + graph.log(1)
+    assert "1000 cells" in graph.log(0) and "12 sub-steps" in graph.log(0), graph.log(0)
+
+    # Stick-slip: the bit stands still for over a second in each cycle and slips past the
+    # setpoint; the period is the batch run's (the live loop is the same loop in lockstep).
+    t = [stamp(m) for m in js["msgs"]]
+    w = [m.velocity[1] for m in js["msgs"]]
+    assert max(w) > 1.5 * setpoint, max(w)
+    longest, since = 0.0, None
+    for ti, wi in zip(t, w):
+        if wi == 0.0 and ti > 10.0:
+            since = ti if since is None else since
+            longest = max(longest, ti - since)
+        else:
+            since = None
+    assert longest >= 1.0, longest
+    out = tmp_path / "well_b.csv"
+    subprocess.run([str(ROOT / "target/release/drill_sim"), "run", "--params", WELL_B,
+                    "--setpoint", str(setpoint), "--duration", str(until), "--csv", str(out)],
+                   check=True, capture_output=True)
+    rows = list(csv.DictReader(out.open()))
+    batch = _slip_period([float(r["t"]) for r in rows], [float(r["omega_bit"]) for r in rows],
+                         setpoint, 10.0)
+    live = _slip_period(t, w, setpoint, 10.0)
+    assert abs(live - batch) < 0.01 * batch, (live, batch)
+    # The drive command is the motor torque [N m]: kN m, not volts.
+    assert max(m.data for m in drive["msgs"]) > 1e4, max(m.data for m in drive["msgs"])
+
+    # The profile: 10 Hz, 1000 cells down to 2500 m, still where the wall holds the string,
+    # and its top cell turning with the top drive.
+    p = profiles["msgs"]
+    assert len(p) >= 10 * until * 0.9, len(p)
+    gaps = {round(stamp(b) - stamp(a), 6) for a, b in zip(p, p[1:])}
+    assert gaps == {0.1}, gaps
+    last = p[-1]
+    assert len(last.measured_depth) == len(last.angular_speed) == len(last.torque) == 1000
+    assert 0 < last.measured_depth[0] < last.measured_depth[-1] < 2500.0
+    assert any(m.stuck[k] for m in p for k in range(1000)), "no cell ever stuck"
+    for m in p:
+        assert all(m.angular_speed[k] == 0.0 for k in range(1000) if m.stuck[k])
+    by_t = {round(stamp(m), 6): m.velocity[0] for m in js["msgs"]}
+    top = [(m.angular_speed[0], by_t[round(stamp(m), 6)]) for m in p if round(stamp(m), 6) in by_t]
+    assert top and max(abs(a - b) for a, b in top) < 0.5, top[-3:]
+
+    # Refused, with a reason, and nothing changes.
+    r = call(node, node.create_client(TriggerBrake, TRIGGER_BRAKE),
+             TriggerBrake.Request(mode=TriggerBrake.Request.MODE_SUDDEN, force=1.0))
+    assert not r.success and "no brake" in r.message, r.message
+    cells = Parameter(name="distributed.cells", value=ParameterValue(
+        type=ParameterType.PARAMETER_INTEGER, integer_value=500))
+    r = call(node, node.create_client(SetParameters, "/drill_plant/set_parameters"),
+             SetParameters.Request(parameters=[cells]))
+    assert not r.results[0].successful and "read-only" in r.results[0].reason, r.results[0]
 
 
 def test_a_brake_trigger_raises_tob_and_slows_the_bit(graph, node):

@@ -167,6 +167,19 @@ pub struct Actuation {
     pub estimate: Estimate,
 }
 
+impl Actuation {
+    /// What goes to a plant of drive `kind` on `drill/drive_command`: the armature voltage or
+    /// V_in [V], or on a torque source the motor torque [N m] (the controllers that
+    /// [`ControllerMode::fits`] a torque source all command torque; a voltage would be
+    /// 0 N m).
+    pub fn drive_command(&self, kind: crate::model::DriveKind) -> f64 {
+        match kind {
+            crate::model::DriveKind::TorqueSource => self.torque_command.unwrap_or(0.0),
+            crate::model::DriveKind::DcMotor | crate::model::DriveKind::SpeedLoop => self.voltage,
+        }
+    }
+}
+
 /// Observer, speed controller, drive and WOB regulation, stepped together.
 pub struct ControlStack {
     controller: Box<dyn Controller>,

@@ -2,9 +2,7 @@
 //! ([`Limits`]) and how the node runs.
 
 use crate::declare_params;
-use crate::model::{
-    string_model_is_consistent, IntegratorKind, PlantParams, StringModel, StringParams,
-};
+use crate::model::{string_model_is_consistent, IntegratorKind, PlantParams, StringParams};
 use crate::params::{ParamSet, Range};
 use crate::safety::Limits;
 
@@ -21,12 +19,31 @@ declare_params! {
         publish_clock: bool = "node.publish_clock", default false, unit "-", range Range::Any;
         /// Wait after each publish for the controller's answer before simulating on (deterministic at any real-time factor and machine load); off = free-running like a rig.
         lockstep: bool = "node.lockstep", default false, unit "-", range Range::Any;
+        /// Rate of /drill/string_profile (the distributed string cell by cell; not published on the two-DOF string); 0 = off.
+        profile_rate: f64 = "node.profile_rate", default 10.0, unit "Hz", range Range::Float { min: 0.0, max: 1000.0 };
     }
 }
 
-/// Parameters that cannot change while the node runs: the step, the integrator and the
-/// string model.
-pub const READ_ONLY: &[&str] = &["sim.dt", "sim.integrator", "string.model", "drive.kind"];
+/// Parameters that cannot change while the node runs: the step, the integrator, the string
+/// model and the distributed string's grid (its sections, survey, wall and cells, and the top
+/// drive's inertia on which it is built), whose running state has no counterpart on another
+/// grid.
+pub fn read_only() -> Vec<&'static str> {
+    let mut names = vec![
+        "sim.dt",
+        "sim.integrator",
+        "string.model",
+        "drive.kind",
+        "top_drive.inertia",
+    ];
+    names.extend(
+        StringParams::SPECS
+            .iter()
+            .map(|s| s.name)
+            .filter(|n| n.starts_with("distributed.")),
+    );
+    names
+}
 
 pub fn param_set() -> ParamSet {
     let mut set = ParamSet::new(PlantParams::SPECS);
@@ -56,39 +73,23 @@ pub fn angle_terms_fit_the_integrator(set: &ParamSet) -> Result<(), String> {
     Ok(())
 }
 
-/// What the plant node cannot run, refused at its start: it integrates the two-DOF string
-/// only, so a distributed string (which `drill_sim run` runs) would otherwise be replaced by
-/// the two-DOF one without a word.
-pub fn node_can_run(set: &ParamSet) -> Result<(), String> {
-    match StringParams::from_set(set).model {
-        StringModel::TwoDof => Ok(()),
-        StringModel::Distributed => Err(format!(
-            "string.model 'distributed': {NODE_NAME} runs the two-DOF string only; run the \
-             distributed string with `drill_sim run --params FILE`"
-        )),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::params::Value;
 
     #[test]
-    fn the_node_refuses_a_distributed_string_it_cannot_run() {
-        let mut set = param_set();
-        assert_eq!(node_can_run(&set), Ok(()));
-        set.set_many(&[
-            ("string.model".into(), Value::Str("distributed".into())),
-            ("drive.kind".into(), Value::Str("torque_source".into())),
-        ])
-        .unwrap();
-        let e = node_can_run(&set).unwrap_err();
-        assert!(
-            e.contains("string.model") && e.contains("drill_sim run"),
-            "{e}"
-        );
-        // Each half alone breaks the cross-check, named.
+    fn the_distributed_grid_is_read_only_and_its_halves_must_agree() {
+        let ro = read_only();
+        for name in [
+            "distributed.cells",
+            "distributed.survey_md",
+            "top_drive.inertia",
+        ] {
+            assert!(ro.contains(&name), "{name}");
+        }
+        assert!(!ro.contains(&"motor.max_torque"));
+        // Each half of a distributed string alone breaks the cross-check, named.
         let mut set = param_set();
         let e = set
             .set("drive.kind", Value::Str("torque_source".into()))

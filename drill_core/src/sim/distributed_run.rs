@@ -50,6 +50,28 @@ impl DistributedPlant {
         })
     }
 
+    /// Advances `s` by one control period `dt` [s] under `motor_torque` [N m] on the top drive,
+    /// with `wob` [N] on the bit at rock friction `mu` when the bit is on bottom: the one
+    /// step the batch run and the live plant both take.
+    pub fn advance(
+        &self,
+        s: &mut DistributedString,
+        motor_torque: f64,
+        wob: f64,
+        mu: f64,
+        dt: f64,
+    ) -> Result<(), SimError> {
+        let (law, scale) = (self.tob, mu * wob * self.bit_radius);
+        let mut rock = SpeedLaw(move |w: f64| law.torque(w, scale, 0.0));
+        // With no weight on it the bit is free, exactly.
+        let bit = match self.bit {
+            BitPlacement::OnBottom if scale != 0.0 => BitBoundary::Law(&mut rock),
+            _ => BitBoundary::OffBottom,
+        };
+        s.step(TopBoundary::MotorTorque(motor_torque), bit, dt)?;
+        Ok(())
+    }
+
     /// How a control period `dt` is split: sub-steps and their length [s].
     pub fn substeps(&self, dt: f64) -> Result<(usize, f64), SimError> {
         Ok(self.string.substeps_for(dt)?)
@@ -137,17 +159,13 @@ pub fn simulate_distributed(
         if n == steps {
             break;
         }
-        let (law, scale) = (
-            plant.tob,
-            spec.friction_coefficient * wob * plant.bit_radius,
-        );
-        let mut rock = SpeedLaw(move |w: f64| law.torque(w, scale, 0.0));
-        // With no weight on it the bit is free, exactly.
-        let bit = match plant.bit {
-            BitPlacement::OnBottom if scale != 0.0 => BitBoundary::Law(&mut rock),
-            _ => BitBoundary::OffBottom,
-        };
-        s.step(TopBoundary::MotorTorque(motor_torque), bit, spec.dt)?;
+        plant.advance(
+            &mut s,
+            motor_torque,
+            wob,
+            spec.friction_coefficient,
+            spec.dt,
+        )?;
         if !(s.top_drive_speed().is_finite() && s.bit_speed().is_finite()) {
             return Err(SimError::Diverged(t));
         }

@@ -25,6 +25,7 @@ setup(
         "plot_run = drill_experiments.batch.plot_run:main",
         "run_scenario = drill_experiments.programme.run_scenario:main",
         "speed_sweep = drill_experiments.programme.speed_sweep:main",
+        "well_run = drill_experiments.programme.well_run:main",
         "analyze = drill_experiments.analysis.analyze:main",
         "drill_launch = drill_experiments.live.launch:main",
         "drill_topic = drill_experiments.cli.topic:main",

@@ -5,6 +5,8 @@
 * ``plot_sweep_spectra``: bit speed and string torque spectra of one set speed, the three brake
   modes overlaid, by both methods, with rpm/60 marked (thesis Figs. 4.36-4.41).
 * ``plot_peaks_vs_rpm``: peak frequency against set speed, ours beside Table 4.6 and rpm/60.
+* ``plot_depth_time``: a distributed string's angular speed and torque against measured depth
+  and time (``/drill/string_profile``), stuck stretches of string visible as bands at 0.
 """
 
 from __future__ import annotations
@@ -230,5 +232,24 @@ def plot_peaks_vs_rpm(rows: list[SweepRow], results: dict[str, BagResult], path:
         title += (f"\n(not drawn: {flat} of our peaks (bag x method) from flat spectra, "
                   "the speed constant to within 1 ppm)")
     ax.set_title(title, fontsize=11)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_depth_time(p, path: Path, title: str, max_rows: int = 1500) -> Path:
+    """``p``: a ``well.StringProfileData``. Depth increases downwards, as on a well log."""
+    step = max(1, int(np.ceil(len(p.t) / max_rows)))
+    t, md = p.t[::step], p.measured_depth
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
+    scale, unit = _torque_scale(p.torque)
+    extent = (float(t[0]), float(t[-1]), float(md[-1]), float(md[0]))
+    for ax, data, label, cmap in (
+            (axes[0], p.angular_speed[::step].T, "angular speed [rad/s]", "viridis"),
+            (axes[1], p.torque[::step].T * scale, f"torque [{unit}]", "magma")):
+        im = ax.imshow(data, aspect="auto", extent=extent, cmap=cmap, interpolation="nearest")
+        fig.colorbar(im, ax=ax, label=label, pad=0.01)
+        ax.set_ylabel("measured depth [m]")
+    axes[1].set_xlabel("simulated time [s]")
+    fig.suptitle("\n".join(textwrap.wrap(title, 95)), fontsize=11)
     fig.tight_layout()
     return _save(fig, path)

@@ -28,6 +28,7 @@ class Figures:
     timeseries: dict[str, str] = field(default_factory=dict)   # bag name -> path
     sweep_spectra: dict[int, str] = field(default_factory=dict)  # rpm -> path
     peaks_vs_rpm: str | None = None
+    depth_time: dict[str, str] = field(default_factory=dict)  # bag name -> path
 
 
 @dataclass
@@ -268,6 +269,31 @@ def _scenarios(results: list[BagResult], figures: Figures) -> list[str]:
     return lines
 
 
+def _wells(results: list[BagResult], figures: Figures) -> list[str]:
+    from .well import SKIP_START, STUCK_SPEED, well_metrics
+    wells = [r for r in results if r.bag.experiment.kind == "well"]
+    lines = ["## The distributed string, live", "",
+             "Runs of `well_run` on a plant running the distributed string (`string.model: "
+             "distributed`), from rest. Period: mean time between the bit speed's up-crossings "
+             f"of the setpoint, counted from {SKIP_START:g} s into the window. Stuck: share of "
+             f"the window with the bit below {STUCK_SPEED:g} rad/s. Surface torque: the largest "
+             "torque the top drive transmitted. The depth-time maps are `/drill/string_profile`; "
+             "a stuck stretch of string is a band at 0 rad/s.", ""]
+    body = []
+    for r in wells:
+        m = well_metrics(r)
+        body.append([r.name, r.bag.experiment.controller or "?",
+                     r.bag.experiment.params_file or "?", fmt(m.period), str(m.onsets),
+                     f"{100 * m.stuck_share:.0f} %", fmt(m.bit_max), fmt(m.surface_torque_max / 1e3)])
+    lines += _table(["run", "controller", "params", "period [s]", "slip onsets", "bit stuck",
+                     "bit max [rad/s]", "surface torque max [kN m]"], body) + [""]
+    for r in wells:
+        _fig(lines, f"Well run {r.name}", figures.timeseries.get(r.name))
+        _fig(lines, f"Well run {r.name}: the string against depth and time",
+             figures.depth_time.get(r.name))
+    return lines
+
+
 def _differences(results: list[BagResult], pairs: list[RigPair], settings: Settings,
                  mode: tuple[float, str] | None) -> list[str]:
     mode_hz, mode_src = mode if mode else (22.0, "thesis Table 4.5 (≈22 Hz)")
@@ -397,7 +423,10 @@ def write_report(path: Path, results: list[BagResult], failures: list[Failure],
     lines += rig_prediction or []
     if any(r.bag.experiment.kind == "scenario" for r in results):
         lines += _scenarios(results, figures)
-    other = [r for r in results if r.bag.experiment.kind not in ("sweep", "rig", "scenario")]
+    if any(r.bag.experiment.kind == "well" for r in results):
+        lines += _wells(results, figures)
+    other = [r for r in results
+             if r.bag.experiment.kind not in ("sweep", "rig", "scenario", "well")]
     for r in other:
         _fig(lines, f"Run {r.name}", figures.timeseries.get(r.name))
     lines += _differences(results, pairs, settings, mode)

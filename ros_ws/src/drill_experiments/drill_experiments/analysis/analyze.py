@@ -85,7 +85,7 @@ def default_out(bags: list[Path]) -> Path:
 
 def _title(r: BagResult) -> str:
     e = r.bag.experiment
-    what = {"rig": "Rig", "scenario": "Scenario", "sweep": "Sweep"}.get(e.kind, "Run")
+    what = {"rig": "Rig", "scenario": "Scenario", "sweep": "Sweep", "well": "Well"}.get(e.kind, "Run")
     parts = [f"{what} {e.name}"]
     if e.kind == "rig" and e.controlled is not None:
         parts.append("controlled" if e.controlled else "uncontrolled")
@@ -117,6 +117,13 @@ def draw_figures(results: list[BagResult], out: Path, settings: Settings,
         if r.bag.experiment.kind != "sweep":
             png = af.plot_timeseries(r, fig_dir / f"timeseries_{_safe(r.name)}.png", _title(r))
             figs.timeseries[r.name] = relpath(png, out)
+        if r.bag.experiment.kind == "well":
+            from .well import read_string_profile
+            profile = read_string_profile(r.bag.path)
+            if profile is not None:
+                png = af.plot_depth_time(profile, fig_dir / f"depth_time_{_safe(r.name)}.png",
+                                         _title(r))
+                figs.depth_time[r.name] = relpath(png, out)
     sweep = sweep_results(results)
     by_rpm: dict[int, dict[str, BagResult]] = {}
     for r in sweep:

@@ -40,7 +40,7 @@ from ..repo import ROOT
 # starts a node should wait for its line rather than for rclpy to see the node's endpoints:
 # rclpy can miss, for good, an endpoint of a node that starts beside it (docs/graph.md, "Known issue"
 # under "The ROS 2 graph").
-READY_LINES = {"drill_plant": "plant: natural frequency", "drill_controller": "ready (setpoint",
+READY_LINES = {"drill_plant": "plant ready:", "drill_controller": "ready (setpoint",
                "drill_spectrum": "spectrum ready", "drill_bag": "recording ",
                "drill_bridge": "station ready:"}
 
