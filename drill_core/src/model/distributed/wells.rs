@@ -3,9 +3,9 @@
 //! Source: the Matlab model of Aarsnes & Shor, github.com/Open-Source-Drilling-Community/
 //! Aarsnes-and-Shor-Torsional-Model (commit 6700240), cited below by file and line, and its
 //! paper (Aarsnes & Shor, J. Petroleum Sci. Eng. 163 (2018) 712–721; preprint in the same
-//! repository). The code's "Well B" is a synthetic survey (vertical, build to 60°, tangent),
-//! closest by geometry to the paper's synthetic case (its Fig. 4, called Well A there); the
-//! paper's Well B is a field well with a 45° tangent whose survey is not in the repository.
+//! repository). The code's well names are not the paper's: by geometry the code's "Well B"
+//! (vertical to 500 m, building to a 60° tangent) is the paper's field Well C (its Fig. 12b),
+//! and the code's "Well A" the paper's Well B (Fig. 12a); docs/distributed.md maps them.
 
 use super::{
     DistributedConfig, DistributedError, Section, SideForce, SlipLaw, Station, Survey, WallFriction,
