@@ -3,8 +3,8 @@
 #
 #   drill_sim run --params params/aarsnes_shor_well_b.yaml --setpoint 4.18879 --duration 60
 #
-# (--setpoint 4.18879 rad/s is MAIN.m line 36's 40 rpm, 40/60*2*pi.) The ROS plant node runs the
-# two-DOF string only and refuses this file at start (exit status 2).
+# (--setpoint 4.18879 rad/s is MAIN.m line 36's 40 rpm, 40/60*2*pi.) Live in the ROS graph:
+#   make up PARAMS=params/aarsnes_shor_well_b.yaml   and then   well_run
 #
 # Source: github.com/Open-Source-Drilling-Community/Aarsnes-and-Shor-Torsional-Model, commit
 # 6700240; files and lines below are that commit's. Paper: Aarsnes & Shor, J. Petroleum Sci. Eng.
