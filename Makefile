@@ -134,10 +134,11 @@ pin-ros:
 # graph tests leave, and a graph process that wakes preempts it at once. Its one graph, `make
 # demo`'s (DEMO_TEST), is left out of it and runs after the graph tests at normal priority:
 # starved beside them, its rclpy script fell behind the lockstep graph until the plant gave up
-# on it. The suites share no port and no DDS domain (each graph runs in a network namespace of
-# its own), and the builds that their make calls start wait for each other (cargo's own lock,
-# flock around colcon). The pytest output is printed after the graph tests'; every part runs
-# whatever the others' results.
+# on it. The cargo tests follow the pytest suite in the same idle lane: they judge nothing on
+# the wall clock, and the graph suite leaves room for both. The suites share no port and no DDS
+# domain (each graph runs in a network namespace of its own), and the builds that their make
+# calls start wait for each other (cargo's own lock, flock around colcon). The idle lane's
+# output is printed after the graph tests'; every part runs whatever the others' results.
 TEST_TIMES := target/make-test-times.txt
 TIMED := scripts/timed.sh $(TEST_TIMES)
 IDLE := $(shell command -v chrt >/dev/null && echo chrt --idle 0)
@@ -145,17 +146,20 @@ DEMO_TEST := tests/test_readme.py::test_make_demo_writes_what_the_readme_shows
 test:
 	@mkdir -p target && rm -f $(TEST_TIMES)
 	@$(TIMED) setup $(MAKE) --no-print-directory -j3 setup test-packages
-	@$(TIMED) test-rust $(MAKE) --no-print-directory test-rust
 	@$(TIMED) test-tools $(MAKE) --no-print-directory test-tools
-	@rc=0; $(IDLE) $(MAKE) --no-print-directory timed-test-python PYTEST_ARGS="--deselect $(DEMO_TEST)" \
-	    > target/test-python.log 2>&1 & py=$$!; \
+	@rc=0; $(IDLE) bash -c '$(MAKE) --no-print-directory timed-test-python \
+	    PYTEST_ARGS="--deselect $(DEMO_TEST)"; a=$$?; $(MAKE) --no-print-directory timed-test-rust; \
+	    exit $$((a | $$?))' > target/test-idle.log 2>&1 & idle=$$!; \
 	  $(MAKE) --no-print-directory timed-test-graph || rc=$$?; \
 	  $(MAKE) --no-print-directory timed-test-demo || rc=$$?; \
-	  wait $$py || rc=$$?; \
-	  echo "== make test: the pytest suite (beside the graph tests, SCHED_IDLE)"; cat target/test-python.log; \
+	  wait $$idle || rc=$$?; \
+	  echo "== make test: the pytest suite, then the cargo tests (beside the graph tests, SCHED_IDLE)"; \
+	  cat target/test-idle.log; \
 	  echo "== make test: time per part"; cat $(TEST_TIMES); exit $$rc
 
-.PHONY: timed-test-python timed-test-graph timed-test-demo test-tools test-graph test-demo
+.PHONY: timed-test-python timed-test-rust timed-test-graph timed-test-demo test-tools test-graph test-demo
+timed-test-rust:
+	@$(TIMED) test-rust $(MAKE) --no-print-directory test-rust
 timed-test-python:
 	@$(TIMED) test-python $(MAKE) --no-print-directory test-python
 timed-test-graph:
