@@ -19,7 +19,8 @@ docs/results/bench.md when written to the default --out).
    lab rig) and `drill_sim scenario all` (Table 3.2), process wall time.
 3. Map throughput in cells per second with --jobs 1 and 2, and the peak RSS of the map process.
 4. The distributed string's whole run (Well B, and a 3,000 m string at 10 m cells) in simulated
-   seconds per wall second, and its cost per cell-step.
+   seconds per wall second, and its cost per cell-step; and against the same scheme at the same
+   resolution in NumPy (numpy_distributed.py, the same params file), over the first 20 s.
 5. Criterion estimates of the hot paths (drill_core/benches/hot_paths.rs).
 6. The Fig. 3.13 run from Python through the bindings (`drill_core.simulate`) against the
    in-process time `drill_sim run --timing` gives for the same settings, timed in alternation.
@@ -362,28 +363,64 @@ def maps() -> tuple[list[list[str]], list[str]]:
 
 
 WELL_B = "params/aarsnes_shor_well_b.yaml"
-WELL_B_ARGS = ["--setpoint", "4.18879", "--duration", "60"]  # MAIN.m's 40 rpm, 60 s
+WELL_B_SETPOINT = "4.18879"  # MAIN.m's 40 rpm [rad/s]
+WELL_B_ARGS = ["--setpoint", WELL_B_SETPOINT, "--duration", "60"]
 # A 3,000 m string at 10 m cells: Well B's sections with the pipe lengthened, 300 cells.
 LONG_STRING = ["-p", "distributed.section_length=[2770.0,230.0]", "-p", "distributed.cells=300"]
 
 
+# The NumPy model of the same scheme (numpy_distributed.py; tests/test_numpy_distributed.py holds
+# it to drill_sim sample for sample) over the first NUMPY_DURATION s of each case, and drill_sim
+# over the same seconds, because Well B's whole 60 s take the NumPy model seconds a run. Each tool's
+# simulated seconds per wall second over these 20 s are within a few percent of its rate over
+# the whole run (NumPy's sub-step does the same array operations whatever the string does).
+NUMPY_DURATION, NUMPY_ROUNDS, NUMPY_REPEATS = 20.0, 3, 2
+
+
+def timing_fields(cmd: list[str]) -> dict[str, str]:
+    """The `timing:` line `cmd` prints on standard error, as key=value pairs."""
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True)
+    line = next(ln for ln in r.stderr.splitlines() if ln.startswith("timing: "))
+    return dict(kv.split("=") for kv in line.removeprefix("timing: ").split())
+
+
 def distributed(repeats: int) -> tuple[list[list[str]], list[str]]:
     """The distributed string's whole run (control loop, sub-steps, recording at the 10 ms step)
-    in simulated seconds per wall second, and its cost per cell-step."""
+    in simulated seconds per wall second, and its cost per cell-step; then drill_sim over the
+    NumPy model of the same scheme at the same resolution, the two timed in alternation
+    NUMPY_ROUNDS times so that both figures come from the same minutes of the machine."""
     rows, cmds = [], []
+    short = ["--setpoint", WELL_B_SETPOINT, "--duration", f"{NUMPY_DURATION:g}"]
     for label, extra, goal in (("Well B, 2,500 m at 1,000 cells", [], ">= 100x"),
                                ("3,000 m at 10 m cells (300)", LONG_STRING, ">= 2,000x")):
         cmd = [str(DRILL_SIM), "run", "--params", WELL_B, *WELL_B_ARGS, *extra, "--timing",
                "--repeat", str(repeats)]
-        r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True)
-        line = next(ln for ln in r.stderr.splitlines() if ln.startswith("timing: "))
-        f = dict(kv.split("=") for kv in line.removeprefix("timing: ").split())
+        f = timing_fields(cmd)
         best, first = float(f["simulate_wall_s"]), float(f["first_wall_s"])
         sim, steps = float(f["simulated_s"]), int(f["cell_steps"])
         rows.append([f"Distributed string, {label}: simulated s per wall s", f"{sim / best:,.0f}x", goal,
                      f"{best * 1e9 / steps:.1f} ns per cell-step ({steps:.3g} cell-steps in {best:.3f} s, best of "
                      f"{repeats} in one process; the first {first:.3f} s, {sim / first:,.0f}x); one core"])
         cmds.append(sh(cmd))
+        ours = [str(DRILL_SIM), "run", "--params", WELL_B, *short, *extra, "--timing", "--repeat", str(repeats)]
+        theirs = [sys.executable, "-m", "drill_experiments.bench.numpy_distributed", "--params", WELL_B, *short,
+                  *extra, "--timing", "--repeat", str(NUMPY_REPEATS)]
+        d_best = n_best = float("inf")
+        for _ in range(NUMPY_ROUNDS):
+            n = timing_fields(theirs)
+            d = timing_fields(ours)
+            n_best, d_best = min(n_best, float(n["simulate_wall_s"])), min(d_best, float(d["simulate_wall_s"]))
+        assert n["cell_steps"] == d["cell_steps"], "the NumPy model is not at drill_sim's resolution"
+        short_steps = int(d["cell_steps"])
+        rows.append([f"Distributed string, {label}: drill_sim over NumPy, same scheme and resolution",
+                     f"{n_best / d_best:.1f}x", ">= 50x",
+                     f"simulated s per wall s over the first {NUMPY_DURATION:g} s: drill_sim "
+                     f"{NUMPY_DURATION / d_best:,.0f}, NumPy {NUMPY_DURATION / n_best:,.1f} "
+                     f"(drill_experiments.bench.numpy_distributed, the same samples to rounding), "
+                     f"{d_best * 1e9 / short_steps:.1f} against {n_best * 1e9 / short_steps:.0f} ns per cell-step; "
+                     f"fastest of {NUMPY_ROUNDS} alternated processes of {repeats} and {NUMPY_REPEATS} runs; "
+                     f"drill_sim over the whole {sim:g} s: {sim / best:,.0f} (row above); one core"])
+        cmds += [sh(theirs), sh(ours)]
     return rows, cmds
 
 
