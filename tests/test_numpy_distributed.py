@@ -90,11 +90,10 @@ def test_the_runs_compared_stick_and_slip_at_the_same_period(runs):
     assert 6.5 < period < 8.0, period
 
 
-@pytest.mark.parametrize("change", ["damping_rate", "kinetic_ratio"])
-def test_a_slightly_different_model_fails_the_check(runs, change: str):
+@pytest.mark.parametrize("key", ["distributed.damping_rate", "distributed.wall_kinetic_ratio"])
+def test_a_slightly_different_model_fails_the_check(runs, key: str):
     """0.1 % off in one parameter: far outside the tolerances, well within the run."""
     base = nd.load_params(ROOT / WELL_B)
-    key = f"distributed.{'damping_rate' if change == 'damping_rate' else 'wall_kinetic_ratio'}"
     ov, _ = CASES["well_b_200_cells"]
     run = numpy_run(ov, 20.0, **{key: float(base[key]) * 1.001})
     data = runs["well_b_200_cells"][: len(run.samples["t"])]
