@@ -372,8 +372,8 @@ LONG_STRING = ["-p", "distributed.section_length=[2770.0,230.0]", "-p", "distrib
 # The NumPy model of the same scheme (numpy_distributed.py; tests/test_numpy_distributed.py holds
 # it to drill_sim sample for sample) over the first NUMPY_DURATION s of each case, and drill_sim
 # over the same seconds, because Well B's whole 60 s take the NumPy model seconds a run. Each tool's
-# simulated seconds per wall second over these 20 s are within a few percent of its rate over
-# the whole run (NumPy's sub-step does the same array operations whatever the string does).
+# simulated seconds per wall second over these 20 s are within about 5 % of its rate over the
+# whole run (NumPy's sub-step does the same array operations whatever the string does).
 NUMPY_DURATION, NUMPY_ROUNDS, NUMPY_REPEATS = 20.0, 3, 2
 
 
