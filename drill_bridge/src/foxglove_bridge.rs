@@ -30,7 +30,7 @@ fn schema<T: RosMessage>() -> Schema {
 
 /// The type name and `ros2msg` definition of a type of the table.
 fn definition(type_name: &str) -> Option<(&'static str, &'static str)> {
-    use drill_msgs::msg::{SafetyState, Spectrum, StringTorsion, TorqueOnBit};
+    use drill_msgs::msg::{SafetyState, Spectrum, StringProfile, StringTorsion, TorqueOnBit};
     use drill_msgs::rosgraph_msgs::msg::Clock;
     use drill_msgs::sensor_msgs::msg::JointState;
     use drill_msgs::std_msgs::msg::String as RosString;
@@ -41,6 +41,7 @@ fn definition(type_name: &str) -> Option<(&'static str, &'static str)> {
         of::<JointState>(),
         of::<TorqueOnBit>(),
         of::<StringTorsion>(),
+        of::<StringProfile>(),
         of::<Spectrum>(),
         of::<SafetyState>(),
         of::<Float64>(),

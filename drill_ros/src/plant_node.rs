@@ -62,13 +62,11 @@ fn open(n: &mut RosNode, clock: bool, profile: bool) -> Result<Io, StartError> {
     let tob = n.publisher::<TorqueOnBit>(topics::DRILL_TORQUE_ON_BIT.relative(), &s)?;
     let torsion = n.publisher::<StringTorsion>(topics::DRILL_STRING_TORSION.relative(), &s)?;
     let wob = n.publisher::<Float64>(topics::DRILL_WEIGHT_ON_BIT.relative(), &s)?;
-    let profile = if profile {
-        Some(
-            n.publisher::<StringProfile>(topics::DRILL_STRING_PROFILE.relative(), &qos::spectra())?,
-        )
-    } else {
-        None
-    };
+    // Created on the two-DOF string too, so that the graph has every topic of its table; only
+    // a distributed string publishes on it.
+    let profile_out =
+        n.publisher::<StringProfile>(topics::DRILL_STRING_PROFILE.relative(), &qos::spectra())?;
+    let profile = profile.then_some(profile_out);
     let clock = if clock {
         Some(n.publisher::<Clock>(topics::CLOCK.name, &qos::clock())?)
     } else {

@@ -301,19 +301,34 @@ def test_the_plant_runs_the_distributed_string_live(graph, node, tmp_path):
     setpoint, until = 4.18879, 45.0
     graph.start("drill_plant", "--params-file", WELL_B, "-p", "node.real_time_factor:=20.0",
                 "-p", "node.lockstep:=true")
-    graph.start("drill_controller", "--params-file", WELL_B,
-                "-p", f"node.initial_setpoint:={setpoint}")
+    graph.start("drill_controller", "--params-file", WELL_B)
     js = latest(node, JointState, JOINT_STATES, 1000)
     profiles = latest(node, StringProfile, STRING_PROFILE, 1000)
     drive = latest(node, Float64, DRIVE_COMMAND, 1000)
-    assert spin_until(node, lambda: js["msgs"] and stamp(js["msgs"][-1]) > until, 60), \
+    # The setpoint goes out once the controller answers each sample (lockstep): from there the
+    # live loop is the batch loop, shifted in time. (A setpoint given at the controller's start
+    # would act on the samples the plant runs free before its first answer, and a stuck string
+    # remembers its start-up.)
+    assert spin_until(node, lambda: len(drive["msgs"]) > 100, 30), graph.log(0) + graph.log(1)
+    pub = node.create_publisher(Float64, SPEED_SETPOINT, 10)
+    assert spin_until(node, lambda: pub.get_subscription_count() > 0, 10)
+    t_rest = stamp(js["msgs"][-1])
+
+    def moving():
+        pub.publish(Float64(data=setpoint))
+        return js["msgs"][-1].velocity[0] > 1e-3
+
+    assert spin_until(node, moving, 10), graph.log(1)
+    t_set = max(stamp(m) for m in js["msgs"] if m.velocity[0] == 0.0)
+    assert t_set >= t_rest
+    assert spin_until(node, lambda: stamp(js["msgs"][-1]) > t_set + until, 60), \
         graph.log(0) + graph.log(1)
     assert "1000 cells" in graph.log(0) and "12 sub-steps" in graph.log(0), graph.log(0)
 
     # Stick-slip: the bit stands still for over a second in each cycle and slips past the
-    # setpoint; the period is the batch run's (the live loop is the same loop in lockstep).
-    t = [stamp(m) for m in js["msgs"]]
-    w = [m.velocity[1] for m in js["msgs"]]
+    # setpoint; the period is the batch run's.
+    t = [stamp(m) - t_set for m in js["msgs"] if stamp(m) >= t_set]
+    w = [m.velocity[1] for m in js["msgs"] if stamp(m) >= t_set]
     assert max(w) > 1.5 * setpoint, max(w)
     longest, since = 0.0, None
     for ti, wi in zip(t, w):
