@@ -16,8 +16,8 @@ use crate::model::{
 };
 
 /// The string the live plant integrates.
-// The distributed string is boxed: it is a few hundred bytes of vectors' headers beside the
-// two-DOF state, and the enum is moved only when the plant is built.
+// The distributed variant is boxed so that the enum stays the size of the two-DOF state; it
+// is built once and never moved in the loop, so the indirection costs nothing there.
 enum Model {
     TwoDof {
         plant: DrillString,
@@ -242,9 +242,9 @@ impl LivePlant {
                 // A torque source delivers at most its rating, whatever it is asked for.
                 let max = plant.controller_view.max_torque;
                 let applied = self.drive_command.clamp(-max, max);
-                // Stepped on a copy only when the inputs could not be trusted would cost as
-                // much as the step; the scheme is stable at its CFL sub-step for any finite
-                // boundary value, and `step` refuses a non-finite one before it moves.
+                // Stepped in place, not on a copy to fall back to: a copy costs as much as the
+                // step, and the scheme is stable at its CFL sub-step for any finite boundary
+                // value, while `step` refuses a non-finite one before anything moves.
                 plant.advance(
                     s,
                     applied,
