@@ -62,11 +62,16 @@ fn open(n: &mut RosNode, clock: bool, profile: bool) -> Result<Io, StartError> {
     let tob = n.publisher::<TorqueOnBit>(topics::DRILL_TORQUE_ON_BIT.relative(), &s)?;
     let torsion = n.publisher::<StringTorsion>(topics::DRILL_STRING_TORSION.relative(), &s)?;
     let wob = n.publisher::<Float64>(topics::DRILL_WEIGHT_ON_BIT.relative(), &s)?;
-    // Created on the two-DOF string too, so that the graph has every topic of its table; only
-    // a distributed string publishes on it.
-    let profile_out =
-        n.publisher::<StringProfile>(topics::DRILL_STRING_PROFILE.relative(), &qos::spectra())?;
-    let profile = profile.then_some(profile_out);
+    // Only a distributed string has a profile. (Created but never written on the two-DOF
+    // string, the writer went unseen by an rclpy participant started after it in 2-4 of 8
+    // start-ups, which a listing of the graph then lacks.)
+    let profile = if profile {
+        Some(
+            n.publisher::<StringProfile>(topics::DRILL_STRING_PROFILE.relative(), &qos::spectra())?,
+        )
+    } else {
+        None
+    };
     let clock = if clock {
         Some(n.publisher::<Clock>(topics::CLOCK.name, &qos::clock())?)
     } else {

@@ -138,12 +138,15 @@ class TestOnOneFieldGraph:
         r = tool("drill_topic", "list", "-t", "--timeout", t(10))
         assert r.returncode == 0, r.stderr
         shown = dict(re.findall(r"^(\S+) \[(.*)\]$", r.stdout, re.M))
-        # Every topic of the table; /clock only with node.publish_clock, which is off here.
+        # Every topic of the table; /clock only with node.publish_clock, which is off here, and
+        # the string's profile only on a distributed string.
+        absent = {table.CLOCK, table.STRING_PROFILE}
         for name, topic in table.TOPICS.items():
-            if name != table.CLOCK:
+            if name not in absent:
                 assert name in shown and topic.type in shown[name].split(", "), (name, r.stdout)
+        assert table.STRING_PROFILE not in shown, r.stdout
         plain = tool("drill_topic", "list", "--timeout", t(10)).stdout.split()
-        assert set(table.TOPICS) - {table.CLOCK} <= set(plain) and not any("[" in n for n in plain), plain
+        assert set(table.TOPICS) - absent <= set(plain) and not any("[" in n for n in plain), plain
 
 
     def test_topic_info_names_the_publisher_and_the_subscribers(self, field_graph):
