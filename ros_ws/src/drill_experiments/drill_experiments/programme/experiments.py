@@ -189,9 +189,7 @@ def run_case(g: DrillGraph, case: Case, out: Path, params_file: str | list[str] 
     record = {
         **{k: v for k, v in asdict(case).items()
            if k not in ("extra_params", "brake_mode", "brake_force", "ramp_time")},
-        # One file as a string; several, applied in order, as a list.
-        "params_file": params_file[0] if isinstance(params_file, list) and len(params_file) == 1
-        else params_file or None,
+        "params_file": params_field(params_file),
         "settled": settled,
         "settled_at": t_settled,
         "brake": brake,
@@ -201,7 +199,20 @@ def run_case(g: DrillGraph, case: Case, out: Path, params_file: str | list[str] 
         "plant_parameters": dict(sorted(plant.items())),
         "controller_parameters": dict(sorted(controller.items())),
     }
+    write_experiment(out, record)
+    return record
+
+
+def params_field(params_file: str | list[str] | None) -> str | list[str] | None:
+    """experiment.yaml's `params_file`: one file as a string; several, applied in order, as a
+    list."""
+    if isinstance(params_file, list) and len(params_file) == 1:
+        return params_file[0]
+    return params_file or None
+
+
+def write_experiment(out: Path, record: dict) -> None:
+    """Writes `record` as out/experiment.yaml, the bag's account of its run."""
     (out / "experiment.yaml").write_text(
         "# Written by drill_experiments after the run; times are the plant's clock [s].\n"
         + yaml.safe_dump(record, sort_keys=False))
-    return record

@@ -1,4 +1,4 @@
-"""What `run_scenario` and `speed_sweep` share: their common options, one rclpy node on the
+"""What `run_scenario`, `speed_sweep` and `well_run` share: their common options, one rclpy node on the
 graph, and a loop over cases with a progress bar and one bag per case."""
 
 from __future__ import annotations
@@ -34,22 +34,34 @@ def add_common_options(p: argparse.ArgumentParser, default_out: str) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def run_cases(cases: list[Case], args: argparse.Namespace, prog: str) -> int:
-    """Runs every case in order; returns the process exit status."""
+def start_node(prog: str):
+    """The script's rclpy node, with a note when DDS is not kept on this machine."""
     if os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE") is None:
         print(f"{prog}: note: ROS_AUTOMATIC_DISCOVERY_RANGE is unset; `source env.sh` keeps DDS "
               "on this machine", file=sys.stderr)
     rclpy.init()
-    node = rclpy.create_node(prog)
+    return rclpy.create_node(prog)
+
+
+def connect(node, args: argparse.Namespace) -> DrillGraph:
+    """The drill graph once it is ready, with the plant's real-time factor and lockstep set as
+    the common options ask."""
+    g = DrillGraph(node, args.namespace)
+    g.wait_ready()
+    plant_node = {}
+    if args.real_time_factor is not None:
+        plant_node["node.real_time_factor"] = float(args.real_time_factor)
+    if args.lockstep:
+        plant_node["node.lockstep"] = True
+    g.set_params(PLANT, plant_node)
+    return g
+
+
+def run_cases(cases: list[Case], args: argparse.Namespace, prog: str) -> int:
+    """Runs every case in order; returns the process exit status."""
+    node = start_node(prog)
     try:
-        g = DrillGraph(node, args.namespace)
-        g.wait_ready()
-        plant_node = {}
-        if args.real_time_factor is not None:
-            plant_node["node.real_time_factor"] = float(args.real_time_factor)
-        if args.lockstep:
-            plant_node["node.lockstep"] = True
-        g.set_params(PLANT, plant_node)
+        g = connect(node, args)
         mode = g.get_params(CONTROLLER, ["controller.mode"])["controller.mode"]
         args.out.mkdir(parents=True, exist_ok=True)
         bar = tqdm(cases, unit="run", disable=args.no_progress or len(cases) < 2,

@@ -12,15 +12,14 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 from pathlib import Path
 
 import rclpy
-import yaml
 
 from ..live.graph import CONTROLLER, PLANT, DrillGraph, GraphError, Recorder
-from .session import add_common_options
+from .experiments import params_field, write_experiment
+from .session import add_common_options, connect, start_node
 
 # MAIN.m line 36: 40 rpm.
 DEFAULT_SETPOINT = 40.0 * 2.0 * math.pi / 60.0
@@ -76,35 +75,21 @@ def run_well(g: DrillGraph, name: str, controller: str | None, setpoint: float,
     record = {
         "experiment": "well", "name": name, "controller": ctrl.get("controller.mode"),
         "controlled": True, "setpoint": setpoint,
-        "params_file": params_file[0] if params_file and len(params_file) == 1
-        else params_file or None,
+        "params_file": params_field(params_file),
         "window": [t0, t_end],
         "events": [{"t": t0, "what": f"setpoint {setpoint:.5f} rad/s"}],
         "plant_parameters": dict(sorted(plant.items())),
         "controller_parameters": dict(sorted(ctrl.items())),
     }
-    (out / "experiment.yaml").write_text(
-        "# Written by drill_experiments after the run; times are the plant's clock [s].\n"
-        + yaml.safe_dump(record, sort_keys=False))
+    write_experiment(out, record)
     return record
 
 
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
-    if os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE") is None:
-        print("well_run: note: ROS_AUTOMATIC_DISCOVERY_RANGE is unset; `source env.sh` keeps DDS "
-              "on this machine", file=sys.stderr)
-    rclpy.init()
-    node = rclpy.create_node("well_run")
+    node = start_node("well_run")
     try:
-        g = DrillGraph(node, args.namespace)
-        g.wait_ready()
-        plant_node = {}
-        if args.real_time_factor is not None:
-            plant_node["node.real_time_factor"] = float(args.real_time_factor)
-        if args.lockstep:
-            plant_node["node.lockstep"] = True
-        g.set_params(PLANT, plant_node)
+        g = connect(node, args)
         mode = args.controller or g.get_params(CONTROLLER, ["controller.mode"])["controller.mode"]
         name = args.name or f"well_{mode}"
         out = args.out / name
