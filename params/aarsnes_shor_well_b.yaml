@@ -56,6 +56,7 @@ drill_plant:
     distributed.damping_rate: 0.08333333333333334
     distributed.cells: 1000                 # Pt, parameters_WellB.m line 61
     distributed.courant: 0.99               # torsionalWaveStep.m lines 31 and 33: 0.99 of the CFL limit
+    distributed.discretisation: finite_volume  # torsionalWaveStep.m: finite volumes on the Riemann invariants
     distributed.bit: off_bottom             # u.wb = 0, MAIN.m line 89: off bottom
 drill_controller:
   ros__parameters:

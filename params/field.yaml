@@ -87,6 +87,7 @@ drill_plant:
     distributed.damping_rate: 0.08333333333333334
     distributed.cells: 1000
     distributed.courant: 0.99
+    distributed.discretisation: finite_volume
     distributed.bit: off_bottom
     # Machine limits (not in the thesis; set them to your rig's). The string torque limit is
     # chosen at twice the top drive's 12 474 N m, so only the string's own dynamics could reach

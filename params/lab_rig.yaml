@@ -96,6 +96,7 @@ drill_plant:
     distributed.damping_rate: 0.08333333333333334
     distributed.cells: 1000
     distributed.courant: 0.99
+    distributed.discretisation: finite_volume
     distributed.bit: off_bottom
     # Machine limits (not in the thesis). The string's shear yield: tau = Rp0.2/sqrt(3) (von
     # Mises) with the 190 MPa minimum proof stress of EN 10088-3 1.4305 (AISI 303) bar, times

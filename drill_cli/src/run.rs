@@ -4,6 +4,7 @@ use crate::args::{ControllerArgs, IntegratorArg, ModelArgs};
 use crate::error::CliError;
 use crate::validators::{finite, non_negative, positive};
 use clap::Args;
+use drill_core::model::distributed::Discretisation;
 use drill_core::sim::request::{parse_brake, PreparedRun, RunPlant, RunRequest};
 use drill_core::sim::{write_csv, Sample};
 use std::fs::File;
@@ -156,9 +157,13 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
                 wall,
                 real_time
             );
+            let cells = match cfg.discretisation {
+                Discretisation::FiniteVolume => "finite-volume cells",
+                Discretisation::Lumped => "lumped elements",
+            };
             eprintln!(
-                "distributed string: {} m, {} cells (per section {:?}), sub-step {:.6} s = {n} per {} s period \
-                 (CFL limit {:.6} s at Courant {})",
+                "distributed string: {} m, {} {cells} (per section {:?}), sub-step {:.6} s = {n} per {} s period \
+                 (stability limit {:.6} s at Courant {})",
                 cfg.length(),
                 d.string.cell_count(),
                 d.string.section_cells(),

@@ -9,7 +9,8 @@
 //! diameter D, d has A = π(D² − d²)/4, J = π(D⁴ − d⁴)/32 and contact radius D/2.
 
 use super::distributed::{
-    DistributedConfig, DistributedError, Section, SideForce, SlipLaw, Station, Survey, WallFriction,
+    Discretisation, DistributedConfig, DistributedError, Section, SideForce, SlipLaw, Station,
+    Survey, WallFriction,
 };
 use super::drive::DriveKind;
 use super::friction::FrictionLawKind;
@@ -24,6 +25,16 @@ crate::param_enum! {
         TwoDof = "two_dof",
         /// The torsional wave model with wall friction along the survey.
         Distributed = "distributed",
+    }
+}
+
+crate::param_enum! {
+    /// What `distributed.discretisation` names.
+    pub enum DiscretisationKind {
+        /// Godunov finite volumes on the Riemann invariants.
+        FiniteVolume = "finite_volume",
+        /// N lumped inertias and springs, N = distributed.cells.
+        Lumped = "lumped",
     }
 }
 
@@ -78,6 +89,8 @@ declare_params! {
         cells: i64 = "distributed.cells", default 1000, unit "-", range Range::Integer { min: 0, max: 1_000_000_000 };
         /// distributed: Courant number of the scheme's sub-steps, in (0, 1]; each sim.dt is split into the fewest sub-steps within it.
         courant: f64 = "distributed.courant", default 0.99, unit "-", range Range::Float { min: 0.0, max: 1.0 };
+        /// distributed: finite_volume (torsional waves on the Riemann invariants, Godunov fluxes) or lumped (distributed.cells inertias and springs, each element's inertia rho J dx at its lower end; one element is the two-inertia string).
+        discretisation: DiscretisationKind = "distributed.discretisation", default DiscretisationKind::FiniteVolume, unit "-", range Range::OneOf(DiscretisationKind::NAMES);
         /// distributed: where the bit is: off_bottom (a free end) or on_bottom (the thesis's torque on bit, bit_rock.friction_law thesis_tob scaled by bit_rock.friction_coefficient x the weight on bit x bit.radius, from the run's load; the axial load does not change the wall's normal force).
         bit: BitPlacement = "distributed.bit", default BitPlacement::OffBottom, unit "-", range Range::OneOf(BitPlacement::NAMES);
     }
@@ -160,6 +173,10 @@ impl StringParams {
             // Beyond usize (only on 32-bit targets) is beyond MAX_CELLS too.
             cells: usize::try_from(self.cells).unwrap_or(usize::MAX),
             courant: self.courant,
+            discretisation: match self.discretisation {
+                DiscretisationKind::FiniteVolume => Discretisation::FiniteVolume,
+                DiscretisationKind::Lumped => Discretisation::Lumped,
+            },
         };
         config.validate().map_err(named)?;
         Ok(config)

@@ -9,7 +9,7 @@
 use super::distributed_run::DistributedPlant;
 use super::error::SimError;
 use super::stepper::{Integrator, Stepper};
-use crate::model::distributed::DistributedString;
+use crate::model::distributed::{Discretisation, DistributedString};
 use crate::model::{
     idx, BrakeActuator, BrakeCommand, DrillString, HeldInputs, Inputs, Outputs, PlantParams, State,
     StringModel, StringParams,
@@ -170,8 +170,12 @@ impl LivePlant {
             }
             Model::Distributed { s, .. } => {
                 let c = s.config();
+                let cells = match c.discretisation {
+                    Discretisation::FiniteVolume => "finite-volume cells",
+                    Discretisation::Lumped => "lumped elements",
+                };
                 format!(
-                    "distributed string, {:.0} m in {} sections, {} cells, CFL sub-step at most \
+                    "distributed string, {:.0} m in {} sections, {} {cells}, sub-step at most \
                      {:.3e} s",
                     c.length(),
                     c.sections.len(),

@@ -114,6 +114,23 @@ pub struct DistributedConfig {
     /// Courant number of the sub-step, in (0, 1]; 1 transports the invariants exactly in a
     /// uniform section, less adds numerical dissipation.
     pub courant: f64,
+    /// How the cells are coupled: finite volumes on the invariants, or lumped inertias and
+    /// springs.
+    pub discretisation: Discretisation,
+}
+
+/// The two ways [`DistributedString`] discretises the string along its length.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Discretisation {
+    /// Godunov finite volumes on the Riemann invariants: waves travel at c, and at Courant 1
+    /// a uniform section transports them exactly.
+    #[default]
+    FiniteVolume,
+    /// N inertias and springs (ExxonMobil's and the lumped models'): each element's inertia
+    /// ρJ·dx at its lower end, a spring G·J/dx above it, the top drive above the first;
+    /// symplectic Euler sub-steps. One element is the two-inertia string: the top drive, the
+    /// whole string's stiffness G·J/L and its inertia ρJ·L at the bit.
+    Lumped,
 }
 
 impl DistributedConfig {
@@ -131,6 +148,7 @@ impl DistributedConfig {
             top_drive_inertia: 1.0,
             cells,
             courant,
+            discretisation: Discretisation::FiniteVolume,
         }
     }
 

@@ -22,7 +22,8 @@
 //! stored torque varies along the stretch.
 
 use super::{
-    BitBoundary, DistributedConfig, DistributedError, SideForce, TopBoundary, WallFriction,
+    BitBoundary, Discretisation, DistributedConfig, DistributedError, SideForce, TopBoundary,
+    WallFriction,
 };
 
 /// Energy terms [J] since construction, for balances: the stored energies now, the work and
@@ -108,8 +109,14 @@ impl DistributedString {
             let dx = s.length / k as f64;
             dt_max = dt_max.min(config.courant * dx / s.wave_speed());
             let buoyed_weight = (s.density - config.fluid_density) * s.area * config.gravity;
+            // A lumped element's inertia sits at its lower end, which is where the profile
+            // reads it; the wall's normal force is still taken at the element's middle.
+            let at = match config.discretisation {
+                Discretisation::FiniteVolume => 0.5,
+                Discretisation::Lumped => 1.0,
+            };
             for j in 0..k {
-                depth.push(top + (j as f64 + 0.5) * dx);
+                depth.push(top + (j as f64 + at) * dx);
                 inv_zeta.push(1.0 / s.impedance());
                 inertia.push(s.density * s.polar_moment * dx);
                 stiffness.push(s.shear_modulus * s.polar_moment / dx);
@@ -120,11 +127,15 @@ impl DistributedString {
             top += s.length;
         }
         let survey = &config.survey;
+        let middle = |i: usize| match config.discretisation {
+            Discretisation::FiniteVolume => depth[i],
+            Discretisation::Lumped => depth[i] - 0.5 * cell_dx[i],
+        };
         let normal: Vec<f64> = match config.side_force {
             // A string lighter than the fluid would float to the high side: the normal force
             // is the magnitude either way.
             SideForce::Gravity => (0..n)
-                .map(|i| survey.side_force_per_length(depth[i], weight[i]).abs())
+                .map(|i| survey.side_force_per_length(middle(i), weight[i]).abs())
                 .collect(),
             SideForce::SoftString { bit_axial_force } => {
                 // Tension at each cell centre: the axial force at the bit plus the axial
@@ -132,9 +143,9 @@ impl DistributedString {
                 let mut normal = vec![0.0; n];
                 let mut below = bit_axial_force;
                 for i in (0..n).rev() {
-                    let axial = weight[i] * survey.inclination_at(depth[i]).cos() * cell_dx[i];
+                    let axial = weight[i] * survey.inclination_at(middle(i)).cos() * cell_dx[i];
                     let tension = below + 0.5 * axial;
-                    normal[i] = survey.soft_string_normal_force(depth[i], weight[i], tension);
+                    normal[i] = survey.soft_string_normal_force(middle(i), weight[i], tension);
                     below += axial;
                 }
                 normal
@@ -150,6 +161,18 @@ impl DistributedString {
             })
             .collect();
         let frictionless = static_limit.iter().all(|&s| s == 0.0);
+        if config.discretisation == Discretisation::Lumped {
+            // Symplectic Euler is stable below 2/ω_max. Gershgorin's bound on the chain's
+            // ω² is the largest 2·(k_above + k_below)/m over the inertias and the top drive;
+            // on a uniform chain it is 4k/m, whose step 2/ω is the finite volumes' dx/c, but
+            // where a light pipe element hangs on stiff collars it is higher.
+            let mut w2: f64 = 2.0 * stiffness[0] / config.top_drive_inertia;
+            for i in 0..n {
+                let below = stiffness.get(i + 1).copied().unwrap_or(0.0);
+                w2 = w2.max(2.0 * (stiffness[i] + below) / inertia[i]);
+            }
+            dt_max = config.courant * 2.0 / w2.sqrt();
+        }
         let inv_inertia = inertia.iter().map(|m| 1.0 / m).collect();
         Ok(Self {
             config,
@@ -197,8 +220,17 @@ impl DistributedString {
                 reason: "a boundary value must be finite",
             });
         }
-        for _ in 0..n {
-            self.substep(top, &mut bit, dt);
+        match self.config.discretisation {
+            Discretisation::FiniteVolume => {
+                for _ in 0..n {
+                    self.substep(top, &mut bit, dt);
+                }
+            }
+            Discretisation::Lumped => {
+                for _ in 0..n {
+                    self.substep_lumped(top, &mut bit, dt);
+                }
+            }
         }
         Ok(())
     }
@@ -291,6 +323,75 @@ impl DistributedString {
 
         let w_bit = self.omega_face[n];
         self.ledger.work_into_string += self.tau_face[0] * w_top * dt;
+        self.ledger.work_at_bit += t_bit * w_bit * dt;
+        self.ledger.wall_friction += 0.5 * dt * e_fric;
+        self.ledger.damping += 0.5 * dt * e_damp;
+        self.top_angle += w_top * dt;
+        self.bit_angle += w_bit * dt;
+        self.time += dt;
+        self.substeps += 1;
+    }
+
+    /// One sub-step of the lumped string, symplectic Euler: every inertia from the spring
+    /// torques of the step's start (wall friction resolved per element as in the finite
+    /// volumes, so a held element is exactly at rest), then every spring from the new speeds.
+    /// `tau[i]` is the spring above element i, `omega[i]` the inertia at its lower end.
+    fn substep_lumped(&mut self, top: TopBoundary, bit: &mut BitBoundary<'_>, dt: f64) {
+        let n = self.omega.len();
+        let w_top = match top {
+            TopBoundary::Speed(w) => w,
+            TopBoundary::MotorTorque(t_motor) => {
+                let w0 = self.top_drive_speed;
+                let w1 = w0 + dt * (t_motor - self.tau[0]) / self.config.top_drive_inertia;
+                self.ledger.work_by_motor += t_motor * 0.5 * (w0 + w1) * dt;
+                w1
+            }
+        };
+        self.top_drive_speed = w_top;
+        let inv_dt = 1.0 / dt;
+        let damp = 1.0 / (1.0 + dt * self.config.damping_rate);
+        let wf = self.config.wall_friction;
+        let friction = !self.frictionless;
+        let (mut e_fric, mut e_damp) = (0.0, 0.0);
+        let mut t_bit = 0.0;
+        let mut w_above = w_top;
+        for i in 0..n {
+            let below = if i + 1 < n { self.tau[i + 1] } else { 0.0 };
+            let mut q = self.tau[i] - below;
+            let (w0, m) = (self.omega[i], self.inertia[i]);
+            if i + 1 == n {
+                // The bit law on the last inertia, implicit in its speed: the "impedance" of
+                // the relation w1 = w_free − T·dt/m is m/dt.
+                if let BitBoundary::Law(law) = bit {
+                    t_bit = law.torque(w0 + dt * q * self.inv_inertia[i], m * inv_dt);
+                    q -= t_bit;
+                }
+            }
+            let (f, held) = if friction && self.static_limit[i] > 0.0 {
+                wf.resolve(w0, q, m * inv_dt, self.static_limit[i])
+            } else {
+                (0.0, false)
+            };
+            let w1 = if held {
+                0.0
+            } else {
+                (w0 + dt * (q - f) * self.inv_inertia[i]) * damp
+            };
+            e_fric += f * (w0 + w1);
+            e_damp += self.config.damping_rate * m * w1 * (w0 + w1);
+            self.held[i] = held;
+            self.omega[i] = w1;
+            // Spring i, between the inertia above (or the top drive) and this one, from the
+            // new speeds: between two held inertias it keeps its torque exactly.
+            self.tau[i] += dt * self.stiffness[i] * (w_above - w1);
+            w_above = w1;
+        }
+        let w_bit = self.omega[n - 1];
+        self.tau_face[0] = self.tau[0];
+        self.omega_face[0] = w_top;
+        self.tau_face[n] = t_bit;
+        self.omega_face[n] = w_bit;
+        self.ledger.work_into_string += self.tau[0] * w_top * dt;
         self.ledger.work_at_bit += t_bit * w_bit * dt;
         self.ledger.wall_friction += 0.5 * dt * e_fric;
         self.ledger.damping += 0.5 * dt * e_damp;

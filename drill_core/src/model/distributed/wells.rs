@@ -8,7 +8,8 @@
 //! and the code's "Well A" the paper's Well B (Fig. 12a); docs/distributed.md maps them.
 
 use super::{
-    DistributedConfig, DistributedError, Section, SideForce, SlipLaw, Station, Survey, WallFriction,
+    Discretisation, DistributedConfig, DistributedError, Section, SideForce, SlipLaw, Station,
+    Survey, WallFriction,
 };
 
 /// The case MAIN.m runs, alongside the string: setpoint and output step.
@@ -119,6 +120,8 @@ pub fn aarsnes_shor_well_b(
         cells: 1000,
         // torsionalWaveStep.m line 31 takes 0.99 of the CFL limit.
         courant: 0.99,
+        // torsionalWaveStep.m: finite volumes on the Riemann invariants.
+        discretisation: Discretisation::FiniteVolume,
     })
 }
 
