@@ -26,12 +26,20 @@ ROS_BUILD_ENV := env -u COLCON_PREFIX_PATH PATH="$(CURDIR)/$(VENV)/bin:$$PATH" \
 BIN      := target/release
 DEMO_DIR ?= bags/demo
 MAPS_DIR ?= bags/maps
+WELLS_DIR ?= bags/wells
 CONTROLLERS := gain_scheduled pid_bit stiff_pi soft_torque ztorque pid_motor open_loop
 # The lab rig has no WOB: its contact is the brake. Table 4.4's 47-340 rpm is 4.9-35.6 rad/s;
 # 2 N of brake force is about the motor's 116 mN m through the pads.
 LAB_GRID := --setpoints 5:35:7 --brake-force 0,0.5,1,1.5,2
+# The published wells' maps: 20 to 240 rpm in steps of 20; 1000 to 3000 m off bottom; 0 to
+# 100 kN on bottom at the file's depth.
+WELLS := aarsnes_shor_well_a aarsnes_shor_well_b
+WELL_CONTROLLERS := pid_motor stiff_pi soft_torque ztorque gain_scheduled
+WELL_SPEEDS := --setpoints 2.0943951:25.132741:12
+WELL_DEPTHS := --depths 1000:3000:5
+WELL_WOBS := --wob 0:100000:5
 
-.PHONY: help setup setup-ros pin-ros test test-rust test-python test-ros up demo maps rig bench soak clean
+.PHONY: help setup setup-ros pin-ros test test-rust test-python test-ros up demo maps wells rig bench soak clean
 
 help:
 	@echo "make test   - set up, then run every test (cargo, pytest, then the ROS graph's)"
@@ -39,6 +47,7 @@ help:
 	@echo "make demo   - the thesis's programme: batch, then the ROS graph driven by rclpy, bags and $(DEMO_DIR)/report.md"
 	@echo "make up     - plant, controller and spectrum nodes with PARAMS=$(PARAMS) until Ctrl-C (RESPAWN=1: restart a node that dies)"
 	@echo "make maps   - stick-slip maps of every controller on both parameter sets, and their table"
+	@echo "make wells  - the industry's controllers mapped on the published wells (rpm x depth, rpm x WOB)"
 	@echo "make rig    - thesis section 4.12 uncontrolled on the rig as built, and the band over its chosen values"
 	@echo "make bench  - benchmarks: drill_sim vs SciPy, batch programme, maps, hot paths, the live graph at 1 kHz"
 	@echo "make soak   - the graph at 1 kHz for SOAK_HOURS=$(SOAK_HOURS) h of sim time; memory, rate, safety, bag checked"
@@ -267,6 +276,18 @@ maps: setup
 	$(PY) -m drill_experiments.batch.maps_table $(MAPS_DIR) > $(MAPS_DIR)/summary.md
 	@cat $(MAPS_DIR)/summary.md
 	@echo "maps and summary: $(MAPS_DIR)/"
+
+# The industry's controllers on the published wells: a map per controller, well and axis, and
+# the benchmark tables (bags/wells/summary.md and docs/results/wells.md).
+wells: setup
+	@mkdir -p $(WELLS_DIR)
+	@set -e; for w in $(WELLS); do for c in $(WELL_CONTROLLERS); do \
+	  $(BIN)/drill_sim map --params params/$$w.yaml --controller $$c $(WELL_SPEEDS) $(WELL_DEPTHS) --out $(WELLS_DIR); \
+	  $(BIN)/drill_sim map --params params/$$w.yaml --controller $$c $(WELL_SPEEDS) $(WELL_WOBS) --out $(WELLS_DIR); \
+	done; done
+	$(PY) -m drill_experiments.batch.wells_table $(WELLS_DIR) > $(WELLS_DIR)/summary.md
+	@cat $(WELLS_DIR)/summary.md
+	@echo "maps and tables: $(WELLS_DIR)/"
 
 clean:
 	rm -rf $(VENV) $(DEMO_DIR) $(ROS_WS)/build $(ROS_WS)/install $(ROS_WS)/log $(ROS_WS)/.cargo

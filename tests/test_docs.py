@@ -124,7 +124,7 @@ def test_a_run_publishes_only_from_its_default_output(tmp_path: Path, monkeypatc
 
 
 def test_results_exist_for_every_run_that_makes_one():
-    assert {p.name for p in RESULTS} >= {"bench.md", "graph.md", "soak.md", "maps.md"}
+    assert {p.name for p in RESULTS} >= {"bench.md", "graph.md", "soak.md", "maps.md", "wells.md"}
 
 
 def test_results_tables_are_linked_not_pasted():

@@ -15,6 +15,7 @@ mod scenario;
 mod sweep;
 mod tune;
 mod validators;
+mod well_map;
 
 pub use args::{ControllerArgs, ModelArgs};
 pub use cli::{run, Cli, Command};

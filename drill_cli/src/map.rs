@@ -6,7 +6,9 @@ use crate::jobs::with_jobs;
 use crate::model;
 use crate::plot::{self, MapLabels};
 use crate::validators::{non_negative, non_negative_grid, positive, positive_grid, Grid};
+use crate::well_map;
 use clap::{Args, ValueEnum};
+use drill_core::model::StringModel;
 use drill_core::params::Value;
 use drill_core::sim::map::{describe_config, write_map_csv, DEFAULT_MUS, DEFAULT_TRANSIENT};
 use drill_core::sim::{compute_map, Cell, MapConfig, MapGrid, Settling, Start, StickSlipRule};
@@ -37,7 +39,13 @@ single-sided Hann spectrum of w_bit, mean removed), max_motor_torque and max_str
 Stick-slip rule: stick_slip = true if the bit sticks (stick_fraction > 0) or severity > 0.5.
 
 Writes DIR/map_<params-stem>_<controller>.csv and .png (`_rest` before the extension for
---start rest): a heatmap of severity with a colour bar, stick-slip cells framed in red.";
+--start rest): a heatmap of severity with a colour bar, stick-slip cells framed in red.
+
+A distributed string (string.model distributed) is mapped over setpoint x measured depth off
+bottom (--depths) or setpoint x weight on bit on bottom (--wob, at the file's depth, on the
+thesis's torque on bit): each cell runs from rest, the window opens after --transient and lasts
+--window. Writes DIR/well_map_<params-stem>_<controller>_<depth|wob>.csv and .png; the summary
+adds the stick-slip-free envelope (the lowest setpoint from which the grid is free, per row).";
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum StartArg {
@@ -69,18 +77,24 @@ pub struct MapArgs {
     /// load is (0 = no brake).
     #[arg(long, value_name = "LIST", value_parser = non_negative_grid)]
     pub brake_force: Option<Grid>,
-    /// When the load arrives.
-    #[arg(long, value_enum, default_value = "loaded")]
-    pub start: StartArg,
+    /// Measured depths of the bit [m], a comma list or START:STOP:COUNT: the second axis of a
+    /// distributed string's map off bottom [default: 40 % to 120 % of the params file's depth,
+    /// 5 values].
+    #[arg(long, value_name = "LIST", value_parser = positive_grid, conflicts_with_all = ["mu", "brake_force", "wob"])]
+    pub depths: Option<Grid>,
+    /// When the load arrives [default: loaded]; a distributed string's cells all start from
+    /// rest.
+    #[arg(long, value_enum)]
+    pub start: Option<StartArg>,
     /// Time from the load to the start of the metrics window [s].
     #[arg(long, default_value_t = DEFAULT_TRANSIENT, value_name = "SECONDS", value_parser = non_negative)]
     pub transient: f64,
     /// Length of the metrics window [s]; each run ends with it.
     #[arg(long, default_value_t = 40.0, value_name = "SECONDS", value_parser = positive)]
     pub window: f64,
-    /// Longest unloaded start-up searched for settling [s].
-    #[arg(long, default_value_t = 60.0, value_name = "SECONDS", value_parser = positive)]
-    pub settle_horizon: f64,
+    /// Longest unloaded start-up searched for settling [s] [default: 60].
+    #[arg(long, value_name = "SECONDS", value_parser = positive)]
+    pub settle_horizon: Option<f64>,
     /// Output directory.
     #[arg(long, default_value = "bags/maps", value_name = "DIR")]
     pub out: PathBuf,
@@ -95,6 +109,14 @@ pub struct MapArgs {
 pub fn map_cmd(a: MapArgs) -> Result<(), CliError> {
     let mut model = model::load(&a.model)?;
     model::apply_controller_args(&mut model, &a.controller)?;
+    if model.string_params().model == StringModel::Distributed {
+        return well_map::well_map_cmd(&a, &model);
+    }
+    if a.depths.is_some() {
+        return Err(CliError::Usage(
+            "--depths needs string.model 'distributed' (the two-DOF string has no depth)".into(),
+        ));
+    }
     let p = model.plant_params();
     let cp = model.controller_params();
     let mus = match (&a.mu, &a.brake_force) {
@@ -131,14 +153,14 @@ pub fn map_cmd(a: MapArgs) -> Result<(), CliError> {
         wobs,
         brake_forces: a.brake_force.as_ref().map(|g| g.0.clone()),
     };
-    let start = match a.start {
+    let start = match a.start.unwrap_or(StartArg::Loaded) {
         StartArg::Loaded => Start::Loaded,
         StartArg::Rest => Start::Rest,
     };
     let cfg = MapConfig {
         start,
         settling: Settling {
-            horizon: a.settle_horizon,
+            horizon: a.settle_horizon.unwrap_or(60.0),
             ..Settling::default()
         },
         transient: a.transient,

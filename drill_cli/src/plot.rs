@@ -95,12 +95,50 @@ pub fn draw_map(
     cells: &[Cell],
     labels: &MapLabels,
 ) -> Result<(), CliError> {
+    let panels = grid
+        .wobs
+        .iter()
+        .map(|w| {
+            if grid.wobs.len() > 1 {
+                format!("WOB {} kN", short(w / 1e3, 3))
+            } else {
+                String::new()
+            }
+        })
+        .collect();
+    let heatmap = Heatmap {
+        xs: grid.setpoints.clone(),
+        x_label: "setpoint [rad/s]".into(),
+        ys: grid.second_axis().to_vec(),
+        panels,
+        cells: cells
+            .iter()
+            .map(|c| (c.metrics.severity, c.stick_slip))
+            .collect(),
+    };
+    draw_heatmap(path, &heatmap, labels)
+}
+
+/// What a severity heatmap shows: x (inner) × y × panels, one `(severity, stick_slip)` per
+/// cell in that order.
+pub struct Heatmap {
+    pub xs: Vec<f64>,
+    pub x_label: String,
+    pub ys: Vec<f64>,
+    /// One caption per panel (empty for a single panel).
+    pub panels: Vec<String>,
+    pub cells: Vec<(f64, bool)>,
+}
+
+/// Heatmap of severity, one panel per entry of `h.panels`, with a colour bar and a red frame on
+/// every stick-slip cell.
+pub fn draw_heatmap(path: &Path, h: &Heatmap, labels: &MapLabels) -> Result<(), CliError> {
     ensure_font()?;
     let err = draw_err(path);
-    let nx = grid.setpoints.len();
-    let ys = grid.second_axis();
+    let nx = h.xs.len();
+    let ys = &h.ys[..];
     let ny = ys.len();
-    let panels = grid.wobs.len();
+    let panels = h.panels.len();
     let panel_h = (70 + 46 * ny as u32).clamp(300, 560);
     let width = (260 + 62 * nx as u32).clamp(760, 1500);
     let height = 70 + 50 + panel_h * panels as u32;
@@ -120,21 +158,17 @@ pub fn draw_map(
     ))
     .map_err(&err)?;
     let (body, bar) = rest.split_horizontally(width - 130);
-    let finite_max = cells
+    let finite_max = h
+        .cells
         .iter()
-        .map(|c| c.metrics.severity)
+        .map(|c| c.0)
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max);
     // A fixed floor so that a calm map does not look violent: colours are absolute up to 1.
     let vmax = finite_max.max(1.0);
     let panel_areas = body.split_evenly((panels, 1));
     for (k, area) in panel_areas.iter().enumerate() {
-        let wob = grid.wobs[k];
-        let caption = if panels > 1 {
-            format!("WOB {} kN", short(wob / 1e3, 3))
-        } else {
-            String::new()
-        };
+        let caption = h.panels[k].clone();
         let mut chart = ChartBuilder::on(area)
             .margin_left(10)
             .margin_right(10)
@@ -147,7 +181,7 @@ pub fn draw_map(
                 (0..ny as i32 - 1).into_segmented(),
             )
             .map_err(&err)?;
-        let sp = grid.setpoints.clone();
+        let sp = h.xs.clone();
         let yv = ys.to_vec();
         chart
             .configure_mesh()
@@ -155,7 +189,7 @@ pub fn draw_map(
             .disable_y_mesh()
             .x_labels(nx)
             .y_labels(ny)
-            .x_desc("setpoint [rad/s]")
+            .x_desc(h.x_label.clone())
             .y_desc(labels.y_label.clone())
             .label_style((FONT, 14))
             .axis_desc_style((FONT, 16))
@@ -174,9 +208,11 @@ pub fn draw_map(
             .draw()
             .map_err(&err)?;
         let per_panel = nx * ny;
-        for (idx, c) in cells[k * per_panel..(k + 1) * per_panel].iter().enumerate() {
+        for (idx, &(sev, stick_slip)) in h.cells[k * per_panel..(k + 1) * per_panel]
+            .iter()
+            .enumerate()
+        {
             let (ix, iy) = ((idx % nx) as i32, (idx / nx) as i32);
-            let sev = c.metrics.severity;
             let colour = viridis(sev / vmax);
             let cell = [
                 (SegmentValue::Exact(ix), SegmentValue::Exact(iy)),
@@ -208,7 +244,7 @@ pub fn draw_map(
                 chart.backend_coord(&(SegmentValue::Exact(ix), SegmentValue::Exact(iy + 1)));
             let (px1, py1) =
                 chart.backend_coord(&(SegmentValue::Exact(ix + 1), SegmentValue::Exact(iy)));
-            if c.stick_slip {
+            if stick_slip {
                 for inset in 2..5 {
                     area.draw(&Rectangle::new(
                         [

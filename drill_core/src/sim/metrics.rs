@@ -41,7 +41,7 @@ impl StickSlipRule {
 }
 
 /// The metrics of one window of one run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Metrics {
     /// First and last sample time of the window [s].
     pub from: f64,

@@ -16,6 +16,7 @@ mod stepper;
 pub mod sweep;
 pub mod tune;
 pub mod tune_request;
+pub mod well_map;
 
 pub use distributed_run::{simulate_distributed, DistributedPlant};
 pub use map::{
