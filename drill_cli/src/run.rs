@@ -157,12 +157,12 @@ pub fn run_cmd(a: RunArgs) -> Result<(), CliError> {
                 wall,
                 real_time
             );
-            let cells = match cfg.discretisation {
-                Discretisation::FiniteVolume => "finite-volume cells",
+            let how = match cfg.discretisation {
+                Discretisation::FiniteVolume => "finite volumes",
                 Discretisation::Lumped => "lumped elements",
             };
             eprintln!(
-                "distributed string: {} m, {} {cells} (per section {:?}), sub-step {:.6} s = {n} per {} s period \
+                "distributed string: {} m, {} cells ({how}, per section {:?}), sub-step {:.6} s = {n} per {} s period \
                  (stability limit {:.6} s at Courant {})",
                 cfg.length(),
                 d.string.cell_count(),

@@ -170,13 +170,13 @@ impl LivePlant {
             }
             Model::Distributed { s, .. } => {
                 let c = s.config();
-                let cells = match c.discretisation {
-                    Discretisation::FiniteVolume => "finite-volume cells",
+                let how = match c.discretisation {
+                    Discretisation::FiniteVolume => "finite volumes",
                     Discretisation::Lumped => "lumped elements",
                 };
                 format!(
-                    "distributed string, {:.0} m in {} sections, {} {cells}, sub-step at most \
-                     {:.3e} s",
+                    "distributed string, {:.0} m in {} sections, {} cells ({how}), sub-step at \
+                     most {:.3e} s",
                     c.length(),
                     c.sections.len(),
                     s.cell_count(),

@@ -74,7 +74,8 @@ pub struct DistributedString {
     // Per interior interface: ζ_a·ζ_b/(ζ_a + ζ_b).
     coupling: Vec<f64>,
     // Per interface, top first: torque and speed over the last sub-step (speeds as used for
-    // the twist, so at rest between held cells).
+    // the twist, so at rest between held cells). Only the top and bit entries are kept: the
+    // sweep carries the interior faces in registers, and storing them cost 5 % of a sub-step.
     tau_face: Vec<f64>,
     omega_face: Vec<f64>,
     held: Vec<bool>,
@@ -565,7 +566,6 @@ impl Cells<'_> {
                 let b = w_next - t_next * iz_next;
                 tf_next = self.coupling[i] * (a - b);
                 wf_next = a - tf_next * iz_i;
-                self.tau_face[i + 1] = tf_next;
             } else {
                 (w_next, t_next, iz_next) = (0.0, 0.0, 0.0);
                 (tf_next, wf_next) = (self.tau_face[n], self.omega_face[n]);
@@ -585,7 +585,7 @@ impl Cells<'_> {
                 e_fric += f * (w_i + w1);
                 self.held[i] = held;
             }
-            e_damp += damping_rate * self.inertia[i] * w1 * (w_i + w1);
+            e_damp += self.inertia[i] * w1 * (w_i + w1);
             self.omega[i] = w1;
             if i > 0 {
                 // Between two held cells the face is at rest, so a stuck stretch keeps its
@@ -594,7 +594,6 @@ impl Cells<'_> {
                 if FRICTION && held && prev_held {
                     wf_i = 0.0;
                 }
-                self.omega_face[i] = wf_i;
                 self.tau[i - 1] = t_prev - dt * self.stiffness[i - 1] * (wf_i - wf_prev);
             }
             prev_held = held;
@@ -608,7 +607,7 @@ impl Cells<'_> {
         }
         self.omega_face[n] = wf_i;
         self.tau[n - 1] = t_prev - dt * self.stiffness[n - 1] * (wf_i - wf_prev);
-        (e_fric, e_damp)
+        (e_fric, damping_rate * e_damp)
     }
 }
 
