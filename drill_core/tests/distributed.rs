@@ -178,6 +178,34 @@ fn pipe_and_collar_fundamental_matches_the_frequency_equation() {
     assert!(f_root < 0.9 * f_uniform);
 }
 
+#[test]
+fn the_two_inertia_equivalent_rings_at_the_strings_fundamental() {
+    // What the controllers and the observer are built on for a distributed string: with the
+    // top held, √(k/J_bit) of the equivalent against the pipe-and-collar frequency equation.
+    let cfg = aarsnes_shor_well_b(2500.0, 0.3, 0.65, 1.5).unwrap();
+    let (k, j_bit) = cfg.two_dof_equivalent();
+    let f_equivalent = (k / j_bit).sqrt() / (2.0 * PI);
+    let f_root = fixed_free_fundamental(&cfg.sections[0], &cfg.sections[1]);
+    let (p, c) = (cfg.sections[0], cfg.sections[1]);
+    let k_series = 1.0
+        / (p.length / (p.shear_modulus * p.polar_moment)
+            + c.length / (c.shear_modulus * c.polar_moment));
+    println!(
+        "two-inertia equivalent of Well B: k {k:.2} N m/rad, J_bit {j_bit:.1} kg m^2, {f_equivalent:.5} Hz \
+         with the top held, against {f_root:.5} Hz ({:+.2} %)",
+        100.0 * (f_equivalent / f_root - 1.0)
+    );
+    assert!((k - k_series).abs() < 1e-9 * k);
+    // Rayleigh's quotient bounds the fundamental from above; with a stiff BHA it is close.
+    let err = f_equivalent / f_root - 1.0;
+    assert!(err > 0.0 && err < 0.02, "{f_equivalent} vs {f_root}");
+    // A uniform string: one third of its inertia at the bit, Rayleigh's classic result.
+    let uniform = DistributedConfig::bare(vec![pipe(1000.0)], 10, 0.9);
+    let (_, j) = uniform.two_dof_equivalent();
+    let whole = pipe(1000.0).density * pipe(1000.0).polar_moment * 1000.0;
+    assert!((j / whole - 1.0 / 3.0).abs() < 1e-12, "{j} vs {whole}/3");
+}
+
 /// [Hz] the lowest natural frequency of any stack of sections, top fixed, bit free, by
 /// transfer matrices: across a uniform section of length l, with k = Ω/c and ζ its impedance,
 /// the angle and transmitted torque amplitudes go to θ·cos kl − T·sin kl/(ζΩ) and

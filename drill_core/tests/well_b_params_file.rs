@@ -322,3 +322,49 @@ fn the_live_plant_runs_the_distributed_string_as_the_batch_run_does() {
     live.step(p.sim_dt).unwrap();
     assert_eq!(live.snapshot().outputs.motor_torque, p.motor_max_torque);
 }
+
+#[test]
+fn the_observer_estimates_the_bit_through_the_strings_two_inertia_equivalent() {
+    // The loop's observer runs on the two-inertia string equivalent to the well (its
+    // controller_view, which the controller node builds too). In smooth drilling (SoftTorque
+    // at 8 rad/s, no stick-slip after the start-up) its bit-speed estimate tracks the bit.
+    use drill_core::sim::controller_view;
+    let model = Model::load_files(
+        &[well_b_file()],
+        &["controller.mode=soft_torque".to_string()],
+        "--param",
+    )
+    .unwrap();
+    let (plant, mut ctrl) = model.build_distributed().unwrap();
+    let node_view = controller_view(&model.plant_params(), &model.string_params()).unwrap();
+    assert_eq!(
+        (node_view.k, node_view.j_bit, node_view.j_top),
+        (
+            plant.controller_view.k,
+            plant.controller_view.j_bit,
+            plant.controller_view.j_top
+        )
+    );
+    let run = simulate_distributed(
+        &plant,
+        &mut ctrl,
+        &RunSpec::new(&model.plant_params(), 8.0, 120.0),
+    )
+    .unwrap()
+    .samples;
+    let late: Vec<_> = run.iter().filter(|s| s.t >= 60.0).collect();
+    let rms = (late
+        .iter()
+        .map(|s| (s.omega_bit_est - s.omega_bit).powi(2))
+        .sum::<f64>()
+        / late.len() as f64)
+        .sqrt();
+    let spread = late.iter().map(|s| s.omega_bit).fold(f64::MIN, f64::max)
+        - late.iter().map(|s| s.omega_bit).fold(f64::MAX, f64::min);
+    println!("observer on Well B, soft_torque at 8 rad/s, 60..120 s: RMS error {rms:.3} rad/s (bit spread {spread:.3} rad/s)");
+    assert!(
+        spread < 0.5,
+        "the bit must turn smoothly here: spread {spread}"
+    );
+    assert!(rms < 0.5, "{rms} rad/s");
+}

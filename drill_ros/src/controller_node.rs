@@ -27,7 +27,7 @@ use super::qos;
 use super::topics;
 use drill_core::control::{Actuation, ControlStack, ControllerParams, Sensors};
 use drill_core::measure::Sampler;
-use drill_core::model::{DrillString, PlantParams};
+use drill_core::model::{PlantParams, StringParams};
 use drill_core::nodes::controller::{param_set, ControllerNodeParams, NODE_NAME, READ_ONLY};
 use drill_core::params::apply_file;
 use drill_core::safety::{check_setpoint, check_wob, Limits};
@@ -118,7 +118,10 @@ pub fn run(argv: impl IntoIterator<Item = String>) -> Result<(), StartError> {
             .map_err(|e| StartError(e.to_string()))?;
     }
     let plant_params = PlantParams::from_set(&plant_set);
-    let plant = DrillString::new(&plant_params);
+    // On a distributed string, the two-inertia string equivalent to it, as in the batch run.
+    let plant =
+        drill_core::sim::controller_view(&plant_params, &StringParams::from_set(&plant_set))
+            .map_err(StartError)?;
     let limits = Limits::from_set(&plant_set);
     // The controller must be one that can command the plant's drive, at start and after any
     // parameter change (a change to one that cannot is refused, the old mode kept).

@@ -12,9 +12,11 @@ use super::error::SimError;
 use super::record::{sample_buffer, Sample};
 use super::run::{Run, RunSpec};
 use crate::control::{ControlStack, Sensors};
-use crate::model::distributed::{BitBoundary, DistributedString, SpeedLaw, TopBoundary};
+use crate::model::distributed::{
+    BitBoundary, DistributedConfig, DistributedString, SpeedLaw, TopBoundary,
+};
 use crate::model::friction::{FrictionLaw, ThesisTob};
-use crate::model::{BitPlacement, DrillString, PlantParams, StringParams};
+use crate::model::{BitPlacement, DrillString, PlantParams, StringModel, StringParams};
 
 /// A distributed string ready to run, and what its controllers are built against.
 #[derive(Debug, Clone)]
@@ -28,7 +30,9 @@ pub struct DistributedPlant {
     /// [N m/A] the motor's torque constant, only to report the torque to the control stack as
     /// the current its observer and WOB regulation read (i = T/kt).
     pub kt: f64,
-    /// The two-DOF view the controllers are tuned from (torque limit, inertias, impedance).
+    /// The two-DOF view the controllers are tuned from (torque limit, inertias, impedance):
+    /// the file's plant parameters with the string's equivalent stiffness and bit inertia
+    /// ([`DistributedConfig::two_dof_equivalent`](crate::model::distributed::DistributedConfig::two_dof_equivalent)).
     pub controller_view: DrillString,
 }
 
@@ -37,6 +41,7 @@ impl DistributedPlant {
     /// parameter's name and the reason.
     pub fn new(p: &PlantParams, s: &StringParams) -> Result<Self, String> {
         let config = s.distributed_config(p.top_drive_inertia)?;
+        let controller_view = two_dof_view(p, &config);
         let string = DistributedString::new(config).map_err(|e| e.to_string())?;
         Ok(Self {
             string,
@@ -46,7 +51,7 @@ impl DistributedPlant {
             },
             bit_radius: p.bit_radius,
             kt: p.motor_torque_constant,
-            controller_view: DrillString::new(p),
+            controller_view,
         })
     }
 
@@ -75,6 +80,27 @@ impl DistributedPlant {
     /// How a control period `dt` is split: sub-steps and their length [s].
     pub fn substeps(&self, dt: f64) -> Result<(usize, f64), SimError> {
         Ok(self.string.substeps_for(dt)?)
+    }
+}
+
+/// The file's plant parameters with the distributed string's equivalent stiffness and bit
+/// inertia: the controllers and the observer see the two-inertia string closest to this one,
+/// not the two-DOF parameters of the file (which describe another string).
+fn two_dof_view(p: &PlantParams, config: &DistributedConfig) -> DrillString {
+    let mut view = p.clone();
+    (view.string_stiffness, view.bit_inertia) = config.two_dof_equivalent();
+    DrillString::new(&view)
+}
+
+/// The two-inertia string a controller of `p` and `s` is built against: the thesis's string
+/// itself, or the distributed string's equivalent ([`DistributedPlant::controller_view`]).
+/// The controller node builds its loop on it, as the batch run does.
+pub fn controller_view(p: &PlantParams, s: &StringParams) -> Result<DrillString, String> {
+    match s.model {
+        StringModel::TwoDof => Ok(DrillString::new(p)),
+        StringModel::Distributed => {
+            Ok(two_dof_view(p, &s.distributed_config(p.top_drive_inertia)?))
+        }
     }
 }
 

@@ -18,7 +18,7 @@ pub mod tune;
 pub mod tune_request;
 pub mod well_map;
 
-pub use distributed_run::{simulate_distributed, DistributedPlant};
+pub use distributed_run::{controller_view, simulate_distributed, DistributedPlant};
 pub use map::{
     compute_map, window_metrics, Cell, MapConfig, MapGrid, Metrics, Start, StickSlipRule,
 };

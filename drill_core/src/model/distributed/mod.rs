@@ -157,6 +157,30 @@ impl DistributedConfig {
         self.sections.iter().map(|s| s.length).sum()
     }
 
+    /// The two-inertia string closest to this one, as (stiffness [N m/rad], bit inertia
+    /// [kg m²]): the sections' torsional compliances in series, and Rayleigh's equivalent
+    /// inertia at the bit, ∫ρJ·u² dx with u(x) the twist under a torque at the bit, 0 at the
+    /// top and 1 at the bit (one third of a uniform string's inertia; a stiff BHA counts
+    /// whole). With the top held it rings at the string's fundamental, to within Rayleigh's
+    /// error, which is from above (Well B: 0.1959 Hz against the frequency equation's 0.1930 Hz), so the controllers
+    /// and the observer that need a two-inertia model get this string's.
+    pub fn two_dof_equivalent(&self) -> (f64, f64) {
+        let compliance: f64 = self
+            .sections
+            .iter()
+            .map(|s| s.length / (s.shear_modulus * s.polar_moment))
+            .sum();
+        let (mut above, mut inertia) = (0.0, 0.0);
+        for s in &self.sections {
+            let ua = above / compliance;
+            above += s.length / (s.shear_modulus * s.polar_moment);
+            let ub = above / compliance;
+            // u is linear along a section: ∫u² dx = L (ua² + ua ub + ub²)/3.
+            inertia += s.density * s.polar_moment * s.length * (ua * ua + ua * ub + ub * ub) / 3.0;
+        }
+        (1.0 / compliance, inertia)
+    }
+
     pub(crate) fn validate(&self) -> Result<(), DistributedError> {
         if self.sections.is_empty() {
             return Err(DistributedError::NoSections);
