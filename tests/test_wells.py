@@ -116,6 +116,8 @@ def test_the_published_benchmark_is_what_make_wells_computes(tmp_path: Path):
     section = published.split("`aarsnes_shor_well_b` off bottom:")[1]
     env_row = re.search(r"^\| `stiff_pi` \| .*$", section, re.M).group(0)
     assert [x.strip() for x in env_row.split("|")[2:-1]] == [wells_table.rpm_label(sp) for _, sp in m.envelope()]
+    grid = published.split("`stiff_pi` on `aarsnes_shor_well_b`, off bottom:")[1].strip().splitlines()
+    assert grid[: len(m.grid())] == m.grid(), "the published map differs from a rerun of it"
 
 
 # `make` runs `make setup`, which two pytest-xdist workers must not run at once.

@@ -57,6 +57,23 @@ class WellMap:
         worst = max(r.severity for r in self.rows)
         return f"{100 * self.free / n:.0f} % ({self.free}/{n}), {worst:.2f}"
 
+    def _key(self, r: Row) -> float:
+        return r.depth if self.axis == "depth" else r.wob
+
+    def grid(self) -> list[str]:
+        """The map as a Markdown table: a row per depth (or WOB), a column per speed [rpm]."""
+        speeds = sorted({r.setpoint for r in self.rows})
+        head = "| " + ("depth" if self.axis == "depth" else "WOB") + " \\ rpm | " + " | ".join(
+            rpm_label(sp) for sp in speeds) + " |"
+        lines = [head, "|---|" + "---|" * len(speeds)]
+        for v in sorted({self._key(r) for r in self.rows}):
+            cells = {r.setpoint: r for r in self.rows if self._key(r) == v}
+            label = f"{v:.0f} m" if self.axis == "depth" else f"{v / 1e3:.0f} kN"
+            lines.append(f"| {label} | " + " | ".join(
+                (f"**{cells[sp].severity:.2f}**" if cells[sp].stick_slip else f"{cells[sp].severity:.2f}")
+                if sp in cells else "-" for sp in speeds) + " |")
+        return lines
+
     def envelope(self) -> list[tuple[float, float | None]]:
         """Per value of the second axis, the lowest setpoint [rad/s] from which every higher one
         of the grid is free of stick-slip (None if the highest is not)."""
@@ -135,6 +152,12 @@ def tables(directory: Path) -> str:
                 if [v for v, _ in env] != values:
                     raise ValueError(f"{w} {a}: the {c} map has another grid than the others")
                 parts.append(f"| `{c}` | " + " | ".join(rpm_label(sp) for _, sp in env) + " |")
+    parts += ["", "## The maps", "",
+              "Severity SSI per cell, speed across and depth or WOB down; **bold**: stick-slip."]
+    for w, a in columns:
+        for c in CONTROLLERS:
+            if c in maps[w][a]:
+                parts += ["", f"`{c}` on `{w}`, {AXES[a]}:", "", *maps[w][a][c].grid()]
     return "\n".join(parts)
 
 
