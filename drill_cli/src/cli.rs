@@ -2,7 +2,8 @@
 //! the dispatch to them.
 
 use crate::error::CliError;
-use crate::map::{map_cmd, MapArgs};
+use crate::map::map_cmd;
+use crate::map_args::MapArgs;
 use crate::params_cmd::{params_cmd, ParamsArgs};
 use crate::programme::{programme_cmd, ProgrammeArgs};
 use crate::run::{run_cmd, RunArgs};

@@ -3,7 +3,7 @@
 
 use crate::error::CliError;
 use crate::jobs::with_jobs;
-use crate::map::MapArgs;
+use crate::map_args::MapArgs;
 use crate::plot::{self, Heatmap, MapLabels};
 use drill_core::nodes::Model;
 use drill_core::sim::well_map::{
