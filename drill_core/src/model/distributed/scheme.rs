@@ -322,7 +322,15 @@ impl DistributedString {
             cells.update::<true>(&self.config.wall_friction, self.config.damping_rate, dt)
         };
 
-        let w_bit = self.omega_face[n];
+        self.close_substep(w_top, e_fric, e_damp, dt);
+    }
+
+    /// The bookkeeping both discretisations end a sub-step with, once the top and bit faces
+    /// hold the step's torques and speeds: the energy ledger, the angles and the clock.
+    #[inline]
+    fn close_substep(&mut self, w_top: f64, e_fric: f64, e_damp: f64, dt: f64) {
+        let n = self.omega.len();
+        let (t_bit, w_bit) = (self.tau_face[n], self.omega_face[n]);
         self.ledger.work_into_string += self.tau_face[0] * w_top * dt;
         self.ledger.work_at_bit += t_bit * w_bit * dt;
         self.ledger.wall_friction += 0.5 * dt * e_fric;
@@ -387,19 +395,11 @@ impl DistributedString {
             self.tau[i] += dt * self.stiffness[i] * (w_above - w1);
             w_above = w1;
         }
-        let w_bit = self.omega[n - 1];
         self.tau_face[0] = self.tau[0];
         self.omega_face[0] = w_top;
         self.tau_face[n] = t_bit;
-        self.omega_face[n] = w_bit;
-        self.ledger.work_into_string += self.tau[0] * w_top * dt;
-        self.ledger.work_at_bit += t_bit * w_bit * dt;
-        self.ledger.wall_friction += 0.5 * dt * e_fric;
-        self.ledger.damping += 0.5 * dt * e_damp;
-        self.top_angle += w_top * dt;
-        self.bit_angle += w_bit * dt;
-        self.time += dt;
-        self.substeps += 1;
+        self.omega_face[n] = self.omega[n - 1];
+        self.close_substep(w_top, e_fric, e_damp, dt);
     }
 
     /// [s] simulated time since construction.
